@@ -1,0 +1,1 @@
+"""MJCF models shipped with asvsim (installed as the package data ``asvsim.models``)."""
