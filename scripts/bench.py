@@ -1,6 +1,6 @@
 """Benchmarks: ``python scripts/bench.py NAME [options]`` prints one JSON object.
 
-Each benchmark lives in ``scripts/bench_NAME.py`` and defines
+Each benchmark lives in ``scripts/bench_NAME.py`` (hyphens in NAME become underscores) and defines
 ``run(argv: list[str]) -> dict``; this file only dispatches and prints, so that
 every figure is measured by a script, never by a timed test.
 """
@@ -16,7 +16,8 @@ HERE = Path(__file__).resolve().parent
 
 
 def available() -> list[str]:
-    return sorted(p.stem.removeprefix("bench_") for p in HERE.glob("bench_*.py"))
+    """Benchmark names; ``bench_closed_loop.py`` is called ``closed-loop``."""
+    return sorted(p.stem.removeprefix("bench_").replace("_", "-") for p in HERE.glob("bench_*.py"))
 
 
 def main(argv: list[str]) -> int:
@@ -29,7 +30,7 @@ def main(argv: list[str]) -> int:
         print(f"unknown benchmark {name!r}; available: {', '.join(names)}", file=sys.stderr)
         return 2
     sys.path.insert(0, str(HERE))
-    module = importlib.import_module(f"bench_{name}")
+    module = importlib.import_module("bench_" + name.replace("-", "_"))
     result = module.run(rest)
     print(json.dumps(result, indent=2, sort_keys=True))
     return 0
