@@ -1,0 +1,499 @@
+"""Navigation EKF on filterpy: IMU-driven prediction, heading and RTK GNSS updates.
+
+State (12): the IMU point's horizontal position p = (x, y) ENU [m] and velocity v [m/s], the
+body attitude as ZYX Euler angles (roll, pitch, yaw) [rad], the gyro bias (3) [rad/s] and the
+horizontal accelerometer bias (2) [m/s^2]. Navigating the IMU point (not the hull's origin)
+makes the mechanisation exact: no lever-arm angular-acceleration terms enter the prediction.
+The output (``NavEstimate``) is moved to the body origin with the IMU lever arm.
+
+Prediction (each IMU sample, ``dt`` since the previous one; docs/sensors_estimation.md):
+    w = gyro - b_g,  f = accel - (b_ax, b_ay, 0)
+    roll'  = w_x + (w_y sin(roll) + w_z cos(roll)) tan(pitch)
+    pitch' = w_y cos(roll) - w_z sin(roll)
+    yaw'   = (w_y sin(roll) + w_z cos(roll)) / cos(pitch)
+    a_xy   = rows 0, 1 of R(roll, pitch, yaw) f     (gravity has no horizontal part)
+    p' = v, v' = a_xy;  biases: first-order Gauss-Markov (the IMU model's time constants).
+The state is integrated sample by sample in plain floats (the hot path: about 3 us a sample);
+samples are buffered and the covariance is propagated once per batch, when a measurement or an
+estimate is needed (10-20 Hz), with the transition matrix of the batch:
+    F = I + A T + (A T)^2 / 2,  Q = Qc T + (A Qc + Qc A^T) T^2 / 2 + A Qc A^T T^3 / 3,
+A being the Jacobian of the model at the batch's mean inputs. Over T <= 0.1 s the inputs barely
+change, so this matches per-sample propagation to second order at a tenth of the cost. This is
+filterpy's ``ExtendedKalmanFilter.predict`` with ``predict_x`` overridden to integrate the batch
+and refresh ``F`` and ``Q``.
+
+Updates (filterpy's ``update``; innovations wrapped for yaw):
+- GNSS: antenna position = p + (R l_ant)_xy, back-dated by the message's latency with the
+  velocity and yaw rate (the fix is older than the filter's time); R = h_acc^2 I.
+- Heading: yaw, R = sigma^2.
+Each innovation is chi-square gated (``gate_probability``). ``gate_reset_after`` consecutive
+rejected GNSS fixes mean the filter, not the receiver, is wrong (e.g. after a long outage): the
+position covariance is inflated by the innovation and the fix accepted. When the fix state
+improves (single -> float -> fixed), the position error the filter absorbed from the worse,
+correlated state is uncertain at that state's accuracy: its variance is added to the position
+covariance so the better fix is not gated away.
+
+Bad input (non-finite values, missing messages, time running backwards, a fix from the future or
+too old, a GNSS datum other than ``expected_datum``, no fix) is rejected with a logged reason
+(logger ``asvsim.estimation``) and counted in ``rejections``; the filter is left as it was.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections import Counter
+from dataclasses import dataclass, field
+
+import numpy as np
+from filterpy.kalman import ExtendedKalmanFilter
+from scipy.stats import chi2
+
+from asvsim.config import bounds
+from asvsim.geo import WGS84, LocalFrame
+from asvsim.gnss import FixType, GnssFix
+from asvsim.sensors import HeadingMeasurement, ImuConfig, ImuSample, wrap_angle
+
+log = logging.getLogger(__name__)
+
+X, Y, VX, VY, ROLL, PITCH, YAW, BGX, BGY, BGZ, BAX, BAY = range(12)
+N_STATES = 12
+
+
+@dataclass(frozen=True)
+class EkfConfig:
+    """The filter's beliefs and safeguards.
+
+    imu_model: the IMU error model the filter assumes (by default the sensor's datasheet model);
+    noise_inflation multiplies its white-noise densities to cover discretisation and linearisation.
+    """
+
+    imu_model: ImuConfig = field(default_factory=ImuConfig)
+    noise_inflation: float = field(default=2.0, metadata=bounds(ge=1))
+    gate_probability: float = field(default=0.9999, metadata=bounds(gt=0.5, lt=1))
+    gate_reset_after: int = field(default=20, metadata=bounds(ge=1))
+    expected_datum: str = WGS84
+    max_latency_s: float = field(default=1.0, metadata=bounds(gt=0))
+    initial_velocity_sigma_m_s: float = field(default=0.5, metadata=bounds(gt=0))
+    initial_tilt_sigma_deg: float = field(default=2.0, metadata=bounds(gt=0))
+    initial_gyro_bias_sigma_deg_h: float | None = None
+    fallback_position_sigma_m: float = field(default=10.0, metadata=bounds(gt=0))
+    max_batch: int = field(default=50, metadata=bounds(ge=1))
+
+
+@dataclass(frozen=True, eq=False)
+class NavEstimate:
+    """The navigation solution at ``time`` [s], for the body origin.
+
+    position (2,) ENU [m]; yaw [rad] ENU (0 east, CCW), wrapped to (-pi, pi]; velocity_world (2,)
+    ENU [m/s] over ground; nu (3,) body [u, v, r] (surge, sway [m/s] in the yaw frame, yaw rate
+    [rad/s]); position_cov (2, 2) [m^2]; yaw_var [rad^2]; roll, pitch [rad].
+    """
+
+    time: float
+    position: np.ndarray
+    yaw: float
+    velocity_world: np.ndarray
+    nu: np.ndarray
+    position_cov: np.ndarray
+    yaw_var: float
+    roll: float = 0.0
+    pitch: float = 0.0
+
+
+def rotation_zyx(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """R_world_from_body (3, 3) for ZYX Euler angles [rad] (ENU world, FLU body)."""
+    sr, cr = math.sin(roll), math.cos(roll)
+    sp, cp = math.sin(pitch), math.cos(pitch)
+    sy, cy = math.sin(yaw), math.cos(yaw)
+    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+                     [-sp, cp * sr, cp * cr]])
+
+
+def rotate_xy(roll: float, pitch: float, yaw: float, b0: float, b1: float, b2: float):
+    """Rows 0, 1 of R(roll, pitch, yaw) b and their Euler-angle derivatives.
+
+    Returns (ax, ay, [dax/droll, dax/dpitch, dax/dyaw], [day/droll, day/dpitch, day/dyaw]).
+    With g = Rx(roll) b and h = Ry(pitch) g: a = Rz(yaw) h, so d/dyaw rotates (ax, ay) by 90 deg,
+    dh/dpitch = (h2, 0, -h0) and dh/droll = (sin(pitch) g1, -g2, cos(pitch) g1).
+    """
+    sr, cr = math.sin(roll), math.cos(roll)
+    sp, cp = math.sin(pitch), math.cos(pitch)
+    sy, cy = math.sin(yaw), math.cos(yaw)
+    g1 = cr * b1 - sr * b2
+    g2 = sr * b1 + cr * b2
+    h0 = cp * b0 + sp * g2
+    h2 = -sp * b0 + cp * g2
+    ax = cy * h0 - sy * g1
+    ay = sy * h0 + cy * g1
+    return (ax, ay, [cy * sp * g1 + sy * g2, cy * h2, -ay], [sy * sp * g1 - cy * g2, sy * h2, ax])
+
+
+def _chi2_gate(dof: int, probability: float) -> float:
+    return float(chi2.ppf(probability, dof))
+
+
+class _InsFilter(ExtendedKalmanFilter):
+    """filterpy EKF whose ``predict_x`` integrates a batch of buffered IMU samples."""
+
+    def __init__(self, cfg: EkfConfig) -> None:
+        super().__init__(dim_x=N_STATES, dim_z=2)
+        imu = cfg.imu_model
+        k = cfg.noise_inflation
+        self._tau_g = imu.gyro_bias_tau_s
+        self._tau_a = imu.accel_bias_tau_s
+        self._qg = (k * imu.gyro_noise_density) ** 2
+        self._qa = (k * imu.accel_noise_density) ** 2
+        self._qbg = 2.0 * imu.gyro_bias_sigma ** 2 / self._tau_g
+        self._qba = 2.0 * imu.accel_bias_sigma ** 2 / self._tau_a
+        self._A = np.zeros((N_STATES, N_STATES))
+        self._A[X, VX] = self._A[Y, VY] = 1.0
+        for i in (BGX, BGY, BGZ):
+            self._A[i, i] = -1.0 / self._tau_g
+        for i in (BAX, BAY):
+            self._A[i, i] = -1.0 / self._tau_a
+        self._Qc = np.zeros((N_STATES, N_STATES))
+        self._Qc[VX, VX] = self._Qc[VY, VY] = self._qa
+        for i in (BGX, BGY, BGZ):
+            self._Qc[i, i] = self._qbg
+        for i in (BAX, BAY):
+            self._Qc[i, i] = self._qba
+        self.rate_body = (0.0, 0.0, 0.0)  # last bias-corrected gyro [rad/s], for outputs
+
+    def predict_x(self, u=()) -> None:
+        """Integrate the buffered samples ``u`` [(dt, gx, gy, gz, fx, fy, fz), ...]; refresh F, Q."""
+        px, py, vx, vy, ph, th, ps, bgx, bgy, bgz, bax, bay = self.x[:, 0].tolist()
+        sin, cos = math.sin, math.cos
+        total = swx = swy = swz = sfx = sfy = sfz = 0.0
+        wx = wy = wz = 0.0
+        for dt, g0, g1, g2, a0, a1, a2 in u:
+            wx, wy, wz = g0 - bgx, g1 - bgy, g2 - bgz
+            fx, fy = a0 - bax, a1 - bay
+            sr, cr, sp, cp, sy, cy = sin(ph), cos(ph), sin(th), cos(th), sin(ps), cos(ps)
+            # Horizontal acceleration: rows 0, 1 of R f (ZYX), gravity being vertical.
+            g1r = cr * fy - sr * a2
+            g2r = sr * fy + cr * a2
+            h0 = cp * fx + sp * g2r
+            ax = cy * h0 - sy * g1r
+            ay = sy * h0 + cy * g1r
+            px += (vx + 0.5 * ax * dt) * dt
+            py += (vy + 0.5 * ay * dt) * dt
+            vx += ax * dt
+            vy += ay * dt
+            s = wy * sr + wz * cr
+            ph += (wx + s * sp / cp) * dt
+            th += (wy * cr - wz * sr) * dt
+            ps += s / cp * dt
+            total += dt
+            swx += wx * dt
+            swy += wy * dt
+            swz += wz * dt
+            sfx += fx * dt
+            sfy += fy * dt
+            sfz += a2 * dt
+        ps = wrap_angle(ps)
+        self.x[:, 0] = (px, py, vx, vy, ph, th, ps, bgx, bgy, bgz, bax, bay)
+        self.rate_body = (wx, wy, wz)
+        if total <= 0.0:
+            self.F = self._I
+            self.Q = np.zeros((N_STATES, N_STATES))
+            return
+        self._refresh_transition(total, (swx / total, swy / total, swz / total),
+                                 (sfx / total, sfy / total, sfz / total))
+
+    def _refresh_transition(self, T: float, w, f) -> None:
+        """F and Q over a batch of length T [s] at mean corrected rates w and specific force f."""
+        ph, th, ps = (float(v) for v in self.x[ROLL:YAW + 1, 0])
+        A = self._A
+        ax, ay, dax, day = rotate_xy(ph, th, ps, f[0], f[1], f[2])
+        A[VX, ROLL:YAW + 1] = dax
+        A[VY, ROLL:YAW + 1] = day
+        sr, cr = math.sin(ph), math.cos(ph)
+        sp, cp = math.sin(th), math.cos(th)
+        sy, cy = math.sin(ps), math.cos(ps)
+        tp = sp / cp
+        # d a / d accel bias = -R[:, 0:2]
+        A[VX, BAX], A[VX, BAY] = -cy * cp, -(cy * sp * sr - sy * cr)
+        A[VY, BAX], A[VY, BAY] = -sy * cp, -(sy * sp * sr + cy * cr)
+        s = w[1] * sr + w[2] * cr
+        c = w[1] * cr - w[2] * sr
+        A[ROLL, ROLL], A[ROLL, PITCH] = c * tp, s / cp ** 2
+        A[PITCH, ROLL] = -s
+        A[YAW, ROLL], A[YAW, PITCH] = c / cp, s * sp / cp ** 2
+        # Euler-rate matrix E: angle rates = E w; the gyro bias enters as -E.
+        E = ((1.0, sr * tp, cr * tp), (0.0, cr, -sr), (0.0, sr / cp, cr / cp))
+        for i, row in enumerate(E):
+            A[ROLL + i, BGX:BGZ + 1] = (-row[0], -row[1], -row[2])
+        Qc = self._Qc
+        E = np.array(E)
+        Qc[ROLL:YAW + 1, ROLL:YAW + 1] = self._qg * (E @ E.T)
+        AT = A * T
+        self.F = self._I + AT + 0.5 * (AT @ AT)
+        AQ = A @ Qc
+        self.Q = Qc * T + (AQ + AQ.T) * (0.5 * T * T) + (AQ @ A.T) * (T ** 3 / 3.0)
+
+
+class NavEkf:
+    """The navigation filter: feed ``add_imu``, ``add_heading``, ``add_gnss``; read ``estimate()``.
+
+    frame: the world's LocalFrame (GNSS latitude/longitude -> ENU).
+    imu_lever_arm, gnss_lever_arm: (3,) positions of the IMU and the GNSS antenna in the body
+    frame FLU relative to the body origin [m].
+    """
+
+    def __init__(self, cfg: EkfConfig, frame: LocalFrame, imu_lever_arm=(0.0, 0.0, 0.0),
+                 gnss_lever_arm=(0.0, 0.0, 0.0)) -> None:
+        self.cfg = cfg
+        self.frame = frame
+        self.imu_lever = _vector3("imu_lever_arm", imu_lever_arm)
+        self.gnss_lever = _vector3("gnss_lever_arm", gnss_lever_arm)
+        self._antenna_from_imu = self.gnss_lever - self.imu_lever
+        self.kf = _InsFilter(cfg)
+        self._gate2 = _chi2_gate(2, cfg.gate_probability)
+        self._gate1 = _chi2_gate(1, cfg.gate_probability)
+        self._buffer: list[tuple] = []
+        self.time = math.nan
+        self.initialized = False
+        self._last_gnss_time = -math.inf
+        self._last_heading_time = -math.inf
+        self._last_fix = FixType.NONE
+        self._last_h_acc = math.inf
+        self._gnss_rejected_in_row = 0
+        self.rejections: Counter = Counter()
+        self.accepted: Counter = Counter()
+
+    # ----------------------------------------------------------------- initialisation
+    def initialize(self, time: float, imu: ImuSample, heading: HeadingMeasurement,
+                   gnss: GnssFix | None = None, fallback_origin_xy=None) -> None:
+        """Start the filter at ``time`` [s] from one sample of each sensor.
+
+        Roll and pitch come from the accelerometer (gravity at rest), yaw from the heading
+        source, the position from the GNSS fix (moved from the antenna to the IMU). Without a
+        usable fix, ``fallback_origin_xy`` (ENU, m) is used with ``fallback_position_sigma_m``.
+        """
+        cfg = self.cfg
+        fx, fy, fz = imu.accel
+        values = (time, fx, fy, fz, heading.yaw, heading.sigma)
+        if not all(math.isfinite(v) for v in values):
+            raise ValueError(f"initialize: non-finite input {values}")
+        roll = math.atan2(fy, fz)
+        pitch = math.atan2(-fx, math.hypot(fy, fz))
+        yaw = wrap_angle(heading.yaw)
+        R = rotation_zyx(roll, pitch, yaw)
+        if gnss is not None and self._gnss_problem(gnss, time) is None:
+            e, n, _ = self.frame.to_enu(gnss.latitude_deg, gnss.longitude_deg, gnss.height_m)
+            p = np.array([float(e), float(n)]) - (R @ self._antenna_from_imu)[:2]
+            pos_sigma = gnss.h_acc_m
+            self._last_fix, self._last_h_acc = gnss.fix, gnss.h_acc_m
+            self._last_gnss_time = gnss.time
+        elif fallback_origin_xy is not None:
+            p = _vector2("fallback_origin_xy", fallback_origin_xy) + (R @ self.imu_lever)[:2]
+            pos_sigma = cfg.fallback_position_sigma_m
+        else:
+            raise ValueError("initialize: no usable GNSS fix and no fallback_origin_xy")
+        imu_model = cfg.imu_model
+        bg_sigma = (imu_model.gyro_bias_sigma if cfg.initial_gyro_bias_sigma_deg_h is None
+                    else math.radians(cfg.initial_gyro_bias_sigma_deg_h) / 3600.0)
+        kf = self.kf
+        kf.x[:, 0] = (p[0], p[1], 0.0, 0.0, roll, pitch, yaw, 0.0, 0.0, 0.0, 0.0, 0.0)
+        tilt = math.radians(cfg.initial_tilt_sigma_deg)
+        kf.P = np.diag([pos_sigma ** 2] * 2 + [cfg.initial_velocity_sigma_m_s ** 2] * 2
+                       + [tilt ** 2] * 2 + [heading.sigma ** 2] + [bg_sigma ** 2] * 3
+                       + [imu_model.accel_bias_sigma ** 2] * 2)
+        self.time = float(time)
+        self._buffer.clear()
+        self.initialized = True
+
+    # ----------------------------------------------------------------- prediction
+    def add_imu(self, sample: ImuSample) -> bool:
+        """Buffer one IMU sample (propagated lazily). False (logged) if rejected."""
+        try:
+            t = sample.time
+            g0, g1, g2 = sample.gyro
+            a0, a1, a2 = sample.accel
+            # One sum is finite iff every term is: a single check on the hot path.
+            finite = math.isfinite(t + g0 + g1 + g2 + a0 + a1 + a2)
+        except (AttributeError, TypeError, ValueError):
+            return self._reject("imu", "malformed", f"sample {sample!r}", math.nan)
+        if not finite:
+            return self._reject("imu", "non-finite", f"sample {sample}", t)
+        if not self.initialized:
+            return self._reject("imu", "not initialised", "filter not initialised", t)
+        dt = t - (self._buffer[-1][0] if self._buffer else self.time)
+        if dt <= 0.0:
+            return self._reject("imu", "out of order", f"time {t!r} not after the last one", t)
+        self._buffer.append((t, dt, g0, g1, g2, a0, a1, a2))
+        if len(self._buffer) >= self.cfg.max_batch:
+            self._flush()
+        return True
+
+    def _flush(self) -> None:
+        """Propagate state and covariance through the buffered IMU samples."""
+        if not self._buffer:
+            return
+        self.time = self._buffer[-1][0]
+        self.kf.predict(u=[s[1:] for s in self._buffer])
+        self._buffer.clear()
+        P = self.kf.P
+        self.kf.P = 0.5 * (P + P.T)
+
+    @property
+    def imu_time(self) -> float:
+        """Time of the latest accepted IMU sample [s] (the filter's time once flushed)."""
+        return self._buffer[-1][0] if self._buffer else self.time
+
+    # ----------------------------------------------------------------- updates
+    def add_heading(self, m: HeadingMeasurement | None) -> bool:
+        """Fuse one heading reading. False (logged) if rejected."""
+        if m is None:
+            return self._reject("heading", "missing", "no message", math.nan)
+        if not (math.isfinite(m.time) and math.isfinite(m.yaw) and math.isfinite(m.sigma) and m.sigma > 0):
+            return self._reject("heading", "non-finite", f"message {m}", m.time)
+        if not self.initialized:
+            return self._reject("heading", "not initialised", "filter not initialised", m.time)
+        if m.time <= self._last_heading_time:
+            return self._reject("heading", "out of order", f"time {m.time!r} not after the last one", m.time)
+        if m.time > self.imu_time + 1e-9:
+            return self._reject("heading", "future", f"time {m.time!r} ahead of the IMU", m.time)
+        self._last_heading_time = m.time
+        self._flush()
+        kf = self.kf
+        H = np.zeros((1, N_STATES))
+        H[0, YAW] = 1.0
+        innovation = wrap_angle(m.yaw - float(kf.x[YAW, 0]))
+        S = float(kf.P[YAW, YAW]) + m.sigma ** 2
+        if innovation * innovation / S > self._gate1:
+            return self._reject("heading", "gated", f"innovation {math.degrees(innovation):.2f} deg", m.time)
+        hx = np.array([[float(kf.x[YAW, 0])]])
+        self._update(np.array([[m.yaw]]), H, hx, np.array([[m.sigma ** 2]]),
+                     residual=lambda a, b: np.array([[wrap_angle(float(a[0, 0] - b[0, 0]))]]))
+        self.accepted["heading"] += 1
+        return True
+
+    def add_gnss(self, msg: GnssFix | None, now: float | None = None) -> bool:
+        """Fuse one GNSS fix received at ``now`` [s] (default: the latest IMU time). False if rejected."""
+        if msg is None:
+            return self._reject("gnss", "missing", "no message", math.nan)
+        if not self.initialized:
+            return self._reject("gnss", "not initialised", "filter not initialised", msg.time)
+        now = self.imu_time if now is None else now
+        problem = self._gnss_problem(msg, now)
+        if problem is not None:
+            return self._reject("gnss", problem[0], problem[1], msg.time, quiet=problem[0] == "no fix")
+        self._last_gnss_time = msg.time
+        self._flush()
+        kf = self.kf
+        lag = max(0.0, self.time - msg.time)
+        e, n, _ = self.frame.to_enu(msg.latitude_deg, msg.longitude_deg, msg.height_m)
+        z = np.array([[float(e)], [float(n)]])
+        x = kf.x[:, 0]
+        r_yaw = self.kf.rate_body[2]
+        yaw_then = float(x[YAW]) - r_yaw * lag
+        lx, ly, dax, day = rotate_xy(float(x[ROLL]), float(x[PITCH]), yaw_then, *self._antenna_from_imu)
+        hx = np.array([[x[X] + lx - x[VX] * lag], [x[Y] + ly - x[VY] * lag]])
+        H = np.zeros((2, N_STATES))
+        H[0, X] = H[1, Y] = 1.0
+        H[0, VX] = H[1, VY] = -lag
+        H[0, ROLL:YAW + 1] = dax
+        H[1, ROLL:YAW + 1] = day
+        R = np.eye(2) * msg.h_acc_m ** 2
+        self._inflate_on_better_fix(msg)
+        y = z - hx
+        S = H @ kf.P @ H.T + R
+        d2 = float(y.T @ np.linalg.solve(S, y))
+        if d2 > self._gate2:
+            self._gnss_rejected_in_row += 1
+            if self._gnss_rejected_in_row < self.cfg.gate_reset_after:
+                return self._reject("gnss", "gated", f"innovation {np.hypot(*y[:, 0]):.3f} m "
+                                    f"(chi2 {d2:.1f})", msg.time)
+            log.warning("t=%.2f: %d GNSS fixes gated in a row; inflating the position covariance",
+                        msg.time, self._gnss_rejected_in_row)
+            kf.P[X:Y + 1, X:Y + 1] += y @ y.T + R
+            self.accepted["gnss_reset"] += 1
+        self._gnss_rejected_in_row = 0
+        self._update(z, H, hx, R)
+        self.accepted["gnss"] += 1
+        return True
+
+    def _gnss_problem(self, msg: GnssFix, now: float) -> tuple[str, str] | None:
+        """(key, detail) saying why ``msg`` cannot be used at time ``now``, or None."""
+        if msg.datum != self.cfg.expected_datum:
+            return "wrong datum", f"datum {msg.datum!r} is not {self.cfg.expected_datum!r}"
+        if msg.fix is FixType.NONE:
+            return "no fix", "receiver reports no fix"
+        values = (msg.time, msg.latitude_deg, msg.longitude_deg, msg.height_m, msg.h_acc_m)
+        if not all(math.isfinite(v) for v in values) or msg.h_acc_m <= 0:
+            return "non-finite", f"(time, lat, lon, h, h_acc) = {values}"
+        if msg.time <= self._last_gnss_time:
+            return "out of order", f"time {msg.time!r} not after the last one {self._last_gnss_time!r}"
+        if msg.time > now + 1e-9:
+            return "future", f"time {msg.time!r} is after the filter's time {now!r}"
+        if now - msg.time > self.cfg.max_latency_s:
+            return "stale", f"fix {now - msg.time:.3f} s old (max {self.cfg.max_latency_s} s)"
+        return None
+
+    def _inflate_on_better_fix(self, msg: GnssFix) -> None:
+        if msg.h_acc_m < self._last_h_acc and math.isfinite(self._last_h_acc):
+            # The estimate carries the old state's correlated error; it is no longer averaged down.
+            self.kf.P[X, X] += self._last_h_acc ** 2
+            self.kf.P[Y, Y] += self._last_h_acc ** 2
+        self._last_fix, self._last_h_acc = msg.fix, msg.h_acc_m
+
+    def _update(self, z, H, hx, R, residual=np.subtract) -> None:
+        kf = self.kf
+        x0, P0 = kf.x.copy(), kf.P.copy()
+        kf.update(z, HJacobian=lambda _x: H, Hx=lambda _x: hx, R=R, residual=residual)
+        if not (np.all(np.isfinite(kf.x)) and np.all(np.isfinite(kf.P))):
+            kf.x, kf.P = x0, P0
+            log.error("t=%.2f: update produced a non-finite state; undone", self.time)
+            self.rejections["non-finite update"] += 1
+            return
+        kf.x[YAW, 0] = wrap_angle(float(kf.x[YAW, 0]))
+
+    def _reject(self, source: str, key: str, detail: str, t: float, quiet: bool = False) -> bool:
+        """Count and log a rejected input (``quiet``: routine, e.g. no fix during an outage)."""
+        (log.debug if quiet else log.warning)("t=%s: %s rejected (%s): %s", t, source, key, detail)
+        self.rejections[f"{source}: {key}"] += 1
+        return False
+
+    # ----------------------------------------------------------------- output
+    def estimate(self) -> NavEstimate:
+        """The current solution for the body origin (propagates any buffered IMU samples)."""
+        if not self.initialized:
+            raise RuntimeError("estimate: the filter has not been initialised")
+        self._flush()
+        kf = self.kf
+        x = kf.x[:, 0]
+        roll, pitch, yaw = float(x[ROLL]), float(x[PITCH]), float(x[YAW])
+        R = rotation_zyx(roll, pitch, yaw)
+        lever_w = R @ self.imu_lever
+        w_body = np.array(kf.rate_body)
+        v_imu = x[VX:VY + 1]
+        v = v_imu - np.cross(R @ w_body, lever_w)[:2]
+        lx, ly, dax, day = rotate_xy(roll, pitch, yaw, *(-self.imu_lever))
+        J = np.zeros((2, N_STATES))
+        J[0, X] = J[1, Y] = 1.0
+        J[0, ROLL:YAW + 1] = dax
+        J[1, ROLL:YAW + 1] = day
+        cy, sy = math.cos(yaw), math.sin(yaw)
+        nu = np.array([cy * v[0] + sy * v[1], -sy * v[0] + cy * v[1], w_body[2]])
+        position = np.array([x[X] + lx, x[Y] + ly])
+        cov = J @ kf.P @ J.T
+        for arr in (position, v, nu, cov):
+            arr.setflags(write=False)
+        return NavEstimate(self.time, position, yaw, v, nu, cov, float(kf.P[YAW, YAW]), roll, pitch)
+
+
+def _vector3(name: str, value) -> np.ndarray:
+    arr = np.asarray(value, dtype=float)
+    if arr.shape != (3,) or not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be 3 finite numbers [m], got {value!r}")
+    return arr
+
+
+def _vector2(name: str, value) -> np.ndarray:
+    arr = np.asarray(value, dtype=float)
+    if arr.shape != (2,) or not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be 2 finite numbers [m], got {value!r}")
+    return arr

@@ -1,0 +1,279 @@
+"""The paper's Algorithm 2 over a platform: plan, order, travel, sample, learn, re-estimate, re-plan.
+
+::
+
+    SOGP with the initial hyperparameters
+    while the budget lasts:
+        rho = 0                                     (replacements since the last plan)
+        waypoints = planner.plan(SOGP, position)    (informative: MI + DP + open TSP)
+        route = the waypoints, detoured around land (asvsim.geofence)
+        park for the re-planning time (MuJoCo platform; charged as simulated time)
+        for each ping along the route:
+            SOGP.update(estimated position, measured depth)   (dropouts skipped)
+            if rho > rho0: re-estimate the hyperparameters by LOO-CV on the BV set
+                           and break to re-plan (unless the planner is a fixed sweep)
+        (a finished route also re-plans; an exhausted sweep is started again)
+
+A "sample" is one SOGP update; metrics are recorded after each one (see
+:class:`~asvsim.trial.Recorder`). The budget is ``samples`` (if set) and
+``duration_s`` of simulated time (if > 0), whichever ends first.
+
+Only this module (with asvsim.cli, asvsim.trial and asvsim.platforms) brings
+the physical core, ``learning`` and ``planning`` together.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from learning import SparseOnlineGP, SquaredExponentialARD
+from planning import make_planner
+
+from . import rng
+from .config import ConfigError, bounds
+from .geo import Datum, LocalFrame
+from .geofence import Geofence
+from .platforms import KinematicPlatform
+from .trial import Recorder, RunFolder, write_outputs
+from .worlds import World, load_world
+
+PLANNER_NAMES = ("informative", "lawnmower-high", "lawnmower-low", "random")
+PLATFORM_NAMES = ("kinematic", "mujoco")
+
+
+@dataclass(frozen=True)
+class GPConfig:
+    """Initial SOGP hyperparameters: the paper's lake trial.
+
+    signal_var sf2 [m^2] = e^4, noise_var sn2 [m^2] = e^-2, and the lengthscale
+    e^-8 degrees, converted to metres at the world's datum (east: along a
+    parallel, north: along a meridian; 31 m and 37 m at the paper's site).
+    ``lengthscales_m`` (east, north) replaces the conversion when given.
+    novelty_tol: a ping joins the BV set when its novelty exceeds this fraction
+    of sf2. refit_method: the LOO-CV optimiser ("lbfgs" or the paper's
+    "gradient_ascent").
+    """
+
+    signal_var: float = field(default=math.exp(4.0), metadata=bounds(gt=0))
+    noise_var: float = field(default=math.exp(-2.0), metadata=bounds(gt=0))
+    lengthscale_deg: float = field(default=math.exp(-8.0), metadata=bounds(gt=0, lt=1))
+    lengthscales_m: tuple[float, float] | None = field(default=None, metadata=bounds(gt=0))
+    novelty_tol: float = field(default=1e-6, metadata=bounds(ge=0, lt=1))
+    refit_method: str = field(default="lbfgs", metadata=bounds(choices=("lbfgs", "gradient_ascent")))
+
+
+@dataclass(frozen=True)
+class PlanningConfig:
+    """Planner options.
+
+    n_waypoints: sampling locations per plan (informative, random);
+    grid_shape: (ny, nx) candidate grid of the informative planner (the paper's 12 x 12);
+    replan_charge: "wall" charges the measured wall time of re-estimation plus
+    planning as parked simulated time (MuJoCo platform); "fixed" charges
+    ``replan_fixed_s`` per re-plan instead, which keeps the run independent of
+    the machine (same seed, identical files).
+    """
+
+    n_waypoints: int = field(default=10, metadata=bounds(ge=1))
+    grid_shape: tuple[int, int] = field(default=(12, 12), metadata=bounds(ge=1))
+    replan_charge: str = field(default="wall", metadata=bounds(choices=("wall", "fixed")))
+    replan_fixed_s: float = field(default=1.0, metadata=bounds(ge=0))
+
+
+@dataclass(frozen=True)
+class KinematicConfig:
+    """The ideal platform: one ping per ``step_m`` [m]; None = one cell of the world's grid."""
+
+    step_m: float | None = field(default=None, metadata=bounds(gt=0))
+
+
+@dataclass(frozen=True)
+class TrialConfig:
+    """One closed-loop trial. Defaults: the paper's lake trial on the MuJoCo boat, 1200 s.
+
+    world: see asvsim.worlds; planner: one of PLANNER_NAMES; platform: one of
+    PLATFORM_NAMES; samples: stop after this many SOGP updates (None: no limit);
+    duration_s: stop after this much simulated time (0: no limit); seed: the one
+    integer every random stream derives from; rho0: re-estimation threshold on
+    rho = BV replacements / capacity; capacity: BV set size m; speed_mps,
+    ping_hz: cruise speed and sounder rate; start_xy: start [m, ENU] (None: the
+    world's default, mid-lake); eval_max_nodes: evaluation grid size limit;
+    dynamic_period_samples: samples per frame of a dynamic world.
+    """
+
+    world: str = "lake"
+    planner: str = field(default="informative", metadata=bounds(choices=PLANNER_NAMES))
+    platform: str = field(default="mujoco", metadata=bounds(choices=PLATFORM_NAMES))
+    samples: int | None = field(default=None, metadata=bounds(ge=1))
+    duration_s: float = field(default=1200.0, metadata=bounds(ge=0))
+    seed: int = field(default=0, metadata=bounds(ge=0))
+    rho0: float = field(default=0.6, metadata=bounds(gt=0, le=1))
+    capacity: int = field(default=100, metadata=bounds(ge=2))
+    speed_mps: float = field(default=1.5, metadata=bounds(gt=0))
+    ping_hz: float = field(default=1.0, metadata=bounds(gt=0))
+    start_xy: tuple[float, float] | None = None
+    eval_max_nodes: int = field(default=2048, metadata=bounds(ge=4))
+    dynamic_period_samples: int = field(default=200, metadata=bounds(ge=1))
+    gp: GPConfig = field(default_factory=GPConfig)
+    planning: PlanningConfig = field(default_factory=PlanningConfig)
+    kinematic: KinematicConfig = field(default_factory=KinematicConfig)
+
+    def __post_init__(self) -> None:
+        if self.samples is None and self.duration_s == 0:
+            raise ConfigError("samples / duration_s: give a sample count or a duration > 0 (the trial must end)")
+        if self.planner not in PLANNER_NAMES:
+            raise ConfigError(f"planner: {self.planner!r} is not one of {list(PLANNER_NAMES)}")
+        if self.platform not in PLATFORM_NAMES:
+            raise ConfigError(f"platform: {self.platform!r} is not one of {list(PLATFORM_NAMES)}")
+
+
+def lengthscales_m(gp: GPConfig, datum: Datum) -> np.ndarray:
+    """The SE lengthscales (east, north) [m]: ``gp.lengthscales_m`` or e^-8 degrees at ``datum``."""
+    if gp.lengthscales_m is not None:
+        return np.array(gp.lengthscales_m, dtype=float)
+    d = gp.lengthscale_deg
+    e, n, _ = LocalFrame(datum).to_enu([datum.lat0, datum.lat0 + d], [datum.lon0 + d, datum.lon0], [0.0, 0.0])
+    return np.array([float(e[0]), float(n[1])])
+
+
+def initial_model(cfg: TrialConfig, world: World) -> SparseOnlineGP:
+    """The SOGP with the configured initial hyperparameters (inputs: ENU metres)."""
+    kernel = SquaredExponentialARD(cfg.gp.signal_var, lengthscales_m(cfg.gp, world.datum))
+    return SparseOnlineGP(kernel, cfg.gp.noise_var, capacity=cfg.capacity, novelty_tol=cfg.gp.novelty_tol)
+
+
+def build_planner(cfg: TrialConfig, world: World, fence: Geofence):
+    """The named planner over the world's bounds, restricted to water reachable from the start."""
+    common = dict(bounds=world.bathymetry.bounds, mask=fence.contains)
+    if cfg.planner == "informative":
+        return make_planner("informative", n_waypoints=cfg.planning.n_waypoints,
+                            shape=cfg.planning.grid_shape, **common)
+    if cfg.planner == "random":
+        return make_planner("random", n_waypoints=cfg.planning.n_waypoints,
+                            rng=rng.stream(cfg.seed, "planning.random"), **common)
+    return make_planner(cfg.planner, speed=cfg.speed_mps, ping_rate=cfg.ping_hz, **common)
+
+
+def make_platform(cfg: TrialConfig, world: World, start: np.ndarray):
+    """The configured platform at ``start``."""
+    if cfg.platform == "kinematic":
+        step = cfg.kinematic.step_m
+        if step is None:
+            step = min(world.bathymetry.dx, world.bathymetry.dy)
+        return KinematicPlatform(world, start, step, cfg.speed_mps)
+    from .platform_mujoco import MujocoPlatform  # the physics stack loads only when asked for
+
+    return MujocoPlatform(cfg, world, start)
+
+
+class Budget:
+    """When the trial ends: ``samples`` SOGP updates or ``duration_s`` simulated seconds."""
+
+    def __init__(self, cfg: TrialConfig):
+        self.samples = cfg.samples
+        self.duration_s = cfg.duration_s if cfg.duration_s > 0 else math.inf
+
+    def spent(self, samples: int, sim_time: float) -> bool:
+        return (self.samples is not None and samples >= self.samples) or sim_time >= self.duration_s
+
+    def time_left(self, sim_time: float) -> float:
+        return max(0.0, self.duration_s - sim_time)
+
+
+#: Consecutive plans that yield neither a sample nor simulated time before the loop gives up.
+MAX_IDLE_PLANS = 5
+
+
+def run_mission(cfg: TrialConfig, world: World, recorder, progress=None) -> SparseOnlineGP:
+    """Run Algorithm 2 of ``cfg`` on ``world``, feeding ``recorder``; returns the final SOGP.
+
+    ``recorder`` receives ``ping(ping, sample_index_or_None)``, ``sample(model,
+    platform, reestimated)``, ``replan(wall_s, charged_s)`` and ``refit(info)``;
+    ``progress`` (a tqdm-like object with ``update(n)``) advances by samples.
+    """
+    start = world.check_start(cfg.start_xy if cfg.start_xy is not None else world.default_start)
+    fence = Geofence(world.bathymetry, start)
+    model = initial_model(cfg, world)
+    planner = build_planner(cfg, world, fence)
+    budget = Budget(cfg)
+    platform = make_platform(cfg, world, start)
+    samples, idle, compute_s = 0, 0, 0.0
+    try:
+        while not budget.spent(samples, platform.time):
+            model.reset_replacements()
+            t0 = time.perf_counter()
+            waypoints = planner.plan(model, platform.position)
+            if len(waypoints) == 0 and planner.exhausted:
+                planner.reset()  # a finished sweep starts over while the budget lasts
+                waypoints = planner.plan(model, platform.position)
+            route = fence.route(platform.position, waypoints)
+            compute_s += time.perf_counter() - t0
+            charge = compute_s if cfg.planning.replan_charge == "wall" else cfg.planning.replan_fixed_s
+            charge = min(charge, budget.time_left(platform.time))
+            recorder.replan(compute_s, charge)
+            platform.hold(charge)
+            compute_s = 0.0
+            before = (samples, platform.time)
+            for ping in platform.travel(route):
+                if not math.isfinite(ping.measured):
+                    recorder.ping(ping, None)
+                    continue
+                recorder.ping(ping, samples)
+                model.update((ping.est_x, ping.est_y), ping.measured)
+                samples += 1
+                reestimated = model.rho > cfg.rho0
+                if reestimated:
+                    t0 = time.perf_counter()
+                    recorder.refit(model.refit_hyperparameters(method=cfg.gp.refit_method))
+                    compute_s += time.perf_counter() - t0
+                recorder.sample(model, platform, reestimated)
+                if progress is not None:
+                    progress.update(1)
+                if budget.spent(samples, platform.time):
+                    break
+                if reestimated and not planner.exhausted:
+                    break  # Algorithm 2: re-plan with the new hyperparameters
+            idle = idle + 1 if (samples, platform.time) == before else 0
+            if idle >= MAX_IDLE_PLANS:
+                raise RuntimeError(f"planner {cfg.planner!r} produced {MAX_IDLE_PLANS} plans in a row "
+                                   f"that neither sampled nor moved the platform (at {platform.position})")
+    finally:
+        platform.close()
+    return model
+
+
+def run_trial(cfg: TrialConfig, out_dir: str | Path, progress: bool = True, figures: bool = True) -> dict:
+    """Run the trial ``cfg`` and write its folder ``out_dir`` (see asvsim.trial); returns summary.json's dict.
+
+    The world is loaded (and the start checked) before any folder exists; the
+    folder is assembled under a temporary sibling name and renamed into place
+    only when every file is written, so a failed run leaves no folder that
+    looks complete.
+    """
+    if not isinstance(cfg, TrialConfig):
+        raise TypeError(f"cfg must be a TrialConfig, got {type(cfg).__name__}")
+    world = load_trial_world(cfg)
+    world.check_start(cfg.start_xy if cfg.start_xy is not None else world.default_start)
+    total = cfg.samples if cfg.samples is not None else None
+    with RunFolder(out_dir) as folder:
+        recorder = Recorder(world)
+        wall0 = time.perf_counter()
+        with tqdm(total=total, disable=not progress, unit="sample", desc=f"trial {cfg.planner}/{cfg.platform}",
+                  leave=False) as bar:
+            model = run_mission(cfg, world, recorder, progress=bar)
+        wall = time.perf_counter() - wall0
+        summary = recorder.summary(cfg, model, wall_time_s=wall)
+        write_outputs(folder.path, cfg, world, recorder, model, summary, figures=figures)
+    return summary
+
+
+def load_trial_world(cfg: TrialConfig) -> World:
+    """The world of ``cfg`` with its evaluation-grid and dynamic-frame options."""
+    return load_world(cfg.world, eval_max_nodes=cfg.eval_max_nodes,
+                      dynamic_period_samples=cfg.dynamic_period_samples)

@@ -1,0 +1,76 @@
+"""Exact zero-mean GP regression by Cholesky factorisation (paper eq. 1).
+
+With Ky = K(X, X) + sn2 I = L L^T:
+    mean(X*) = K(X*, X) Ky^-1 y
+    cov(X*)  = K(X*, X*) - K(X*, X) Ky^-1 K(X, X*)
+Predictions are of the latent field f (no noise added). This is the reference
+the sparse model is tested against, and the benchmark's baseline.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.linalg import cho_factor, cho_solve, solve_triangular
+
+from . import _checks
+from .kernels import SquaredExponentialARD
+
+
+def check_hyperparameters(kernel, noise_var) -> float:
+    """Validate a (kernel, noise_var) pair; returns noise_var as a float."""
+    if not isinstance(kernel, SquaredExponentialARD):
+        raise ValueError(f"kernel must be a SquaredExponentialARD, got {type(kernel).__name__}")
+    return _checks.scalar(noise_var, "noise_var", positive=True)
+
+
+class ExactGP:
+    """Exact GP with SE-ARD ``kernel`` and Gaussian noise variance ``noise_var`` [target units^2]."""
+
+    def __init__(self, kernel: SquaredExponentialARD, noise_var: float):
+        self._noise_var = check_hyperparameters(kernel, noise_var)
+        self._kernel = kernel
+        self._X: np.ndarray | None = None
+        self._chol = None
+        self._weights: np.ndarray | None = None
+
+    @property
+    def kernel(self) -> SquaredExponentialARD:
+        return self._kernel
+
+    @property
+    def noise_var(self) -> float:
+        return self._noise_var
+
+    @property
+    def n_train(self) -> int:
+        return 0 if self._X is None else self._X.shape[0]
+
+    def fit(self, X, y) -> "ExactGP":
+        """Condition on inputs ``X`` (n, d) and targets ``y`` (n,); returns self."""
+        X = _checks.inputs(X, "X", self._kernel.input_dim)
+        y = _checks.targets(y, "y", X.shape[0])
+        Ky = self._kernel.matrix(X, X)
+        Ky[np.diag_indices_from(Ky)] += self._noise_var
+        chol = cho_factor(Ky, lower=True)
+        self._X, self._chol = X, chol
+        self._weights = cho_solve(chol, y)
+        return self
+
+    def _cross(self, X) -> np.ndarray:
+        if self._X is None:
+            raise RuntimeError("ExactGP.predict called before fit")
+        X = _checks.inputs(X, "X", self._kernel.input_dim)
+        return X, self._kernel.matrix(X, self._X)
+
+    def predict(self, X) -> tuple[np.ndarray, np.ndarray]:
+        """Latent posterior mean and variance at ``X`` (n, d); each (n,)."""
+        X, Ks = self._cross(X)
+        V = solve_triangular(self._chol[0], Ks.T, lower=True)
+        var = self._kernel.signal_var - np.einsum("ij,ij->j", V, V)
+        return Ks @ self._weights, np.maximum(var, 0.0)
+
+    def predict_cov(self, X) -> np.ndarray:
+        """Latent posterior covariance at ``X`` (n, d), shape (n, n)."""
+        X, Ks = self._cross(X)
+        V = solve_triangular(self._chol[0], Ks.T, lower=True)
+        return self._kernel.matrix(X, X) - V.T @ V

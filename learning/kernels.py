@@ -1,0 +1,118 @@
+"""Squared-exponential ARD covariance (paper section 3.1, without the noise term).
+
+    k(x, x') = sf2 * exp(-0.5 * (x - x')^T diag(l)^-2 (x - x'))
+
+Inputs are in whatever unit the caller uses (the mission: metres, ENU), and the
+lengthscales ``l`` share it; ``sf2`` is in target units squared (m^2 for depth).
+The observation noise sn2 is kept out of the kernel and belongs to the models,
+so that ``k`` is the covariance of the latent field only.
+
+Hyperparameters are also exposed in log space, as the paper optimises them:
+``log_params = [log sf2, log l_1, ..., log l_d]``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial.distance import cdist
+
+from . import _checks
+
+
+class SquaredExponentialARD:
+    """Immutable SE-ARD kernel with signal variance ``signal_var`` and per-axis ``lengthscales``."""
+
+    __slots__ = ("_signal_var", "_lengthscales", "_inv_l")
+
+    def __init__(self, signal_var, lengthscales):
+        self._signal_var = _checks.scalar(signal_var, "signal_var", positive=True)
+        lengths = _checks.finite_array(lengthscales, "lengthscales", ndim=1)
+        if lengths.size == 0 or np.any(lengths <= 0.0):
+            raise ValueError(f"lengthscales must be a non-empty 1-D array of values > 0, got {lengths!r}")
+        lengths.setflags(write=False)
+        self._lengthscales = lengths
+        self._inv_l = 1.0 / lengths
+
+    @classmethod
+    def from_log_params(cls, log_params) -> "SquaredExponentialARD":
+        """Kernel from ``[log sf2, log l_1, ..., log l_d]``."""
+        theta = _checks.finite_array(log_params, "log_params", ndim=1)
+        if theta.size < 2:
+            raise ValueError(f"log_params needs [log sf2, log l_1, ...] (>= 2 values), got {theta.size}")
+        return cls(np.exp(theta[0]), np.exp(theta[1:]))
+
+    @property
+    def signal_var(self) -> float:
+        """Prior variance sf2 of the latent field [target units^2]."""
+        return self._signal_var
+
+    @property
+    def lengthscales(self) -> np.ndarray:
+        """Lengthscales l (d,), read-only, in input units."""
+        return self._lengthscales
+
+    @property
+    def input_dim(self) -> int:
+        return self._lengthscales.size
+
+    @property
+    def log_params(self) -> np.ndarray:
+        """``[log sf2, log l_1, ..., log l_d]`` (a new array)."""
+        return np.concatenate(([np.log(self._signal_var)], np.log(self._lengthscales)))
+
+    def __call__(self, X1, X2=None) -> np.ndarray:
+        """Covariance matrix K(X1, X2), shape (n1, n2); ``X2`` defaults to ``X1``."""
+        X1 = _checks.inputs(X1, "X1", self.input_dim)
+        X2 = X1 if X2 is None else _checks.inputs(X2, "X2", self.input_dim)
+        return self.matrix(X1, X2)
+
+    def diag(self, X) -> np.ndarray:
+        """k(x, x) for each row of ``X``: sf2 everywhere, shape (n,)."""
+        X = _checks.inputs(X, "X", self.input_dim)
+        return np.full(X.shape[0], self._signal_var)
+
+    def matrix(self, X1: np.ndarray, X2: np.ndarray) -> np.ndarray:
+        """K(X1, X2) for already-checked float arrays (the models' inner loop).
+
+        cdist forms the differences directly, so points far from the origin
+        (e.g. UTM metres) lose no precision to cancellation.
+        """
+        d2 = cdist(X1 * self._inv_l, X2 * self._inv_l, "sqeuclidean")
+        return self._signal_var * np.exp(-0.5 * d2)
+
+    def vector(self, X: np.ndarray, x: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """k(X_i, x) for checked (m, d) ``X`` and (d,) ``x``, written into ``out`` (m,).
+
+        The per-ping SOGP update calls this, so it avoids cdist's overhead and
+        allocates only (m, d) scratch.
+        """
+        diff = (X - x) * self._inv_l
+        np.einsum("ij,ij->i", diff, diff, out=out)
+        out *= -0.5
+        np.exp(out, out=out)
+        out *= self._signal_var
+        return out
+
+    def log_param_gradients(self, X: np.ndarray) -> tuple[np.ndarray, list[np.ndarray]]:
+        """K(X, X) and its derivatives wrt ``log_params``, for checked (n, d) ``X``.
+
+        dK/dlog sf2 = K;  dK/dlog l_k = K * (x_k - x'_k)^2 / l_k^2.
+        Returns (K, [dK/dlog sf2, dK/dlog l_1, ...]).
+        """
+        K = self.matrix(X, X)
+        grads = [K]
+        for k in range(self.input_dim):
+            col = X[:, k : k + 1] * self._inv_l[k]
+            grads.append(K * cdist(col, col, "sqeuclidean"))
+        return K, grads
+
+    def __eq__(self, other) -> bool:
+        if not isinstance(other, SquaredExponentialARD):
+            return NotImplemented
+        return self._signal_var == other._signal_var and np.array_equal(self._lengthscales, other._lengthscales)
+
+    def __hash__(self) -> int:
+        return hash((self._signal_var, self._lengthscales.tobytes()))
+
+    def __repr__(self) -> str:
+        return f"SquaredExponentialARD(signal_var={self._signal_var!r}, lengthscales={self._lengthscales.tolist()!r})"

@@ -1,0 +1,162 @@
+"""Leave-one-out cross-validation (LOO-CV) hyperparameters (paper section 3.2).
+
+With Ky = K(X, X) + sn2 I, Kinv = Ky^-1, alpha = Kinv y and d_i = [Kinv]_ii,
+inversion by partitioning gives every LOO prediction from one factorisation:
+    mean_i = y_i - alpha_i / d_i,   var_i = 1 / d_i,
+    L_LOO  = sum_i [ 0.5 log d_i - alpha_i^2 / (2 d_i) - 0.5 log 2 pi ].
+The gradient wrt a log hyperparameter theta_j (paper eq. for dL/dtheta_j) is
+    sum_i ( alpha_i [Z_j alpha]_i - 0.5 (1 + alpha_i^2 / d_i) [Z_j Kinv]_ii ) / d_i,
+    Z_j = Kinv dKy/dtheta_j,
+which we evaluate as sum_kl [dKy/dtheta_j]_kl W_kl with one matrix W shared by
+all parameters (derivation in docs/learning.md), so each parameter costs O(n^2)
+after a single O(n^3) step.
+
+Parameter vector order everywhere: [log sf2, log l_1, ..., log l_d, log sn2].
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.linalg import LinAlgError, cho_factor, cho_solve
+from scipy.optimize import minimize
+
+from . import _checks
+from .exact import check_hyperparameters
+from .kernels import SquaredExponentialARD
+
+#: Default search box: each log hyperparameter within this of its starting value
+#: (a factor of about 1100 either way), wide enough for any sensible start and
+#: narrow enough to keep Ky factorisable.
+DEFAULT_LOG_RANGE = 7.0
+
+_LOG_2PI = np.log(2.0 * np.pi)
+
+
+def _loo_checked(X: np.ndarray, y: np.ndarray, theta: np.ndarray) -> tuple[float, np.ndarray]:
+    """LOO log-likelihood and gradient at log hyperparameters ``theta``; raises LinAlgError."""
+    kernel = SquaredExponentialARD.from_log_params(theta[:-1])
+    noise_var = float(np.exp(theta[-1]))
+    n = X.shape[0]
+    K, dK = kernel.log_param_gradients(X)
+    Ky = K.copy()
+    Ky[np.diag_indices(n)] += noise_var
+    Kinv = cho_solve(cho_factor(Ky, lower=True), np.eye(n))
+    alpha = Kinv @ y
+    d = np.diag(Kinv).copy()
+    value = 0.5 * np.sum(np.log(d)) - 0.5 * np.sum(alpha**2 / d) - 0.5 * n * _LOG_2PI
+    # W collects both terms of the paper's gradient: a^T Kinv dK alpha with
+    # a = alpha / d, and -0.5 tr(diag(c) Kinv dK Kinv) with c = (1 + alpha^2/d)/d.
+    c = (1.0 + alpha**2 / d) / d
+    W = np.outer(Kinv @ (alpha / d), alpha) - 0.5 * (Kinv * c) @ Kinv
+    W = 0.5 * (W + W.T)  # every dK is symmetric: only W's symmetric part counts
+    grad = np.empty(theta.size)
+    for j, dKj in enumerate(dK):
+        grad[j] = np.sum(dKj * W)
+    grad[-1] = noise_var * np.trace(W)  # dKy/dlog sn2 = sn2 I
+    return float(value), grad
+
+
+def _check_data(X, y, kernel, noise_var) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    noise_var = check_hyperparameters(kernel, noise_var)
+    X = _checks.inputs(X, "X", kernel.input_dim)
+    y = _checks.targets(y, "y", X.shape[0])
+    if X.shape[0] < 2:
+        raise ValueError(f"X needs at least 2 points for leave-one-out, got {X.shape[0]}")
+    theta = np.concatenate((kernel.log_params, [np.log(noise_var)]))
+    return X, y, theta
+
+
+def loo_log_likelihood(X, y, kernel: SquaredExponentialARD, noise_var: float) -> tuple[float, np.ndarray]:
+    """LOO-CV log-likelihood of targets ``y`` (n,) at inputs ``X`` (n, d), and its gradient.
+
+    The gradient is wrt [log sf2, log l_1, ..., log l_d, log sn2].
+    Raises ``numpy.linalg.LinAlgError`` if K + sn2 I is not numerically positive definite.
+    """
+    X, y, theta = _check_data(X, y, kernel, noise_var)
+    return _loo_checked(X, y, theta)
+
+
+def _check_bounds(bounds, theta: np.ndarray) -> np.ndarray:
+    if bounds is None:
+        return np.column_stack((theta - DEFAULT_LOG_RANGE, theta + DEFAULT_LOG_RANGE))
+    box = _checks.finite_array(bounds, "bounds", ndim=2)
+    if box.shape != (theta.size, 2):
+        raise ValueError(f"bounds must have shape ({theta.size}, 2): (low, high) of "
+                         f"[log sf2, log l..., log sn2], got {box.shape}")
+    if np.any(box[:, 0] > box[:, 1]):
+        raise ValueError(f"bounds must have low <= high in every row, got {box.tolist()}")
+    return box
+
+
+def fit_hyperparameters(X, y, kernel: SquaredExponentialARD, noise_var: float, method: str = "lbfgs",
+                        bounds=None, max_iter: int = 200, learning_rate: float = 0.05,
+                        tol: float = 1e-6) -> tuple[SquaredExponentialARD, float, dict]:
+    """Maximise the LOO-CV log-likelihood over the log hyperparameters, from (kernel, noise_var).
+
+    method: "lbfgs" (default, scipy L-BFGS-B on the box ``bounds``) or
+        "gradient_ascent" (the paper's theta += eta * dL/dtheta, projected onto
+        the box; ``learning_rate`` eta is per sample: the step is eta/n * dL/dtheta,
+        so one eta suits any n).
+    bounds: (d + 2, 2) rows of (low, high) for [log sf2, log l_1..l_d, log sn2];
+        default: the start +/- DEFAULT_LOG_RANGE.
+    tol: stop when the largest log-parameter step (gradient ascent) or the
+        projected gradient of the mean LOO log-likelihood (L-BFGS) falls below it.
+    Returns (kernel, noise_var, info); info has the LOO value before and after,
+    iterations, evaluations, convergence flag and message.
+    """
+    X, y, theta0 = _check_data(X, y, kernel, noise_var)
+    box = _check_bounds(bounds, theta0)
+    max_iter = _checks.integer(max_iter, "max_iter", 1)
+    tol = _checks.scalar(tol, "tol", positive=True)
+    theta0 = np.clip(theta0, box[:, 0], box[:, 1])
+    value0, _ = _loo_checked(X, y, theta0)
+    if method == "lbfgs":
+        theta, info = _fit_lbfgs(X, y, theta0, box, max_iter, tol)
+    elif method == "gradient_ascent":
+        eta = _checks.scalar(learning_rate, "learning_rate", positive=True)
+        theta, info = _fit_gradient_ascent(X, y, theta0, box, max_iter, tol, eta)
+    else:
+        raise ValueError(f"method must be 'lbfgs' or 'gradient_ascent', got {method!r}")
+    info.update(method=method, loo_initial=value0, loo=_loo_checked(X, y, theta)[0],
+                log_params=theta.tolist())
+    return SquaredExponentialARD.from_log_params(theta[:-1]), float(np.exp(theta[-1])), info
+
+
+def _fit_lbfgs(X, y, theta0, box, max_iter, tol) -> tuple[np.ndarray, dict]:
+    n = X.shape[0]
+
+    def objective(theta):
+        # Mean negative LOO, so the gradient tolerance is per sample.
+        try:
+            value, grad = _loo_checked(X, y, theta)
+        except LinAlgError:
+            # A huge value makes the line search back off from where Ky fails.
+            return 1e10, np.zeros_like(theta)
+        return -value / n, -grad / n
+
+    res = minimize(objective, theta0, jac=True, method="L-BFGS-B", bounds=box,
+                   options={"maxiter": max_iter, "gtol": tol})
+    theta = res.x if res.fun < objective(theta0)[0] else theta0  # never return worse than the start
+    return theta, {"n_iter": int(res.nit), "n_eval": int(res.nfev), "converged": bool(res.success),
+                   "message": str(res.message)}
+
+
+def _fit_gradient_ascent(X, y, theta0, box, max_iter, tol, eta) -> tuple[np.ndarray, dict]:
+    n = X.shape[0]
+    theta, good = theta0.copy(), theta0.copy()
+    message = f"reached max_iter={max_iter}"
+    converged = False
+    for it in range(1, max_iter + 1):
+        try:
+            _, grad = _loo_checked(X, y, theta)
+        except LinAlgError:
+            theta = good
+            message = "K + sn2 I lost positive definiteness; kept the last good step"
+            break
+        good = theta
+        step = np.clip(theta + eta * grad / n, box[:, 0], box[:, 1]) - theta
+        theta = theta + step
+        if np.max(np.abs(step)) < tol:
+            converged, message = True, "step below tol"
+            break
+    return theta, {"n_iter": it, "n_eval": it, "converged": converged, "message": message}

@@ -1,0 +1,310 @@
+"""Sparse online GP (Csato & Opper 2002; paper section 4.1-4.2).
+
+The posterior over the latent field is carried by a basis-vector (BV) set of at
+most ``capacity`` inputs and three arrays over it:
+    mean(x*) = alpha^T k*,            var(x*) = k(x*, x*) + k*^T C k*,
+    Q = K(BV, BV)^-1,                 k* = [k(x_i, x*)]_i.
+A ping (x, y) with Gaussian noise sn2 gives, with m = alpha^T k, v = k(x,x) + k^T C k:
+    q = (y - m) / (v + sn2),  r = -1 / (v + sn2),  e = Q k,  gamma = k(x,x) - k^T e.
+If gamma >= tol * k(x,x) the point joins the BV set (s = [C k; 1]); otherwise its
+effect is projected onto the current set (s = C k + e). Either way
+    alpha += q s,   C += r s s^T,
+and on joining Q grows by (1/gamma) [e; -1][e; -1]^T. Beyond capacity the entry with
+the lowest score |alpha_i| / Q_ii is removed with the paper's re-update.
+
+Storage and numerics (see docs/learning.md): C and Q live in preallocated
+Fortran-ordered (capacity + 1)^2 buffers of which only the upper triangle is
+read or written, by BLAS symv/syr/syr2 in place, so they are symmetric by
+construction and an update allocates only O(m) scratch. Rows and columns beyond
+the active BV count are kept exactly zero, so the BLAS calls may run on the full
+buffers with zero-padded vectors. Predicted variances are clamped at 0; novelty
+below ``GAMMA_FLOOR`` (relative) never joins, so exact duplicates cannot make Q
+singular even with ``novelty_tol=0``; and every ``recondition_every`` updates Q
+is recomputed from K(BV, BV) by Cholesky to stop drift from the deletions.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.linalg import LinAlgError, blas, cho_factor, cho_solve
+
+from . import _checks
+from .exact import check_hyperparameters
+from .kernels import SquaredExponentialARD
+from .loo import fit_hyperparameters
+
+#: Relative novelty below which a point never joins the BV set, whatever the
+#: tolerance: a residual this small is round-off, and 1/gamma would swamp Q.
+GAMMA_FLOOR = 1e-10
+
+
+def _symmetric(upper: np.ndarray) -> np.ndarray:
+    """Full symmetric matrix from the upper triangle of a square block (a new array)."""
+    return np.triu(upper) + np.triu(upper, 1).T
+
+
+class SparseOnlineGP:
+    """Csato-Opper sparse online GP regression with an SE-ARD kernel.
+
+    kernel: prior covariance of the latent field; noise_var: observation noise
+    sn2 [target units^2]; capacity: maximum BV set size m; novelty_tol: a point
+    joins the BV set when gamma >= novelty_tol * k(x, x) (relative to the prior
+    variance); recondition_every: updates between recomputations of Q.
+    """
+
+    def __init__(self, kernel: SquaredExponentialARD, noise_var: float, capacity: int = 100,
+                 novelty_tol: float = 1e-6, recondition_every: int = 500):
+        self._noise_var = check_hyperparameters(kernel, noise_var)
+        self._kernel = kernel
+        self._capacity = _checks.integer(capacity, "capacity", 1)
+        tol = _checks.scalar(novelty_tol, "novelty_tol")
+        if not 0.0 <= tol < 1.0:
+            raise ValueError(f"novelty_tol must be in [0, 1), got {tol!r}")
+        self._novelty_tol = tol
+        self._threshold = max(tol, GAMMA_FLOOR) * kernel.signal_var
+        self._recondition_every = _checks.integer(recondition_every, "recondition_every", 1)
+        size, dim = self._capacity + 1, kernel.input_dim
+        self._X = np.zeros((size, dim))
+        self._y = np.zeros(size)
+        self._alpha = np.zeros(size)
+        self._C = np.zeros((size, size), order="F")
+        self._Q = np.zeros((size, size), order="F")
+        # Zero-padded scratch vectors for the BLAS calls.
+        self._k = np.zeros(size)
+        self._Ck = np.zeros(size)
+        self._e = np.zeros(size)
+        self._u = np.zeros(size)
+        self._v = np.zeros(size)
+        self._m = 0
+        self._n_updates = 0
+        self._replacements = 0
+
+    # ------------------------------------------------------------------ state
+    @property
+    def kernel(self) -> SquaredExponentialARD:
+        return self._kernel
+
+    @property
+    def noise_var(self) -> float:
+        return self._noise_var
+
+    @property
+    def capacity(self) -> int:
+        return self._capacity
+
+    @property
+    def novelty_tol(self) -> float:
+        return self._novelty_tol
+
+    @property
+    def n_bv(self) -> int:
+        """Current size of the BV set."""
+        return self._m
+
+    @property
+    def n_updates(self) -> int:
+        """Pings accepted since construction or the last rebuild (which replays the BV set)."""
+        return self._n_updates
+
+    @property
+    def bv_inputs(self) -> np.ndarray:
+        """BV inputs (n_bv, d), a copy."""
+        return self._X[: self._m].copy()
+
+    @property
+    def bv_targets(self) -> np.ndarray:
+        """Observed targets of the BV inputs (n_bv,), a copy."""
+        return self._y[: self._m].copy()
+
+    @property
+    def alpha(self) -> np.ndarray:
+        """Mean weights (n_bv,), a copy."""
+        return self._alpha[: self._m].copy()
+
+    @property
+    def C(self) -> np.ndarray:
+        """Covariance correction (n_bv, n_bv), a symmetric copy."""
+        return _symmetric(self._C[: self._m, : self._m])
+
+    @property
+    def Q(self) -> np.ndarray:
+        """Inverse BV Gram matrix K(BV, BV)^-1 (n_bv, n_bv), a symmetric copy."""
+        return _symmetric(self._Q[: self._m, : self._m])
+
+    @property
+    def replacements(self) -> int:
+        """BV entries deleted to make room since the last ``reset_replacements()``."""
+        return self._replacements
+
+    @property
+    def rho(self) -> float:
+        """The paper's rho: replacements / capacity."""
+        return self._replacements / self._capacity
+
+    def reset_replacements(self) -> None:
+        self._replacements = 0
+
+    def scores(self) -> np.ndarray:
+        """Deletion scores |alpha_i| / Q_ii of the BV entries (n_bv,)."""
+        m = self._m
+        return np.abs(self._alpha[:m]) / np.diagonal(self._Q)[:m]
+
+    # ---------------------------------------------------------------- updates
+    def update(self, x, y) -> None:
+        """Absorb one observation: input ``x`` (d,) and target ``y`` (scalar)."""
+        x = _checks.point(x, "x", self._kernel.input_dim)
+        y = _checks.scalar(y, "y")
+        self._absorb(x, y)
+
+    def update_batch(self, X, y) -> None:
+        """Absorb rows of ``X`` (n, d) with targets ``y`` (n,) in order; all checked first."""
+        X = _checks.inputs(X, "X", self._kernel.input_dim)
+        y = _checks.targets(y, "y", X.shape[0])
+        for xi, yi in zip(X, y):
+            self._absorb(xi, float(yi))
+
+    def _absorb(self, x: np.ndarray, y: float) -> None:
+        m = self._m
+        sf2 = self._kernel.signal_var
+        k = self._k
+        self._kernel.vector(self._X[:m], x, out=k[:m])
+        k[m:] = 0.0
+        Ck = blas.dsymv(1.0, self._C, k, y=self._Ck, overwrite_y=1)
+        e = blas.dsymv(1.0, self._Q, k, y=self._e, overwrite_y=1)
+        var = max(sf2 + k @ Ck, 0.0)
+        denom = var + self._noise_var
+        q = (y - self._alpha @ k) / denom
+        r = -1.0 / denom
+        gamma = sf2 - k @ e
+        if gamma < self._threshold or not self._keeps_conditioning(e, gamma):
+            s = np.add(Ck, e, out=self._u)
+            self._alpha += q * s
+            self._syr(self._C, r, s)
+        else:
+            self._X[m] = x
+            self._y[m] = y
+            Ck[m] = 1.0  # s = [C k; 1]
+            self._alpha += q * Ck
+            self._syr(self._C, r, Ck)
+            e[m] = -1.0
+            self._syr(self._Q, 1.0 / gamma, e)
+            self._m = m + 1
+            if self._m > self._capacity:
+                self._delete(int(np.argmin(self.scores())))
+                self._replacements += 1
+        self._n_updates += 1
+        if self._n_updates % self._recondition_every == 0:
+            self._recondition()
+
+    def _keeps_conditioning(self, e: np.ndarray, gamma: float) -> bool:
+        """Whether every BV entry keeps a leave-one-out residual 1/Q_ii >= the threshold.
+
+        Joining grows Q_ii by e_i^2 / gamma; bounding all Q_ii by 1/threshold bounds
+        cond K(BV, BV) by about m * sf2 / threshold, which keeps Q (and so the
+        next gamma) accurate. A point that would break the bound is projected.
+        """
+        m = self._m
+        return float(np.max(np.diagonal(self._Q)[:m] + e[:m] ** 2 / gamma, initial=0.0)) * self._threshold <= 1.0
+
+    @staticmethod
+    def _syr(mat: np.ndarray, scale: float, u: np.ndarray) -> None:
+        """Upper triangle of mat += scale * u u^T, in place."""
+        out = blas.dsyr(scale, u, a=mat, overwrite_a=1)
+        assert out is mat, "BLAS copied the buffer: it must stay Fortran-contiguous"
+
+    def _column(self, mat: np.ndarray, j: int, out: np.ndarray) -> np.ndarray:
+        """Column j of the upper-stored active block with entry j (and the padding) zeroed."""
+        m = self._m
+        out[:j] = mat[:j, j]
+        out[j] = 0.0
+        out[j + 1 : m] = mat[j, j + 1 : m]
+        out[m:] = 0.0
+        return out
+
+    def _delete(self, j: int) -> None:
+        """Remove BV entry j with the paper's re-update of alpha, C and Q."""
+        a_j, c_j, q_j = self._alpha[j], self._C[j, j], self._Q[j, j]
+        Qj = self._column(self._Q, j, self._e)
+        Cj = self._column(self._C, j, self._Ck)
+        self._alpha -= (a_j / q_j) * Qj
+        # C + c Qj Qj^T / q^2 - (Qj Cj^T + Cj Qj^T) / q  ==  C + u v^T + v u^T
+        # with u = -Qj / q and v = Cj + (c / 2) u: one symmetric rank-2 update.
+        u = np.multiply(Qj, -1.0 / q_j, out=self._u)
+        v = np.add(Cj, 0.5 * c_j * u, out=self._v)
+        out = blas.dsyr2(1.0, u, v, a=self._C, overwrite_a=1)
+        assert out is self._C, "BLAS copied the buffer: it must stay Fortran-contiguous"
+        self._syr(self._Q, -1.0 / q_j, Qj)
+        self._move_last_into(j)
+
+    def _move_last_into(self, j: int) -> None:
+        """Fill slot j with the last BV entry and zero the freed last slot."""
+        last = self._m - 1
+        if j != last:
+            self._X[j] = self._X[last]
+            self._y[j] = self._y[last]
+            self._alpha[j] = self._alpha[last]
+            for mat in (self._C, self._Q):
+                mat[:j, j] = mat[:j, last]
+                mat[j, j] = mat[last, last]
+                mat[j, j + 1 : last] = mat[j + 1 : last, last]
+        self._alpha[last] = 0.0
+        self._C[: last + 1, last] = 0.0
+        self._Q[: last + 1, last] = 0.0
+        self._m = last
+
+    def _recondition(self) -> None:
+        """Recompute Q = K(BV, BV)^-1 from scratch; keep the propagated Q if K will not factor."""
+        m = self._m
+        if m == 0:
+            return
+        X = self._X[:m]
+        try:
+            self._Q[:m, :m] = cho_solve(cho_factor(self._kernel.matrix(X, X), lower=True), np.eye(m))
+        except LinAlgError:
+            return
+
+    # ------------------------------------------------------------- prediction
+    def _cross(self, X) -> tuple[np.ndarray, np.ndarray]:
+        X = _checks.inputs(X, "X", self._kernel.input_dim)
+        return X, self._kernel.matrix(X, self._X[: self._m])
+
+    def predict(self, X) -> tuple[np.ndarray, np.ndarray]:
+        """Latent posterior mean and variance at ``X`` (n, d); each (n,), variance >= 0."""
+        X, Ks = self._cross(X)
+        var = self._kernel.signal_var + np.einsum("ij,ij->i", Ks @ self.C, Ks)
+        return Ks @ self._alpha[: self._m], np.maximum(var, 0.0)
+
+    def predict_cov(self, X) -> np.ndarray:
+        """Latent posterior covariance at ``X`` (n, d), shape (n, n), symmetric."""
+        X, Ks = self._cross(X)
+        cov = self._kernel.matrix(X, X) + Ks @ self.C @ Ks.T
+        return 0.5 * (cov + cov.T)
+
+    # -------------------------------------------------------- hyperparameters
+    def with_hyperparameters(self, kernel: SquaredExponentialARD, noise_var: float) -> "SparseOnlineGP":
+        """A new model with these hyperparameters, rebuilt from this BV set (self unchanged).
+
+        The BV inputs and their targets are replayed through the online update, so a
+        point that the new kernel finds redundant is projected rather than kept.
+        """
+        check_hyperparameters(kernel, noise_var)
+        if kernel.input_dim != self._kernel.input_dim:
+            raise ValueError(f"kernel must have input_dim {self._kernel.input_dim}, got {kernel.input_dim}")
+        model = SparseOnlineGP(kernel, noise_var, self._capacity, self._novelty_tol, self._recondition_every)
+        m = self._m
+        for i in range(m):
+            model._absorb(self._X[i].copy(), float(self._y[i]))
+        return model
+
+    def refit_hyperparameters(self, method: str = "lbfgs", bounds=None, **options) -> dict:
+        """Re-estimate (kernel, noise_var) by LOO-CV on the BV set, rebuild in place, reset rho.
+
+        Arguments go to ``fit_hyperparameters``; returns its info dict.
+        """
+        if self._m < 2:
+            raise ValueError(f"refit_hyperparameters needs at least 2 BV entries, have {self._m}")
+        kernel, noise_var, info = fit_hyperparameters(self.bv_inputs, self.bv_targets, self._kernel,
+                                                      self._noise_var, method=method, bounds=bounds, **options)
+        rebuilt = self.with_hyperparameters(kernel, noise_var)
+        self.__dict__.update(rebuilt.__dict__)
+        return info

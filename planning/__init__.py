@@ -1,0 +1,23 @@
+"""Planning: candidate grid, mutual-information DP planner, open-path TSP, and the baselines.
+
+Coordinates are local ENU metres. ``planning`` imports only numpy/scipy (and may
+use ``learning`` models, which it reaches only through the ``predict_cov``
+protocol). See docs/planning.md for the derivations.
+"""
+
+from .area import Area
+from .dp import DPResult, informative_dp
+from .grid import CandidateGrid
+from .informative import InformativePlanner
+from .lawnmower import PRESET_SAMPLES, LawnmowerPlanner
+from .mi import measurement_cov, mutual_information
+from .monte_carlo import RandomPlanner
+from .protocol import CovarianceModel, Planner
+from .registry import PLANNERS, make_planner
+from .tsp import EXACT_LIMIT, open_tsp, path_length
+
+__all__ = [
+    "Area", "CandidateGrid", "CovarianceModel", "DPResult", "EXACT_LIMIT", "InformativePlanner",
+    "LawnmowerPlanner", "PLANNERS", "PRESET_SAMPLES", "Planner", "RandomPlanner", "informative_dp",
+    "make_planner", "measurement_cov", "mutual_information", "open_tsp", "path_length",
+]

@@ -1,0 +1,105 @@
+"""The paper's dynamic programme (Algorithm 1) for picking n informative cells.
+
+With S the measurement covariance over all k candidates X and P = S^-1, the
+chain-rule approximation of I(Z_{x_1:n}; Z_{X\\x_1:n}) has the stage gains
+
+    g(x | A) = I(Z_x; Z_{X \\ (A u {x})} | Z_A) = H(Z_x | Z_A) - H(Z_x | Z_{X\\{x}})
+             = 1/2 log( var(Z_x | Z_A) * P[x, x] ),
+
+where A = x_1:i-1 is the path so far (g(x | {}) is the base case V_1). The
+recursion is
+
+    V_1(x) = g(x | {}),
+    V_i(x) = max over x' with x not on path(x') of  V_{i-1}(x') + g(x | path(x')),
+
+path(x') being the stage-(i-1) path ending in x' recovered by the back pointers.
+It is a Viterbi-style search over k states per stage: O(n k^2) gain evaluations.
+
+Vectorisation: every stage-i state x keeps a factor G_x (i, k) with
+var(Z_y | Z_path(x)) = S[y, y] - sum_j G_x[j, y]^2 (an incremental Cholesky of
+S over its path), so all k^2 gains of a stage are one array operation, and
+extending the best predecessor's factor by the new row
+(S[:, x] - G^T G[:, x]) / sqrt(var(Z_x | path)) is one einsum over all x.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .mi import precision_diag
+
+
+@dataclass(frozen=True)
+class DPResult:
+    """Outcome of :func:`informative_dp`.
+
+    indices: (n,) chosen candidate indices, in DP stage order x_1..x_n.
+    value: V_n(x_n*) [nats], the approximate MI of the chosen set.
+    values: (n, k) the tables V_i(x); -inf where a state is unreachable.
+    back: (n, k) back pointers (index of the best stage-(i-1) state; -1 at stage 1).
+    """
+
+    indices: np.ndarray
+    value: float
+    values: np.ndarray
+    back: np.ndarray
+
+
+def informative_dp(cov_z, n: int) -> DPResult:
+    """Run the DP over the (k, k) positive-definite measurement covariance ``cov_z``.
+
+    Ties are broken towards the lowest index, so the result is deterministic.
+    """
+    cov_z = np.asarray(cov_z, dtype=float)
+    k = len(cov_z)
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+        raise ValueError(f"n_waypoints must be a positive integer, got {n!r}")
+    if n > k:
+        raise ValueError(f"n_waypoints={n} exceeds the {k} free candidate cells")
+    pdiag = precision_diag(cov_z)
+    # var(Z_x | everything else) = 1 / P[x, x] is the floor of every conditional
+    # variance; clamping to it keeps round-off from producing negative gains.
+    floor = 1.0 / pdiag
+    diag = np.diag(cov_z)
+
+    values = np.full((n, k), -np.inf)
+    back = np.full((n, k), -1, dtype=int)
+    values[0] = 0.5 * np.log(np.maximum(diag, floor) * pdiag)
+    # factor[j, s, :] is row j of state s's factor; two buffers, swapped each stage,
+    # so extending the paths copies each surviving row once and allocates nothing.
+    factor = np.empty((n, k, k))
+    spare = np.empty((n, k, k))
+    factor[0] = cov_z / np.sqrt(diag)[:, None]                        # path (s,): S[s, :] / sqrt(S[s, s])
+    cond_var = diag[None, :] - factor[0] ** 2                         # (state, cell)
+    on_path = np.eye(k, dtype=bool)                                   # (state, cell)
+    rows = np.arange(k)
+
+    for i in range(1, n):
+        gains = 0.5 * np.log(np.maximum(cond_var, floor[None, :]) * pdiag[None, :])
+        total = values[i - 1][:, None] + gains
+        total[on_path] = -np.inf
+        best = np.argmax(total, axis=0)                               # best predecessor of each cell
+        values[i] = total[best, rows]
+        back[i] = best
+        if i == n - 1:
+            break                                                     # no stage left to extend for
+        reachable = np.isfinite(values[i])
+        for j in range(i):
+            np.take(factor[j], best, axis=0, out=spare[j])
+        factor, spare = spare, factor
+        coef = factor[:i, rows, rows]                                 # G_prev[:, x] for each x: (i, cell)
+        cross = cov_z - np.einsum("jx,jxy->xy", coef, factor[:i])     # cov(Z_x, Z_y | path(prev))
+        pivot = np.where(reachable, cond_var[best, rows], 1.0)
+        factor[i] = np.where(reachable[:, None], cross / np.sqrt(np.maximum(pivot, floor))[:, None], 0.0)
+        cond_var = cond_var[best] - factor[i] ** 2
+        on_path = on_path[best]
+        on_path[rows, rows] = True
+
+    last = int(np.argmax(values[-1]))
+    path = [last]
+    for i in range(n - 1, 0, -1):
+        path.append(int(back[i, path[-1]]))
+    return DPResult(indices=np.array(path[::-1]), value=float(values[-1, last]),
+                    values=values, back=back)

@@ -1,0 +1,75 @@
+"""The informative planner: MI over the candidate grid, the paper's DP, then the open TSP."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .area import check_point
+from .dp import DPResult, informative_dp
+from .grid import CandidateGrid
+from .mi import measurement_cov
+from .tsp import open_tsp
+
+
+class InformativePlanner:
+    """Pick ``n_waypoints`` cells of ``grid`` maximising the chain-rule MI, ordered by open TSP.
+
+    n_waypoints: number of sampling locations per plan (1 <= n <= grid.size).
+    grid: the :class:`CandidateGrid` of feasible candidate cells.
+    noise_var: measurement noise variance [m^2] added to the model's latent
+        covariance. None uses ``model.noise_var`` when the model has it, else
+        ``default_noise_ratio`` x the mean latent variance over the grid.
+    default_noise_ratio: that fallback ratio (> 0); it keeps S positive definite
+        and makes re-measuring a known cell nearly worthless.
+
+    After a call, ``last_selection`` holds the :class:`DPResult` (stage order).
+    """
+
+    def __init__(self, n_waypoints: int, grid: CandidateGrid, noise_var: float | None = None,
+                 default_noise_ratio: float = 1e-3):
+        if not isinstance(grid, CandidateGrid):
+            raise ValueError(f"grid must be a CandidateGrid, got {type(grid).__name__}")
+        if isinstance(n_waypoints, bool) or not isinstance(n_waypoints, (int, np.integer)) or n_waypoints < 1:
+            raise ValueError(f"n_waypoints must be a positive integer, got {n_waypoints!r}")
+        if n_waypoints > grid.size:
+            raise ValueError(f"n_waypoints={n_waypoints} exceeds the {grid.size} free cells of the grid")
+        if noise_var is not None and not (np.isfinite(noise_var) and noise_var >= 0):
+            raise ValueError(f"noise_var must be finite and >= 0, got {noise_var!r}")
+        if not (np.isfinite(default_noise_ratio) and default_noise_ratio > 0):
+            raise ValueError(f"default_noise_ratio must be finite and > 0, got {default_noise_ratio!r}")
+        self.n_waypoints = int(n_waypoints)
+        self.grid = grid
+        self.noise_var = noise_var
+        self.default_noise_ratio = float(default_noise_ratio)
+        self.last_selection: DPResult | None = None
+
+    @property
+    def exhausted(self) -> bool:
+        """Always False: the informative planner can always plan again."""
+        return False
+
+    def _noise(self, model, latent_cov: np.ndarray) -> float:
+        if self.noise_var is not None:
+            return float(self.noise_var)
+        noise = getattr(model, "noise_var", None)
+        if noise is None:
+            return self.default_noise_ratio * float(np.mean(np.diag(latent_cov)))
+        noise = float(noise)
+        if not (np.isfinite(noise) and noise >= 0):
+            raise ValueError(f"model.noise_var must be finite and >= 0, got {noise!r}")
+        return noise
+
+    def plan(self, model, start_xy) -> np.ndarray:
+        """(n, 2) waypoints [m] from ``start_xy`` (which must lie inside the grid's bounds)."""
+        start = check_point("start_xy", start_xy, self.grid.area)
+        if not callable(getattr(model, "predict_cov", None)):
+            raise ValueError(f"model must have predict_cov(X), got {type(model).__name__}")
+        latent = np.asarray(model.predict_cov(np.array(self.grid.points)), dtype=float)
+        if latent.shape != (self.grid.size, self.grid.size):
+            raise ValueError(f"model.predict_cov returned shape {latent.shape}, "
+                             f"expected {(self.grid.size, self.grid.size)}")
+        # measurement_cov rejects NaN/inf in the covariance before it looks at the noise.
+        cov_z = measurement_cov(latent, self._noise(model, latent))
+        self.last_selection = informative_dp(cov_z, self.n_waypoints)
+        chosen = self.grid.points[self.last_selection.indices]
+        return np.array(chosen[open_tsp(start, chosen)])

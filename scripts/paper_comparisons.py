@@ -1,0 +1,105 @@
+"""The README's table of the paper's comparisons, from finished sweep directories.
+
+    python scripts/paper_comparisons.py --static runs/paper_static --rho runs/paper_rho0 \\
+        --dynamic runs/paper_dynamic --mujoco runs/paper_mujoco \\
+        --mujoco-kinematic runs/paper_mujoco_kinematic --out runs/paper_table.md
+
+Each option is optional; the table has a row for each sweep given. The sweeps are the
+TOML files under experiments/ (see docs/experiments.md for the commands). The figures are
+computed by asvsim.sweep_compare; this script only lays them out as Markdown.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from asvsim.io import atomic_write_text
+from asvsim.sweep_compare import (final_by, fmt, nmse_at_lawnmower_low_end,
+                                  samples_ratio_vs_lawnmower_high)
+
+PLANNERS = ("informative", "lawnmower-high", "lawnmower-low", "random")
+
+
+def static_rows(sweepdir: Path) -> list[str]:
+    r1 = samples_ratio_vs_lawnmower_high(sweepdir)
+    r2 = nmse_at_lawnmower_low_end(sweepdir)
+    rows = [
+        "| 1 | samples informative needs to reach lawnmower-high's final NMSE, as a ratio to "
+        "lawnmower-high's samples | about 1000 / 1700 = 0.59 | "
+        f"{fmt(r1['ratio'])}: informative {fmt(r1['informative_samples'], 4)} samples vs "
+        f"lawnmower-high {fmt(r1['lh_samples'], 4)} samples (target NMSE "
+        f"{fmt(r1['lh_final_nmse'])}); reached in {r1['reached']} of {r1['seeds']} seeds |",
+        f"| 2 | NMSE at the sample count where lawnmower-low finishes "
+        f"({fmt(r2['samples'], 4)} samples) | informative lowest; lawnmower-low about twice "
+        "informative's error (MSE 0.4 vs 0.2 in the paper's units) | "
+        + "; ".join(f"{p} {fmt(r2[p])}" for p in PLANNERS if p in r2) + " |",
+    ]
+    return rows
+
+
+def rho_rows(sweepdir: Path) -> list[str]:
+    stats = final_by(sweepdir, "rho0", planner="informative", platform="kinematic")
+    cells = "; ".join(f"{rho:g}: {fmt(s['final_nmse'])}, {s['reestimations'][0]:.3g} re-est."
+                      for rho, s in stats.items())
+    return ["| 3 | informative, final NMSE (and mean re-estimations) per rho0 | "
+            "rho0 = 0.6 used; no sweep reported | " + cells + " |"]
+
+
+def dynamic_rows(sweepdir: Path) -> list[str]:
+    stats = final_by(sweepdir, "planner", world=None)
+    cells = "; ".join(f"{p} {fmt(stats[p]['final_nmse'])}" for p in ("informative", "random")
+                      if p in stats)
+    return ["| 4 | dynamic field (new frame every 200 samples), final NMSE | informative "
+            "converges (about 0.1 above its static error), random does not | " + cells + " |"]
+
+
+def mujoco_rows(sweepdir: Path, kinematic: Path | None) -> list[str]:
+    stats = final_by(sweepdir, "planner", metric="final_mse", platform="mujoco")
+    cells = "; ".join(f"{p} {fmt(stats[p]['final_mse'])} m² after "
+                      f"{fmt(stats[p]['samples'], 4)} samples"
+                      for p in ("informative", "random") if p in stats)
+    rows = ["| 5a | mujoco platform, 1200 s, final MSE | informative field run: 1.40 m² "
+            "after about 1128 samples | " + cells + " |"]
+    if kinematic is not None:
+        kin = final_by(kinematic, "planner", metric="final_mse", platform="kinematic")
+        cells = "; ".join(
+            f"{p}: mujoco {fmt(stats[p]['final_mse'])} vs kinematic {fmt(kin[p]['final_mse'])} m²"
+            f" (ratio {stats[p]['final_mse'][0] / kin[p]['final_mse'][0]:.3g})"
+            for p in ("informative", "random") if p in stats and p in kin)
+        rows.append("| 5b | cost of the physical boat (dynamics, EKF error, sounder footprint) "
+                    "against the ideal kinematic platform, same world and sample count | "
+                    "not reported | " + cells + " |")
+    return rows
+
+
+def main(argv: list[str]) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--static", type=Path, help="sweep of the four planners (kinematic)")
+    parser.add_argument("--rho", type=Path, help="sweep of rho0 for the informative planner")
+    parser.add_argument("--dynamic", type=Path, help="sweep on the dynamic world")
+    parser.add_argument("--mujoco", type=Path, help="sweep on the mujoco platform")
+    parser.add_argument("--mujoco-kinematic", type=Path,
+                        help="kinematic sweep with the mujoco trials' sample count")
+    parser.add_argument("--out", type=Path, help="also write the table here (Markdown)")
+    args = parser.parse_args(argv)
+    lines = ["| # | comparison | paper | measured here: mean ± s.d. (n = seeds) |",
+             "|---|---|---|---|"]
+    if args.static:
+        lines += static_rows(args.static)
+    if args.rho:
+        lines += rho_rows(args.rho)
+    if args.dynamic:
+        lines += dynamic_rows(args.dynamic)
+    if args.mujoco:
+        lines += mujoco_rows(args.mujoco, args.mujoco_kinematic)
+    text = "\n".join(lines) + "\n"
+    print(text, end="")
+    if args.out:
+        atomic_write_text(args.out, text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

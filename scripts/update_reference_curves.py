@@ -1,0 +1,47 @@
+"""Regenerate the reference error curves of the regression tests and report what changed.
+
+    python scripts/update_reference_curves.py                # all sets, store them
+    python scripts/update_reference_curves.py --dry-run      # only report the changes
+    python scripts/update_reference_curves.py --set kinematic-lake --workers 2
+
+For each reference set (``asvsim.sweep_reference.REFERENCE_SETS``) this runs its trials,
+prints per planner and checkpoint the old and new seed-geometric-mean (flagging changes
+outside the band the tests use), and writes ``tests/reference/<set>.json``. Commit the
+new files together with the change that moved the curves, and say why in the message.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+from pathlib import Path
+
+from asvsim.executors import LocalExecutor, default_workers
+from asvsim.sweep_reference import (REFERENCE_SETS, diff_report, load_reference, measure,
+                                    save_reference)
+
+REFERENCE_DIR = Path(__file__).resolve().parent.parent / "tests" / "reference"
+
+
+def main(argv: list[str]) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--set", action="append", choices=sorted(REFERENCE_SETS),
+                        help="reference set(s) to regenerate (default: all)")
+    parser.add_argument("--workers", type=int, default=default_workers())
+    parser.add_argument("--dry-run", action="store_true", help="report, do not write")
+    args = parser.parse_args(argv)
+    for name in args.set or sorted(REFERENCE_SETS):
+        path = REFERENCE_DIR / f"{name}.json"
+        with tempfile.TemporaryDirectory(prefix=f"ref_{name}_") as tmp:
+            new = measure(REFERENCE_SETS[name], tmp, LocalExecutor(args.workers))
+        for line in diff_report(load_reference(path), new):
+            print(line)
+        if not args.dry_run:
+            save_reference(path, new)
+            print(f"wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

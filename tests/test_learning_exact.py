@@ -1,0 +1,53 @@
+"""Exact GP against the textbook formulas with an explicit inverse."""
+
+import numpy as np
+import pytest
+
+from learning import ExactGP, SquaredExponentialARD
+
+
+def _data(seed, n=25):
+    rng = np.random.default_rng(seed)
+    X = rng.uniform(0, 100, (n, 2))
+    y = 8.0 + 3.0 * np.sin(X[:, 0] / 20) + rng.normal(0, 0.3, n)
+    return X, y, rng.uniform(0, 100, (15, 2))
+
+
+def test_predictions_equal_explicit_inverse_formulas():
+    X, y, Xs = _data(0)
+    kern = SquaredExponentialARD(np.e**2, (25.0, 35.0))
+    sn2 = np.exp(-2)
+    gp = ExactGP(kern, sn2).fit(X, y)
+    Kinv = np.linalg.inv(kern(X) + sn2 * np.eye(len(X)))
+    Ks = kern(Xs, X)
+    mean, var = gp.predict(Xs)
+    cov = gp.predict_cov(Xs)
+    np.testing.assert_allclose(mean, Ks @ Kinv @ y, rtol=1e-9)
+    np.testing.assert_allclose(cov, kern(Xs) - Ks @ Kinv @ Ks.T, rtol=1e-8, atol=1e-10)
+    np.testing.assert_allclose(var, np.diag(cov), rtol=1e-9, atol=1e-12)
+
+
+def test_variance_shrinks_to_noise_level_at_repeated_points():
+    # n copies of one point with noise sn2: the latent variance is sf2*sn2/(sn2 + n sf2).
+    kern = SquaredExponentialARD(4.0, (10.0, 10.0))
+    X = np.zeros((50, 2))
+    gp = ExactGP(kern, 0.5).fit(X, np.ones(50))
+    _, var = gp.predict(np.zeros((1, 2)))
+    assert var[0] == pytest.approx(4.0 * 0.5 / (0.5 + 50 * 4.0), rel=1e-9)
+
+
+def test_bad_input_names_the_argument():
+    kern = SquaredExponentialARD(1.0, (1.0, 1.0))
+    with pytest.raises(ValueError, match="noise_var"):
+        ExactGP(kern, 0.0)
+    with pytest.raises(ValueError, match="kernel"):
+        ExactGP("rbf", 0.1)
+    gp = ExactGP(kern, 0.1)
+    with pytest.raises(RuntimeError):
+        gp.predict(np.zeros((1, 2)))
+    with pytest.raises(ValueError, match="y"):
+        gp.fit(np.zeros((3, 2)), np.array([1.0, np.inf, 0.0]))
+    with pytest.raises(ValueError, match="y"):
+        gp.fit(np.zeros((3, 2)), np.zeros(4))
+    with pytest.raises(ValueError, match="X"):
+        gp.fit(np.zeros((3, 1)), np.zeros(3))

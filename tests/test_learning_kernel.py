@@ -1,0 +1,83 @@
+"""SE-ARD kernel: values against the formula, log-space parameters, derivatives, bad input."""
+
+import numpy as np
+import pytest
+
+from learning import SquaredExponentialARD
+
+
+def _formula(X1, X2, sf2, lengths):
+    """k(x, x') by the paper's formula, one pair at a time."""
+    M = np.diag(1.0 / np.asarray(lengths) ** 2)
+    return np.array([[sf2 * np.exp(-0.5 * (a - b) @ M @ (a - b)) for b in X2] for a in X1])
+
+
+def test_matrix_matches_formula_and_is_symmetric():
+    rng = np.random.default_rng(1)
+    X1, X2 = rng.uniform(-50, 50, (7, 2)), rng.uniform(-50, 50, (5, 2))
+    kern = SquaredExponentialARD(np.e**4, (31.0, 37.0))
+    np.testing.assert_allclose(kern(X1, X2), _formula(X1, X2, np.e**4, (31, 37)), rtol=1e-13)
+    K = kern(X1)
+    assert np.array_equal(K, K.T)
+    np.testing.assert_allclose(np.diag(K), kern.diag(X1), rtol=1e-15)
+
+
+def test_far_from_origin_loses_no_precision():
+    # UTM-like coordinates: a formula expanding |a|^2 + |b|^2 - 2ab would cancel catastrophically.
+    rng = np.random.default_rng(2)
+    X = rng.uniform(0, 100, (6, 2))
+    kern = SquaredExponentialARD(2.0, (30.0, 40.0))
+    np.testing.assert_allclose(kern(X + 4.0e6), kern(X), rtol=1e-9)
+
+
+def test_vector_equals_matrix_column():
+    rng = np.random.default_rng(3)
+    X, x = rng.uniform(0, 10, (9, 3)), rng.uniform(0, 10, 3)
+    kern = SquaredExponentialARD(1.5, (1.0, 2.0, 3.0))
+    out = np.empty(9)
+    np.testing.assert_allclose(kern.vector(X, x, out), kern(X, x[None, :])[:, 0], rtol=1e-14)
+
+
+def test_log_params_round_trip():
+    kern = SquaredExponentialARD(np.e**4, (31.0, 37.0))
+    np.testing.assert_allclose(kern.log_params, [4.0, np.log(31.0), np.log(37.0)], rtol=1e-15)
+    back = SquaredExponentialARD.from_log_params(kern.log_params)
+    np.testing.assert_allclose(back.lengthscales, kern.lengthscales, rtol=1e-14)
+    assert back.signal_var == pytest.approx(kern.signal_var, rel=1e-14)
+
+
+def test_log_param_gradients_match_central_differences():
+    rng = np.random.default_rng(4)
+    X = rng.uniform(0, 3, (6, 2))
+    theta = np.array([0.3, -0.2, 0.5])
+    K, grads = SquaredExponentialARD.from_log_params(theta).log_param_gradients(X)
+    h = 1e-6
+    for j, dK in enumerate(grads):
+        step = h * np.eye(3)[j]
+        fd = (SquaredExponentialARD.from_log_params(theta + step)(X)
+              - SquaredExponentialARD.from_log_params(theta - step)(X)) / (2 * h)
+        np.testing.assert_allclose(dK, fd, rtol=1e-6, atol=1e-9)
+
+
+@pytest.mark.parametrize("signal_var, lengths, name", [
+    (0.0, (1.0, 1.0), "signal_var"),
+    (-1.0, (1.0, 1.0), "signal_var"),
+    (np.nan, (1.0, 1.0), "signal_var"),
+    (1.0, (1.0, 0.0), "lengthscales"),
+    (1.0, (1.0, np.inf), "lengthscales"),
+    (1.0, (), "lengthscales"),
+    (1.0, [[1.0]], "lengthscales"),
+])
+def test_bad_hyperparameters_name_the_argument(signal_var, lengths, name):
+    with pytest.raises(ValueError, match=name):
+        SquaredExponentialARD(signal_var, lengths)
+
+
+def test_bad_inputs_name_the_argument():
+    kern = SquaredExponentialARD(1.0, (1.0, 1.0))
+    with pytest.raises(ValueError, match="X1"):
+        kern(np.ones((3, 3)))
+    with pytest.raises(ValueError, match="X2"):
+        kern(np.ones((3, 2)), np.array([[np.nan, 0.0]]))
+    with pytest.raises(ValueError, match="X"):
+        kern.diag(np.ones(2))

@@ -1,0 +1,66 @@
+"""The paper's comparison figures, checked against the fake trials' known curves."""
+
+import math
+
+import numpy as np
+import pytest
+from test_sweep_run import RUNNER, FakeTrialConfig, fake_curve
+
+from asvsim.executors import LocalExecutor
+from asvsim.sweep import run_sweep
+from asvsim.sweep_compare import (final_by, fmt, nmse_at_lawnmower_low_end,
+                                  samples_ratio_vs_lawnmower_high)
+from asvsim.sweep_config import SweepConfig
+
+SEEDS = (0, 1, 2, 3)
+SAMPLES = 80
+
+
+@pytest.fixture(scope="module")
+def sweepdir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("cmp")
+    sweep = SweepConfig(planners=("informative", "lawnmower-high", "lawnmower-low", "random"),
+                        seeds=SEEDS, trial={"samples": SAMPLES})
+    run_sweep(sweep, out, LocalExecutor(1), runner=RUNNER, config_cls=FakeTrialConfig,
+              progress=False)
+    return out
+
+
+def _cfg(planner, seed):
+    return FakeTrialConfig(planner=planner, seed=seed, samples=SAMPLES)
+
+
+def test_ratio_to_lawnmower_high_is_first_crossing_over_path_length(sweepdir):
+    got = samples_ratio_vs_lawnmower_high(sweepdir)
+    assert got["seeds"] == len(SEEDS)
+    ratios = []
+    for seed in SEEDS:
+        lh = fake_curve(_cfg("lawnmower-high", seed))
+        inf = fake_curve(_cfg("informative", seed))
+        first = next(i + 1 for i, v in enumerate(inf) if v <= lh[-1])
+        ratios.append(first / lh.size)
+        assert got["per_seed"][seed]["informative_samples"] == first
+    assert got["ratio"][0] == pytest.approx(np.mean(ratios))
+    assert got["ratio"][1] == pytest.approx(np.std(ratios, ddof=1))
+
+
+def test_nmse_at_lawnmower_low_end_reads_each_curve_there(sweepdir):
+    got = nmse_at_lawnmower_low_end(sweepdir)
+    end = fake_curve(_cfg("lawnmower-low", 0)).size
+    assert got["samples"][0] == end
+    for planner in ("informative", "random", "lawnmower-high", "lawnmower-low"):
+        expected = [fake_curve(_cfg(planner, s))[end - 1] for s in SEEDS]
+        assert got[planner][0] == pytest.approx(np.mean(expected))
+    # The ordering the fake was built with is what comes out.
+    assert got["informative"][0] < got["random"][0] < got["lawnmower-low"][0]
+
+
+def test_final_by_planner_groups_and_formats(sweepdir):
+    got = final_by(sweepdir, "planner")
+    assert set(got) == {"informative", "lawnmower-high", "lawnmower-low", "random"}
+    expected = np.mean([fake_curve(_cfg("random", s))[-1] for s in SEEDS])
+    assert got["random"]["final_nmse"][0] == pytest.approx(expected)
+    assert got["random"]["reestimations"][0] == 2
+    assert fmt((0.12345, 0.01, 4)) == "0.123 ± 0.01 (n=4)"
+    assert fmt((1.0, math.nan, 1)) == "1 (n=1)"
+    assert fmt((math.nan, math.nan, 0)) == "n/a"

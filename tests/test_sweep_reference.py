@@ -1,0 +1,65 @@
+"""Reference-curve machinery on fake trials: measurement, the band, the change report."""
+
+import math
+
+import numpy as np
+import pytest
+from test_sweep_run import RUNNER, FakeTrialConfig, fake_curve
+
+from asvsim.executors import LocalExecutor
+from asvsim.sweep_config import SweepConfig
+from asvsim.sweep_reference import (ReferenceSet, band_violations, diff_report, geometric_mean,
+                                    load_reference, measure, save_reference)
+
+REF = ReferenceSet(name="fake", sweep=SweepConfig(planners=("informative", "random"),
+                                                  seeds=(0, 1, 2), trial={"samples": 60}),
+                   checkpoints=(10, 30, 60), tolerance=0.2)
+
+
+def _measure(tmp_path, sub, **kw):
+    return measure(REF, tmp_path / sub, LocalExecutor(1), runner=RUNNER,
+                   config_cls=FakeTrialConfig, **kw)
+
+
+def test_geometric_mean():
+    assert geometric_mean([1.0, 4.0]) == pytest.approx(2.0)
+    assert math.isnan(geometric_mean([1.0, math.nan]))
+    assert math.isnan(geometric_mean([]))
+
+
+def test_measure_reads_curves_at_checkpoints(tmp_path):
+    got = _measure(tmp_path, "a")
+    for planner in ("informative", "random"):
+        curves = [fake_curve(FakeTrialConfig(planner=planner, seed=s, samples=60))
+                  for s in (0, 1, 2)]
+        for i, n in enumerate(REF.checkpoints):
+            vals = [c[n - 1] for c in curves]
+            assert got["curves"][planner]["per_seed"]["1"][i] == vals[1]
+            assert got["curves"][planner]["geomean"][i] == pytest.approx(
+                np.exp(np.mean(np.log(vals))))
+
+
+def test_band_passes_itself_and_catches_weaker_runs(tmp_path):
+    ref = _measure(tmp_path, "ref")
+    again = _measure(tmp_path, "again")
+    assert band_violations(ref, again, planner="informative") == []
+    # A weakened informative planner (random in its place) leaves the band...
+    assert band_violations(ref, ref, planner="random", as_planner="informative")
+    # ...and so does a smaller learner.
+    small = _measure(tmp_path, "small", planners=("informative",), trial={"capacity": 10})
+    assert small["trial"]["capacity"] == 10
+    assert band_violations(ref, small, planner="informative")
+
+
+def test_diff_report_and_storage(tmp_path):
+    new = _measure(tmp_path, "a")
+    assert diff_report(None, new) == ["fake: new reference (no previous file)"]
+    path = save_reference(tmp_path / "ref" / "fake.json", new)
+    assert load_reference(path) == new
+    assert load_reference(tmp_path / "missing.json") is None
+    old = load_reference(path)
+    old["curves"]["random"]["geomean"][0] *= 2.0
+    lines = diff_report(old, new)
+    flagged = [line for line in lines if "OUTSIDE BAND" in line]
+    assert len(flagged) == 1 and flagged[0].startswith("fake/random @ 10:")
+    assert "-50.0%" in flagged[0]

@@ -1,0 +1,199 @@
+"""Running sweeps: results.csv, resumability, failures, process pool and dask executors.
+
+The trials here are a fake of ``asvsim.mission.run_trial`` with the same contract (writes
+config.toml, metrics.csv, then summary.json; logs each run), so these tests check the
+sweep machinery alone, in a fraction of a second per trial.
+"""
+
+import csv
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from asvsim.config import bounds, dumps_toml, to_mapping
+from asvsim.executors import DaskExecutor, ExecutorError, LocalExecutor
+from asvsim.io import atomic_write_csv, atomic_write_json, atomic_write_text
+from asvsim.rng import stream
+from asvsim.sweep import SweepError, run_sweep
+from asvsim.sweep_config import SweepConfig
+
+RUNNER = "test_sweep_run:fake_trial"
+
+
+@dataclass(frozen=True)
+class FakeTrialConfig:
+    world: str = "lake"
+    planner: str = field(default="informative", metadata=bounds(
+        choices=("informative", "lawnmower-high", "lawnmower-low", "random")))
+    platform: str = field(default="kinematic", metadata=bounds(choices=("kinematic", "mujoco")))
+    rho0: float = field(default=0.6, metadata=bounds(gt=0, le=1))
+    seed: int = field(default=0, metadata=bounds(ge=0))
+    samples: int = field(default=40, metadata=bounds(ge=1))
+    capacity: int = 100
+
+
+#: Per planner: (initial NMSE, decay samples, floor, fraction of `samples` the path lasts).
+CURVES = {"informative": (1.0, 10.0, 0.05, 1.0), "lawnmower-high": (1.0, 30.0, 0.08, 0.9),
+          "lawnmower-low": (1.0, 25.0, 0.2, 0.5), "random": (1.0, 20.0, 0.1, 1.0)}
+TRUTH_VAR = 4.0  # variance of the fake truth [m^2], so MSE = 4 NMSE
+
+
+def fake_curve(cfg) -> np.ndarray:
+    """The fake trial's NMSE after each sample: a noisy exponential decay per planner, to a
+    floor that rises as the capacity shrinks (as a smaller SOGP maps worse)."""
+    a, tau, floor, frac = CURVES[cfg.planner]
+    floor *= (100 / cfg.capacity) ** 0.5
+    n = np.arange(1, max(2, int(cfg.samples * frac)) + 1)
+    noise = stream(cfg.seed, "fake.noise").normal(0, 0.01, n.size)
+    return np.maximum(a * np.exp(-n / tau) * (0.6 + cfg.rho0 / 2) + floor + noise, 1e-3)
+
+
+def fake_trial(cfg, out_dir, progress=False, figures=False):
+    """Writes what run_trial writes (config first, summary last); fails on world 'broken'."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    with open(out.parent / "runs.log", "a") as fh:
+        fh.write(out.name + "\n")
+    atomic_write_text(out / "config.toml", dumps_toml(to_mapping(cfg)))
+    if cfg.world == "broken":
+        raise RuntimeError("no such lake")
+    nmse = fake_curve(cfg)
+    n = np.arange(1, nmse.size + 1)
+    atomic_write_csv(out / "metrics.csv",
+                     ["sample", "sim_time_s", "distance_m", "mse", "nmse", "mean_var", "n_bv",
+                      "reestimated"],
+                     zip(n, n * 1.0, n * 1.5, nmse * TRUTH_VAR, nmse, nmse, np.minimum(n, 100),
+                         (n % 17 == 0).astype(int)))
+    summary = {"world": cfg.world, "planner": cfg.planner, "platform": cfg.platform,
+               "seed": cfg.seed, "samples": int(n[-1]), "final_mse": float(nmse[-1] * TRUTH_VAR),
+               "final_nmse": float(nmse[-1]), "distance_m": float(n[-1] * 1.5),
+               "sim_time_s": float(n[-1]), "wall_time_s": 0.01, "reestimations": [3, 9]}
+    atomic_write_json(out / "summary.json", summary)
+    return summary
+
+
+def read_rows(path):
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def runs_logged(out):
+    log = Path(out) / "runs.log"
+    return log.read_text().split() if log.exists() else []
+
+
+def sweep_of(**kw):
+    base = dict(planners=("informative", "random"), seeds=(0, 1), trial={"samples": 30})
+    return SweepConfig(**{**base, **kw})
+
+
+def test_results_csv_matches_each_trials_summary(tmp_path):
+    sweep = sweep_of(rho0=(0.3, 0.9))
+    outcome = run_sweep(sweep, tmp_path, LocalExecutor(1), runner=RUNNER,
+                        config_cls=FakeTrialConfig, progress=False)
+    assert (outcome.ran, outcome.reused, outcome.failed) == (8, 0, 0)
+    rows = read_rows(tmp_path / "results.csv")
+    assert len(rows) == 8 and all(r["status"] == "done" for r in rows)
+    for r in rows:
+        summary = json.loads((tmp_path / r["trial_id"] / "summary.json").read_text())
+        assert float(r["final_nmse"]) == summary["final_nmse"]
+        assert int(r["samples"]) == summary["samples"]
+        assert float(r["reestimations"]) == len(summary["reestimations"])
+        assert (r["planner"], int(r["seed"])) == (summary["planner"], summary["seed"])
+    assert (tmp_path / "sweep.toml").is_file()
+    assert not list(tmp_path.glob(".*.tmp"))
+
+
+def test_finished_trials_are_not_rerun_and_interrupted_ones_are(tmp_path):
+    sweep = sweep_of()
+    run_sweep(sweep, tmp_path, LocalExecutor(1), runner=RUNNER,
+              config_cls=FakeTrialConfig, progress=False)
+    first = sorted(runs_logged(tmp_path))
+    assert len(first) == 4
+    # Simulate an interruption: one trial lost its summary (killed before writing it)
+    # and left a stray partial file behind.
+    victim = tmp_path / first[0]
+    (victim / "summary.json").unlink()
+    (victim / "partial.npz").write_text("half")
+    outcome = run_sweep(sweep, tmp_path, LocalExecutor(1), runner=RUNNER,
+                        config_cls=FakeTrialConfig, progress=False)
+    assert (outcome.ran, outcome.reused) == (1, 3)
+    assert sorted(runs_logged(tmp_path)) == sorted(first + [first[0]])
+    assert (victim / "summary.json").is_file() and not (victim / "partial.npz").exists()
+    # Extending the sweep by a seed runs only the new trials.
+    outcome = run_sweep(sweep_of(seeds=(0, 1, 2)), tmp_path, LocalExecutor(1), runner=RUNNER,
+                        config_cls=FakeTrialConfig, progress=False)
+    assert (outcome.ran, outcome.reused) == (2, 4)
+
+
+def test_finished_trial_of_another_configuration_is_an_error_before_any_run(tmp_path):
+    run_sweep(sweep_of(), tmp_path, LocalExecutor(1), runner=RUNNER,
+              config_cls=FakeTrialConfig, progress=False)
+    before = runs_logged(tmp_path)
+    with pytest.raises(SweepError, match="samples: expected 50, found 30"):
+        run_sweep(sweep_of(trial={"samples": 50}), tmp_path, LocalExecutor(1), runner=RUNNER,
+                  config_cls=FakeTrialConfig, progress=False)
+    assert runs_logged(tmp_path) == before
+
+
+def test_a_failing_trial_is_recorded_and_the_others_finish(tmp_path):
+    sweep = sweep_of(worlds=("lake", "broken"), seeds=(0,))
+    outcome = run_sweep(sweep, tmp_path, LocalExecutor(1), runner=RUNNER,
+                        config_cls=FakeTrialConfig, progress=False)
+    assert outcome.failed == 2
+    rows = {r["trial_id"]: r for r in read_rows(tmp_path / "results.csv")}
+    broken = [r for r in rows.values() if r["world"] == "broken"]
+    assert all(r["status"] == "failed" and "no such lake" in r["error"] for r in broken)
+    assert all(math.isnan(float(r["final_mse"])) for r in broken)
+    assert all(r["status"] == "done" for r in rows.values() if r["world"] == "lake")
+    assert "no such lake" in (tmp_path / broken[0]["trial_id"] / "error.txt").read_text()
+    # The failed ones are retried next time; the finished ones are not.
+    outcome = run_sweep(sweep, tmp_path, LocalExecutor(1), runner=RUNNER,
+                        config_cls=FakeTrialConfig, progress=False)
+    assert (outcome.ran, outcome.reused) == (2, 2)
+
+
+def test_process_pool_gives_the_same_files_as_serial(tmp_path):
+    sweep = sweep_of(seeds=(0, 1, 2))
+    run_sweep(sweep, tmp_path / "a", LocalExecutor(1), runner=RUNNER,
+              config_cls=FakeTrialConfig, progress=False)
+    run_sweep(sweep, tmp_path / "b", LocalExecutor(2), runner=RUNNER,
+              config_cls=FakeTrialConfig, progress=False)
+    assert (tmp_path / "a/results.csv").read_bytes() == (tmp_path / "b/results.csv").read_bytes()
+    for folder in (tmp_path / "a").iterdir():
+        if folder.is_dir():
+            for f in folder.iterdir():
+                assert f.read_bytes() == (tmp_path / "b" / folder.name / f.name).read_bytes()
+
+
+def test_dask_local_cluster_runs_the_sweep(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    sweep = sweep_of()
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster:
+        executor = DaskExecutor(cluster.scheduler_address)
+        try:
+            outcome = run_sweep(sweep, tmp_path / "dask", executor, runner=RUNNER,
+                                config_cls=FakeTrialConfig, progress=False)
+        finally:
+            executor.close()
+    assert (outcome.ran, outcome.failed) == (4, 0)
+    run_sweep(sweep, tmp_path / "local", LocalExecutor(1), runner=RUNNER,
+              config_cls=FakeTrialConfig, progress=False)
+    assert (tmp_path / "dask/results.csv").read_bytes() == \
+        (tmp_path / "local/results.csv").read_bytes()
+
+
+def test_unreachable_scheduler_is_a_clear_error():
+    pytest.importorskip("distributed")
+    with pytest.raises(ExecutorError, match=r"cannot reach the dask scheduler at 'tcp://127\.0\.0\.1:9'"):
+        DaskExecutor("tcp://127.0.0.1:9", timeout_s=1.0)
+
+
+def test_bad_worker_count_is_a_clear_error():
+    with pytest.raises(ExecutorError, match="--workers"):
+        LocalExecutor(0)
