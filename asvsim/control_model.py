@@ -104,7 +104,7 @@ def dynamics(model: ManeuveringModel, state, thrust_left, thrust_right, current=
              cos=math.cos, sin=math.sin) -> list:
     """Time derivative of state = [x, y, psi, u_r, v_r, r] (ENU position [m], yaw [rad],
     velocity relative to the water in FLU [m/s], yaw rate [rad/s]) under the two thrusts [N]
-    and a uniform, constant current (2,) ENU [m/s] (irrotational, so it enters only the
+    and a uniform constant current (2,) ENU [m/s] (irrotational, so it enters only the
     kinematics). Written with operators that floats and casadi symbols share, so the NMPC's
     model and a numeric plant are one definition; pass casadi's cos/sin for symbols.
     """

@@ -1,8 +1,10 @@
 """Navigation EKF on filterpy: IMU-driven prediction, heading and RTK GNSS updates.
 
-State (12): the IMU point's horizontal position p = (x, y) ENU [m] and velocity v [m/s], the
-body attitude as ZYX Euler angles (roll, pitch, yaw) [rad], the gyro bias (3) [rad/s] and the
-horizontal accelerometer bias (2) [m/s^2]. Navigating the IMU point (not the hull's origin)
+State (13): the IMU point's horizontal position p = (x, y) ENU [m] and velocity v [m/s], the
+body attitude as ZYX Euler angles (roll, pitch, yaw) [rad], the gyro bias (3) [rad/s], the
+horizontal accelerometer bias (2) [m/s^2] and the heading source's offset [rad] (a random
+constant: a compass's residual deviation would otherwise pull the yaw, and through the GNSS
+lever arm the position, off by more than their covariance admits). Navigating the IMU point (not the hull's origin)
 makes the mechanisation exact: no lever-arm angular-acceleration terms enter the prediction.
 The output (``NavEstimate``) is moved to the body origin with the IMU lever arm.
 
@@ -25,7 +27,7 @@ and refresh ``F`` and ``Q``.
 Updates (filterpy's ``update``; innovations wrapped for yaw):
 - GNSS: antenna position = p + (R l_ant)_xy, back-dated by the message's latency with the
   velocity and yaw rate (the fix is older than the filter's time); R = h_acc^2 I.
-- Heading: yaw, R = sigma^2.
+- Heading: yaw + offset, R = sigma^2.
 Each innovation is chi-square gated (``gate_probability``). ``gate_reset_after`` consecutive
 rejected GNSS fixes mean the filter, not the receiver, is wrong (e.g. after a long outage): the
 position covariance is inflated by the innovation and the fix accepted. When the fix state
@@ -56,8 +58,8 @@ from asvsim.sensors import HeadingMeasurement, ImuConfig, ImuSample, wrap_angle
 
 log = logging.getLogger(__name__)
 
-X, Y, VX, VY, ROLL, PITCH, YAW, BGX, BGY, BGZ, BAX, BAY = range(12)
-N_STATES = 12
+X, Y, VX, VY, ROLL, PITCH, YAW, BGX, BGY, BGZ, BAX, BAY, HOFF = range(13)
+N_STATES = 13
 
 
 @dataclass(frozen=True)
@@ -77,6 +79,7 @@ class EkfConfig:
     initial_velocity_sigma_m_s: float = field(default=0.5, metadata=bounds(gt=0))
     initial_tilt_sigma_deg: float = field(default=2.0, metadata=bounds(gt=0))
     initial_gyro_bias_sigma_deg_h: float | None = None
+    heading_offset_sigma_deg: float = field(default=1.0, metadata=bounds(gt=0))
     fallback_position_sigma_m: float = field(default=10.0, metadata=bounds(gt=0))
     max_batch: int = field(default=50, metadata=bounds(ge=1))
 
@@ -163,7 +166,7 @@ class _InsFilter(ExtendedKalmanFilter):
 
     def predict_x(self, u=()) -> None:
         """Integrate the buffered samples ``u`` [(dt, gx, gy, gz, fx, fy, fz), ...]; refresh F, Q."""
-        px, py, vx, vy, ph, th, ps, bgx, bgy, bgz, bax, bay = self.x[:, 0].tolist()
+        px, py, vx, vy, ph, th, ps, bgx, bgy, bgz, bax, bay, hoff = self.x[:, 0].tolist()
         sin, cos = math.sin, math.cos
         total = swx = swy = swz = sfx = sfy = sfz = 0.0
         wx = wy = wz = 0.0
@@ -193,7 +196,7 @@ class _InsFilter(ExtendedKalmanFilter):
             sfy += fy * dt
             sfz += a2 * dt
         ps = wrap_angle(ps)
-        self.x[:, 0] = (px, py, vx, vy, ph, th, ps, bgx, bgy, bgz, bax, bay)
+        self.x[:, 0] = (px, py, vx, vy, ph, th, ps, bgx, bgy, bgz, bax, bay, hoff)
         self.rate_body = (wx, wy, wz)
         if total <= 0.0:
             self.F = self._I
@@ -296,11 +299,14 @@ class NavEkf:
         bg_sigma = (imu_model.gyro_bias_sigma if cfg.initial_gyro_bias_sigma_deg_h is None
                     else math.radians(cfg.initial_gyro_bias_sigma_deg_h) / 3600.0)
         kf = self.kf
-        kf.x[:, 0] = (p[0], p[1], 0.0, 0.0, roll, pitch, yaw, 0.0, 0.0, 0.0, 0.0, 0.0)
+        kf.x[:, 0] = (p[0], p[1], 0.0, 0.0, roll, pitch, yaw, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        offset_var = math.radians(cfg.heading_offset_sigma_deg) ** 2
         tilt = math.radians(cfg.initial_tilt_sigma_deg)
         kf.P = np.diag([pos_sigma ** 2] * 2 + [cfg.initial_velocity_sigma_m_s ** 2] * 2
-                       + [tilt ** 2] * 2 + [heading.sigma ** 2] + [bg_sigma ** 2] * 3
-                       + [imu_model.accel_bias_sigma ** 2] * 2)
+                       + [tilt ** 2] * 2 + [heading.sigma ** 2 + offset_var] + [bg_sigma ** 2] * 3
+                       + [imu_model.accel_bias_sigma ** 2] * 2 + [offset_var])
+        # yaw = reading - offset: the two start anti-correlated.
+        kf.P[YAW, HOFF] = kf.P[HOFF, YAW] = -offset_var
         self.time = float(time)
         self._buffer.clear()
         self.initialized = True
@@ -360,12 +366,13 @@ class NavEkf:
         self._flush()
         kf = self.kf
         H = np.zeros((1, N_STATES))
-        H[0, YAW] = 1.0
-        innovation = wrap_angle(m.yaw - float(kf.x[YAW, 0]))
-        S = float(kf.P[YAW, YAW]) + m.sigma ** 2
+        H[0, YAW] = H[0, HOFF] = 1.0
+        predicted = float(kf.x[YAW, 0] + kf.x[HOFF, 0])
+        innovation = wrap_angle(m.yaw - predicted)
+        S = float(kf.P[YAW, YAW] + 2.0 * kf.P[YAW, HOFF] + kf.P[HOFF, HOFF]) + m.sigma ** 2
         if innovation * innovation / S > self._gate1:
             return self._reject("heading", "gated", f"innovation {math.degrees(innovation):.2f} deg", m.time)
-        hx = np.array([[float(kf.x[YAW, 0])]])
+        hx = np.array([[predicted]])
         self._update(np.array([[m.yaw]]), H, hx, np.array([[m.sigma ** 2]]),
                      residual=lambda a, b: np.array([[wrap_angle(float(a[0, 0] - b[0, 0]))]]))
         self.accepted["heading"] += 1
@@ -401,7 +408,7 @@ class NavEkf:
         self._inflate_on_better_fix(msg)
         y = z - hx
         S = H @ kf.P @ H.T + R
-        d2 = float(y.T @ np.linalg.solve(S, y))
+        d2 = float((y.T @ np.linalg.solve(S, y))[0, 0])
         if d2 > self._gate2:
             self._gnss_rejected_in_row += 1
             if self._gnss_rejected_in_row < self.cfg.gate_reset_after:

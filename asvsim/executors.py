@@ -1,4 +1,4 @@
-"""Where a sweep's trials run: in this process, a local process pool, or a dask.distributed cluster.
+"""Where a sweep's trials run: a local process pool (or this process), or a dask.distributed cluster.
 
 Every executor offers ``map_unordered(fn, items)``, yielding ``fn(item)`` for each item
 in the order the results arrive, and ``close()``. ``fn`` and the items must be picklable
@@ -45,25 +45,36 @@ def _single_threaded_children() -> Iterator[None]:
 
 
 class LocalExecutor:
-    """``workers`` processes on this machine; ``workers == 1`` runs in this process (no pickling)."""
+    """``workers`` worker processes on this machine.
 
-    def __init__(self, workers: int | None = None) -> None:
+    Trials always run in spawned worker processes, also with one worker: only there can
+    the BLAS thread count be pinned before numpy loads (a multi-threaded OpenBLAS on a
+    loaded 2-core machine made one SOGP trial 50x slower), and a crashing trial cannot
+    take the sweep down. ``in_process=True`` runs the items here, one after the other
+    (for tests and debugging; ``workers`` is then ignored).
+    """
+
+    def __init__(self, workers: int | None = None, *, in_process: bool = False) -> None:
         workers = default_workers() if workers is None else workers
         if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
             raise ExecutorError(f"--workers: must be a positive integer, got {workers!r}")
         self.workers = workers
-        self.description = f"{workers} local worker{'s' if workers > 1 else ''}"
+        self.in_process = in_process
+        self.description = ("this process" if in_process
+                            else f"{workers} local worker{'s' if workers > 1 else ''}")
 
     def map_unordered(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> Iterator[Any]:
         items = list(items)
-        if self.workers == 1:
+        if self.in_process:
             for item in items:
                 yield fn(item)
+            return
+        if not items:
             return
         # spawn, not fork: MuJoCo, OpenBLAS and tqdm threads do not survive a fork safely.
         ctx = multiprocessing.get_context("spawn")
         with _single_threaded_children():
-            pool = cf.ProcessPoolExecutor(max_workers=min(self.workers, len(items) or 1),
+            pool = cf.ProcessPoolExecutor(max_workers=min(self.workers, len(items)),
                                           mp_context=ctx)
             futures = [pool.submit(fn, item) for item in items]
             try:

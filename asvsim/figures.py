@@ -61,10 +61,11 @@ def draw_trial_figures(folder: Path, x: np.ndarray, y: np.ndarray, maps: dict, b
 
     def path_overlay(ax) -> None:
         if len(path_xy):
-            ax.plot(path_xy[:, 0], path_xy[:, 1], color="white", lw=0.8, label="path")
+            ax.plot(path_xy[:, 0], path_xy[:, 1], color="tab:blue", lw=0.8, label="path")
             ax.plot(path_xy[0, 0], path_xy[0, 1], "o", color="red", ms=6, label="start")
         if len(bv_inputs):
-            ax.plot(bv_inputs[:, 0], bv_inputs[:, 1], ".", color="yellow", ms=5, label="BV points")
+            ax.plot(bv_inputs[:, 0], bv_inputs[:, 1], "o", color="yellow", mec="black", mew=0.5, ms=4,
+                    label="BV points")
         ax.legend(loc="upper right", fontsize=7, framealpha=0.6)
 
     _map(folder / "path.png", x, y, maps["truth"], f"path and BV set\n{title}", "depth [m]", "Greys",

@@ -132,10 +132,12 @@ class WaypointFence:
             raise ValueError(f"waypoint {i} at ({x:.2f}, {y:.2f}) m is outside the geofence")
 
 
-def points_along(path: np.ndarray, x: float, y: float, spacing: float, count: int) -> np.ndarray:
-    """(count, 2) points spaced ``spacing`` [m] apart along the polyline ``path`` (k >= 2, 2),
-    starting one spacing beyond the projection of (x, y) on its first segment; the last
-    vertex repeats once the path runs out. The NMPC's moving reference.
+def points_along(path: np.ndarray, x: float, y: float, spacing: float, count: int
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """Points (count, 2) spaced ``spacing`` [m] apart along the polyline ``path`` (k >= 2, 2),
+    starting one spacing beyond the projection of (x, y) on its first segment (the last
+    vertex repeats once the path runs out), and the unit tangents (count, 2) of the path
+    there. The NMPC's moving reference.
     """
     seg = np.diff(path, axis=0)
     lengths = np.hypot(seg[:, 0], seg[:, 1])
@@ -146,5 +148,8 @@ def points_along(path: np.ndarray, x: float, y: float, spacing: float, count: in
         s0 = min(max(along, 0.0), lengths[0])
     s = np.minimum(s0 + spacing * np.arange(1, count + 1), cum[-1])
     i = np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(lengths) - 1)
-    frac = np.where(lengths[i] > 0.0, (s - cum[i]) / np.where(lengths[i] > 0.0, lengths[i], 1.0), 0.0)
-    return path[i] + frac[:, None] * seg[i]
+    safe = np.where(lengths > 0.0, lengths, 1.0)
+    frac = np.where(lengths[i] > 0.0, (s - cum[i]) / safe[i], 0.0)
+    tangents = seg[i] / safe[i][:, None]
+    # A zero-length segment has a zero tangent: its points then carry no position cost.
+    return path[i] + frac[:, None] * seg[i], tangents

@@ -41,6 +41,16 @@ def crossflow(v: float, r: float, a: float, b: float) -> tuple[float, float]:
     return i0a - i0b, i1a - i1b
 
 
+def wind_constants(wind: dict, length: float, air_density: float) -> tuple[float, ...]:
+    """(kf, kl, ratio, delta, s_l, length) of :func:`wind_loads` from a hull's ``wind_*`` numerics."""
+    area_f, area_l = wind["wind_frontal_area"], wind["wind_lateral_area"]
+    cdl_af, cdt = wind["wind_cd_longitudinal"], wind["wind_cd_transverse"]
+    # C_Dl / C_Dt with C_Dl referred to A_L; a hull without side area has no cross-force term
+    ratio = cdl_af * area_f / (area_l * cdt) if area_l > 0 and cdt > 0 else 1.0
+    return (0.5 * air_density * area_f * cdl_af, 0.5 * air_density * area_l * cdt, ratio,
+            wind["wind_cross_force"], wind["wind_lateral_centroid_x"], length)
+
+
 def wind_loads(au: float, av: float, kf: float, kl: float, ratio: float, delta: float,
                s_l: float, length: float) -> tuple[float, float, float]:
     """Blendermann (1994) wind force and yaw moment from the relative air velocity.

@@ -236,22 +236,33 @@ def trilinear(tab: tuple, z0: float, roll: float, pitch: float) -> tuple[float, 
         fp = n_p - 1.000001
     ip = int(fp)
     tp = fp - ip
-    sp = 4
+    # corner indices (channels of a grid point are contiguous) and weights, unrolled for speed
     sr = 4 * n_p
     sz = sr * n_r
-    b = iz * sz + ir * sr + ip * sp
-    w000 = (1 - tz) * (1 - tr)
-    w010 = (1 - tz) * tr
-    w100 = tz * (1 - tr)
-    w110 = tz * tr
-    out = []
-    for c in range(4):
-        k = b + c
-        lo = (w000 * flat[k] + w010 * flat[k + sr] + w100 * flat[k + sz] + w110 * flat[k + sz + sr])
-        hi = (w000 * flat[k + sp] + w010 * flat[k + sr + sp] + w100 * flat[k + sz + sp]
-              + w110 * flat[k + sz + sr + sp])
-        out.append(lo + tp * (hi - lo))
-    return out[0], out[1], out[2], out[3]
+    k0 = iz * sz + ir * sr + ip * 4
+    k1 = k0 + 4
+    k2 = k0 + sr
+    k3 = k2 + 4
+    k4 = k0 + sz
+    k5 = k4 + 4
+    k6 = k4 + sr
+    k7 = k6 + 4
+    uz, ur, up = 1.0 - tz, 1.0 - tr, 1.0 - tp
+    a = uz * ur
+    b = uz * tr
+    c = tz * ur
+    d = tz * tr
+    w0, w1, w2, w3 = a * up, a * tp, b * up, b * tp
+    w4, w5, w6, w7 = c * up, c * tp, d * up, d * tp
+    f = flat
+    return (w0 * f[k0] + w1 * f[k1] + w2 * f[k2] + w3 * f[k3]
+            + w4 * f[k4] + w5 * f[k5] + w6 * f[k6] + w7 * f[k7],
+            w0 * f[k0 + 1] + w1 * f[k1 + 1] + w2 * f[k2 + 1] + w3 * f[k3 + 1]
+            + w4 * f[k4 + 1] + w5 * f[k5 + 1] + w6 * f[k6 + 1] + w7 * f[k7 + 1],
+            w0 * f[k0 + 2] + w1 * f[k1 + 2] + w2 * f[k2 + 2] + w3 * f[k3 + 2]
+            + w4 * f[k4 + 2] + w5 * f[k5 + 2] + w6 * f[k6 + 2] + w7 * f[k7 + 2],
+            w0 * f[k0 + 3] + w1 * f[k1 + 3] + w2 * f[k2 + 3] + w3 * f[k3 + 3]
+            + w4 * f[k4 + 3] + w5 * f[k5 + 3] + w6 * f[k6 + 3] + w7 * f[k7 + 3])
 
 
 _TABLE_CACHE: dict[PontoonGeometry, HydrostaticTable] = {}

@@ -80,13 +80,13 @@ REFERENCE = Layout(
 
 
 def layout(seed: int | None) -> Layout:
-    """The reference layout (seed None) or a jittered one: centres +/-15 m, sizes and depths +/-25%."""
+    """The reference layout (seed None) or a jittered one: centres +/-10 m, sizes and depths +/-25%."""
     if seed is None:
         return REFERENCE
     g = rng.stream(seed, "worlds.lake.layout")
 
     def jitter(f: Feature) -> Feature:
-        dx, dy = g.uniform(-15.0, 15.0, size=2)
+        dx, dy = g.uniform(-10.0, 10.0, size=2)
         s, a = g.uniform(0.75, 1.25, size=2)
         return Feature(f.x + dx, f.y + dy, f.sigma * s, f.amplitude * a)
 

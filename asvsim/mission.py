@@ -39,7 +39,7 @@ from . import rng
 from .config import ConfigError, bounds
 from .geo import Datum, LocalFrame
 from .geofence import Geofence
-from .platforms import KinematicPlatform
+from .platforms import KinematicPlatform, MujocoConfig, MujocoPlatform
 from .trial import Recorder, RunFolder, write_outputs
 from .worlds import World, load_world
 
@@ -123,6 +123,7 @@ class TrialConfig:
     gp: GPConfig = field(default_factory=GPConfig)
     planning: PlanningConfig = field(default_factory=PlanningConfig)
     kinematic: KinematicConfig = field(default_factory=KinematicConfig)
+    mujoco: MujocoConfig = field(default_factory=MujocoConfig)
 
     def __post_init__(self) -> None:
         if self.samples is None and self.duration_s == 0:
@@ -167,9 +168,7 @@ def make_platform(cfg: TrialConfig, world: World, start: np.ndarray):
         if step is None:
             step = min(world.bathymetry.dx, world.bathymetry.dy)
         return KinematicPlatform(world, start, step, cfg.speed_mps)
-    from .platform_mujoco import MujocoPlatform  # the physics stack loads only when asked for
-
-    return MujocoPlatform(cfg, world, start)
+    return MujocoPlatform(cfg.mujoco, world, start, cfg.seed, cfg.speed_mps, cfg.ping_hz)
 
 
 class Budget:
@@ -194,7 +193,7 @@ def run_mission(cfg: TrialConfig, world: World, recorder, progress=None) -> Spar
     """Run Algorithm 2 of ``cfg`` on ``world``, feeding ``recorder``; returns the final SOGP.
 
     ``recorder`` receives ``ping(ping, sample_index_or_None)``, ``sample(model,
-    platform, reestimated)``, ``replan(wall_s, charged_s)`` and ``refit(info)``;
+    platform, reestimated)``, ``replan(samples, wall_s, charged_s)`` and ``refit(info)``;
     ``progress`` (a tqdm-like object with ``update(n)``) advances by samples.
     """
     start = world.check_start(cfg.start_xy if cfg.start_xy is not None else world.default_start)
@@ -206,7 +205,7 @@ def run_mission(cfg: TrialConfig, world: World, recorder, progress=None) -> Spar
     samples, idle, compute_s = 0, 0, 0.0
     try:
         while not budget.spent(samples, platform.time):
-            model.reset_replacements()
+            model.reset_replacements()  # rho = 0 (Algorithm 2, line 3)
             t0 = time.perf_counter()
             waypoints = planner.plan(model, platform.position)
             if len(waypoints) == 0 and planner.exhausted:
@@ -216,7 +215,7 @@ def run_mission(cfg: TrialConfig, world: World, recorder, progress=None) -> Spar
             compute_s += time.perf_counter() - t0
             charge = compute_s if cfg.planning.replan_charge == "wall" else cfg.planning.replan_fixed_s
             charge = min(charge, budget.time_left(platform.time))
-            recorder.replan(compute_s, charge)
+            recorder.replan(samples, compute_s, charge)
             platform.hold(charge)
             compute_s = 0.0
             before = (samples, platform.time)
@@ -227,10 +226,12 @@ def run_mission(cfg: TrialConfig, world: World, recorder, progress=None) -> Spar
                 recorder.ping(ping, samples)
                 model.update((ping.est_x, ping.est_y), ping.measured)
                 samples += 1
+                # rho = BV replacements since the reset / capacity: 0 until the set is full
                 reestimated = model.rho > cfg.rho0
                 if reestimated:
                     t0 = time.perf_counter()
                     recorder.refit(model.refit_hyperparameters(method=cfg.gp.refit_method))
+                    model.reset_replacements()  # "since the last re-estimation", also if the path goes on
                     compute_s += time.perf_counter() - t0
                 recorder.sample(model, platform, reestimated)
                 if progress is not None:

@@ -5,21 +5,26 @@ Problem (every control step, typically 10 Hz). State z = [x, y, psi, u_r, v_r, r
 yaw rate); control w = (T_L, T_R) / max_forward, the thrusts normalised by the forward
 limit, boxed to [-max_reverse/max_forward, 1]. With N intervals of h = horizon/N:
 
-    min  sum_{k=1..N} q_p |p_k - p_ref,k|^2 + q_u (u_k - U)^2 + q_r r_k^2
+    min  sum_{k=1..N} q_p (n_k . (p_k - p_ref,k))^2 + 0.1 q_p (t_k . (p_k - p_ref,k))^2
+                        + q_u (u_g,k - U)^2 + q_r r_k^2
                         + q_dw |w_{k-1} - w_{k-2}|^2                    (w_{-1}: last applied)
     s.t. z_{k+1} = RK4_h(z_k, w_k, c),  z_0 = estimate,  w_k in box
 
-where p_ref,k are points along the remaining path spaced U h apart ahead of the boat's
-projection on its leg, U the commanded speed and c the current/disturbance estimate.
+where u_g = u_r + c . (cos psi, sin psi) is the surge speed over ground, p_ref,k are points
+along the remaining path spaced U h apart ahead of the boat's projection on its leg, t_k
+and n_k the path's unit tangent and normal there, U the commanded speed and c the
+current estimate.
 The states z_1..z_N are decision variables (multiple shooting: the problem stays well
 conditioned for a long horizon at few intervals). Small N (8 by default for 4 s) keeps the
 QP tiny; ``sqpmethod`` with the active-set QP solver ``qrqp`` and a warm start from the
 previous solution shifted by one step converges in one or two iterations.
 
-Offset-free tracking: the model does not know the wind or the current, so a velocity
-offset c (ENU) is estimated by comparing the measured ground velocity with the model's
-one-step prediction from the previous estimate and applied thrust, low-passed over
-``DISTURBANCE_TAU`` seconds; c enters the kinematics as a uniform current.
+Offset-free tracking: the model knows neither the wind nor the current. We measure only
+the ground velocity v_g = R(psi) nu_r + c, so ``CurrentObserver`` runs the model's water-
+relative velocity nu_r on the applied thrust and splits the prediction error between a
+fast correction of nu_r and a slow one of c (time constants ``OBSERVER_TAU``): at steady
+state nu_r is the model's answer to the thrust and c = v_g - R nu_r, the drift the model
+cannot explain (current, and the wind's push, lumped as an apparent current).
 """
 
 from __future__ import annotations
@@ -34,8 +39,13 @@ from asvsim.control_config import ControllerConfig
 from asvsim.control_model import ManeuveringModel, dynamics
 from asvsim.guidance import points_along
 
-#: Time constant [s] of the velocity-offset (current + wind) estimator.
-DISTURBANCE_TAU = 5.0
+#: Weight of the along-path position error relative to the cross-path one: progress is the
+#: speed term's job; a full along-path weight would demand a sprint whenever the boat is off
+#: the path (the reference point one interval ahead is then farther than U h away).
+ALONG_WEIGHT = 0.1
+
+#: Time constants [s] of the observer's corrections of nu_r (fast) and the current (slow).
+OBSERVER_TAU = (1.0, 8.0)
 
 
 def _rk4(f, z, w, c, h: float, steps: int):
@@ -47,6 +57,41 @@ def _rk4(f, z, w, c, h: float, steps: int):
         k4 = f(z + dt * k3, w, c)
         z = z + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
     return z
+
+
+class CurrentObserver:
+    """Water-relative velocity nu_r = (u_r, v_r, r) and apparent current c (ENU) from the
+    measured ground velocity and the applied thrusts (module doc). The yaw rate is measured,
+    so r is taken as is; the model step is explicit Euler over the control period, ample
+    for time constants of a second and more."""
+
+    def __init__(self, model: ManeuveringModel, dt: float) -> None:
+        self.model = model
+        self.dt = dt
+        self.fast = dt / (OBSERVER_TAU[0] + dt)
+        self.slow = dt / (OBSERVER_TAU[1] + dt)
+        self.nu_r = None
+        self.current = np.zeros(2)
+
+    def update(self, estimate, thrust_left: float, thrust_right: float) -> tuple[np.ndarray, np.ndarray]:
+        """Fold in one estimate (the thrusts applied since the last one [N]); (nu_r (3,), c (2,))."""
+        psi = float(estimate.yaw)
+        cs, sn = math.cos(psi), math.sin(psi)
+        vx, vy = float(estimate.velocity_world[0]), float(estimate.velocity_world[1])
+        r = float(estimate.nu[2])
+        if self.nu_r is None:
+            self.nu_r = np.array([cs * vx + sn * vy, -sn * vx + cs * vy, r])
+            return self.nu_r.copy(), self.current.copy()
+        state = (0.0, 0.0, psi, self.nu_r[0], self.nu_r[1], r)
+        deriv = dynamics(self.model, state, thrust_left, thrust_right)
+        u = self.nu_r[0] + self.dt * deriv[3]
+        v = self.nu_r[1] + self.dt * deriv[4]
+        # Prediction error of the ground velocity, in the world frame.
+        ex = vx - (cs * u - sn * v + self.current[0])
+        ey = vy - (sn * u + cs * v + self.current[1])
+        self.nu_r = np.array([u + self.fast * (cs * ex + sn * ey), v + self.fast * (-sn * ex + cs * ey), r])
+        self.current = self.current + self.slow * np.array([ex, ey])
+        return self.nu_r.copy(), self.current.copy()
 
 
 class NmpcTracker:
@@ -70,29 +115,34 @@ class NmpcTracker:
                                                               cos=ca.cos, sin=ca.sin))])
         step = _rk4(f, z, w, c, self.h, g.rk4_substeps)
         self._interval = ca.Function("F", [z, w, c], [step])
-        self._one_step = ca.Function("F1", [z, w, c], [_rk4(f, z, w, c, control_dt, 1)])
 
         N = self.n
         Z = ca.SX.sym("Z", 6, N)        # z_1..z_N
         W = ca.SX.sym("W", 2, N)        # w_0..w_{N-1}
         z0 = ca.SX.sym("z0", 6)
-        cur = ca.SX.sym("cur", 2)
+        dist = ca.SX.sym("dist", 2)
         ref = ca.SX.sym("ref", 2, N)
+        tangent = ca.SX.sym("tangent", 2, N)
         w_prev = ca.SX.sym("w_prev", 2)
         speed = ca.SX.sym("speed")
         residuals, gaps = [], []
         z_k, w_last = z0, w_prev
         sq = math.sqrt
         for k in range(N):
-            gaps.append(Z[:, k] - self._interval(z_k, W[:, k], cur))
-            residuals += [sq(g.weight_position) * (Z[0:2, k] - ref[:, k]),
-                          sq(g.weight_speed) * (Z[3, k] - speed),
+            gaps.append(Z[:, k] - self._interval(z_k, W[:, k], dist))
+            dp = Z[0:2, k] - ref[:, k]
+            t_k = tangent[:, k]
+            residuals += [sq(g.weight_position) * (t_k[0] * dp[1] - t_k[1] * dp[0]),
+                          sq(g.weight_position * ALONG_WEIGHT) * ca.dot(t_k, dp),
+                          # Surge speed over ground: what the mission's speed means.
+                          sq(g.weight_speed) * (Z[3, k] + dist[0] * ca.cos(Z[2, k]) + dist[1] * ca.sin(Z[2, k])
+                                                - speed),
                           sq(g.weight_yaw_rate) * Z[5, k],
                           sq(g.weight_thrust_rate) * (W[:, k] - w_last)]
             z_k, w_last = Z[:, k], W[:, k]
         self._nz = 6 * N
         y = ca.vertcat(ca.vec(Z), ca.vec(W))
-        params = ca.vertcat(z0, cur, ca.vec(ref), w_prev, speed)
+        params = ca.vertcat(z0, dist, ca.vec(ref), ca.vec(tangent), w_prev, speed)
         res = ca.vertcat(*residuals)
         gap = ca.vertcat(*gaps)
         #: casadi Functions (decision, params) -> residuals / shooting gaps: the NLP, for checks.
@@ -116,41 +166,21 @@ class NmpcTracker:
         self.reset()
 
     def reset(self) -> None:
-        """Forget the warm start, the disturbance estimate and the last applied thrust."""
+        """Forget the warm start, the current estimate and the last applied thrust."""
         self._guess = None
-        self.current = np.zeros(2)
+        self.observer = CurrentObserver(self.model, self.control_dt)
         self._w_applied = np.zeros(2)
-        self._predicted = None
-
-    def _relative_state(self, estimate) -> np.ndarray:
-        """Estimate -> model state: ground velocity minus the disturbance, rotated into FLU."""
-        psi = float(estimate.yaw)
-        cs, sn = math.cos(psi), math.sin(psi)
-        vx = float(estimate.velocity_world[0]) - self.current[0]
-        vy = float(estimate.velocity_world[1]) - self.current[1]
-        return np.array([estimate.position[0], estimate.position[1], psi,
-                         cs * vx + sn * vy, -sn * vx + cs * vy, estimate.nu[2]], dtype=float)
-
-    def _update_disturbance(self, estimate) -> None:
-        if self._predicted is None:
-            return
-        _, _, p_pred, u_pred, v_pred, _ = self._predicted
-        cs, sn = math.cos(p_pred), math.sin(p_pred)
-        pred_vx = cs * u_pred - sn * v_pred + self.current[0]
-        pred_vy = sn * u_pred + cs * v_pred + self.current[1]
-        gain = self.control_dt / (DISTURBANCE_TAU + self.control_dt)
-        self.current = self.current + gain * np.array([estimate.velocity_world[0] - pred_vx,
-                                                       estimate.velocity_world[1] - pred_vy])
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """(lower, upper) bounds of the decision vector [z_1..z_N, w_0..w_{N-1}]."""
         free = np.full(self._nz, np.inf)
         return np.concatenate([-free, self._lo_w]), np.concatenate([free, self._hi_w])
 
-    def parameters(self, z0, current, ref, w_prev, speed) -> np.ndarray:
-        """The NLP's parameter vector from the initial state (6,), current (2,), reference (N, 2),
-        previous normalised thrust (2,) and speed [m/s]."""
-        return np.concatenate([z0, current, np.asarray(ref, float).reshape(-1), w_prev, [speed]])
+    def parameters(self, z0, current, ref, tangents, w_prev, speed) -> np.ndarray:
+        """The NLP's parameter vector from the initial state (6,), current (2,), reference points
+        and path tangents (N, 2) each, previous normalised thrust (2,) and speed [m/s]."""
+        return np.concatenate([z0, current, np.asarray(ref, float).reshape(-1),
+                               np.asarray(tangents, float).reshape(-1), w_prev, [speed]])
 
     def sqp(self, y: np.ndarray, params: np.ndarray, iterations: int) -> np.ndarray | None:
         """``iterations`` Gauss-Newton SQP steps from y; None if a QP fails or goes non-finite."""
@@ -171,11 +201,13 @@ class NmpcTracker:
 
     def thrusts(self, estimate, path: np.ndarray, speed: float) -> tuple[float, float]:
         """(T_left, T_right) [N] tracking ``path`` (k >= 2, 2) ENU [m] at ``speed`` [m/s]."""
-        self._update_disturbance(estimate)
-        z0 = self._relative_state(estimate)
+        scale = self.model.max_forward
+        nu_r, current = self.observer.update(estimate, scale * self._w_applied[0], scale * self._w_applied[1])
+        z0 = np.array([estimate.position[0], estimate.position[1], estimate.yaw, nu_r[0], nu_r[1], nu_r[2]],
+                      dtype=float)
         N = self.n
-        ref = points_along(path, z0[0], z0[1], speed * self.h, N)
-        params = self.parameters(z0, self.current, ref, self._w_applied, speed)
+        ref, tangents = points_along(path, z0[0], z0[1], speed * self.h, N)
+        params = self.parameters(z0, current, ref, tangents, self._w_applied, speed)
         if self._guess is None:
             guess = np.concatenate([np.tile(z0, N), np.tile(self._w_applied, N)])
         else:
@@ -199,6 +231,4 @@ class NmpcTracker:
             self._guess = np.concatenate([np.vstack([Zs[1:], Zs[-1:]]).reshape(-1),
                                           np.vstack([Ws[1:], Ws[-1:]]).reshape(-1)])
         self._w_applied = np.array(w, dtype=float)
-        self._predicted = np.asarray(self._one_step(z0, self._w_applied, self.current)).reshape(-1)
-        scale = self.model.max_forward
         return float(w[0] * scale), float(w[1] * scale)

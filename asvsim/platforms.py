@@ -15,11 +15,17 @@ it. Both expose the same small interface:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from typing import Iterator
 
 import numpy as np
 
+from .bathymetry_io import WorldError
+from .config import bounds
+from .control import WaypointController
+from .control_config import ControllerConfig
+from .control_model import ManeuveringModel
+from .sim import PhysicalLoop, PhysicalLoopConfig
 from .worlds import World
 
 
@@ -97,3 +103,83 @@ class KinematicPlatform:
 
     def close(self) -> None:
         """Nothing to release."""
+
+
+@dataclass(frozen=True)
+class MujocoConfig:
+    """The full boat: the physical loop (vessel, sensors, EKF) and the waypoint controller.
+
+    The trial's ``speed_mps`` and ``ping_hz`` replace ``controller.speed`` and
+    ``loop.sensors.sounder.rate_hz``, and the start replaces
+    ``loop.vessel.initial_xy``, so each figure has one source. step_s: how often
+    [s] pings are collected and the route's progress checked (also the
+    odometer's chord length in time).
+    """
+
+    loop: PhysicalLoopConfig = field(default_factory=PhysicalLoopConfig)
+    controller: ControllerConfig = field(default_factory=ControllerConfig)
+    step_s: float = field(default=0.1, metadata=bounds(gt=0, le=1))
+
+
+class MujocoPlatform:
+    """The MuJoCo boat with its sensors, EKF and waypoint controller (asvsim.sim, asvsim.control).
+
+    ``position`` is the EKF's; pings carry the EKF's transducer position and the
+    sounder's measured depth (NaN on a dropout). ``hold`` parks the boat
+    (station keeping at the estimated position) and discards the pings: while
+    re-planning it does not sample. ``distance_m`` is the true path length,
+    summed over chords ``step_s`` apart.
+    """
+
+    def __init__(self, mujoco: MujocoConfig, world: World, start_xy, seed: int, speed_mps: float,
+                 ping_hz: float):
+        if world.dynamic:
+            raise WorldError(f"world {world.name!r} is dynamic: it runs on the kinematic platform only "
+                             "(the boat's sounder sees one static bathymetry)")
+        loop_cfg = mujoco.loop
+        sounder = replace(loop_cfg.sensors.sounder, rate_hz=float(ping_hz))
+        loop_cfg = replace(loop_cfg, vessel=replace(loop_cfg.vessel, initial_xy=tuple(map(float, start_xy))),
+                           sensors=replace(loop_cfg.sensors, sounder=sounder))
+        self.loop = PhysicalLoop(loop_cfg, seed=seed, bathymetry=world.bathymetry, datum=world.datum)
+        self.controller = WaypointController(replace(mujoco.controller, speed=float(speed_mps)),
+                                             ManeuveringModel.from_vessel_params(self.loop.sim.params))
+        self.step_s = mujoco.step_s
+        self.distance_m = 0.0
+        self._last_xy = np.array(self.loop.truth.position[:2], dtype=float)
+
+    @property
+    def position(self) -> np.ndarray:
+        return np.array(self.loop.estimate.position[:2], dtype=float)
+
+    @property
+    def time(self) -> float:
+        return self.loop.time
+
+    def _run(self, seconds: float) -> None:
+        self.loop.run_for(seconds, self.controller)
+        xy = np.array(self.loop.truth.position[:2], dtype=float)
+        self.distance_m += float(np.hypot(*(xy - self._last_xy)))
+        self._last_xy = xy
+
+    def travel(self, route) -> Iterator[Ping]:
+        route = np.asarray(route, dtype=float).reshape(-1, 2)
+        if len(route) == 0:
+            return
+        self.controller.set_waypoints(route)
+        while not self.controller.finished:
+            self._run(self.step_s)
+            for p in self.loop.pop_pings():
+                yield Ping(p.time, p.x_est, p.y_est, p.x_true, p.y_true, p.depth, p.true_depth)
+
+    def hold(self, seconds: float) -> None:
+        """Park for ``seconds`` of simulated time; pings meanwhile are not samples."""
+        self.controller.park(self.position)
+        remaining = float(seconds)
+        while remaining > 1e-12:
+            chunk = min(self.step_s, remaining)
+            self._run(chunk)
+            remaining -= chunk
+        self.loop.pop_pings()
+
+    def close(self) -> None:
+        """Nothing to release (MuJoCo's buffers go with the object)."""

@@ -128,3 +128,22 @@ class DepthSounder:
         for start in range(0, n_steps, chunk):
             steps = np.arange(start, min(start + chunk, n_steps) + 1) * cfg.march_step_m
             yield np.minimum(steps, cfg.max_range_m)[None, :]
+
+    def ping(self, t: float, position, R_world_from_body, speed: float,
+             bathymetry: Bathymetry) -> SounderPing:
+        """Ping at time ``t`` [s] from the transducer pose, at boat speed ``speed`` [m/s]."""
+        cfg = self.cfg
+        u_drop, noise = self._rng.random(), self._rng.standard_normal()
+        p_drop = cfg.dropout_probability + cfg.aeration_dropout_per_m_s * max(0.0, speed - cfg.aeration_speed_m_s)
+        if u_drop < p_drop:
+            return SounderPing(float(t), math.nan, "dropout")
+        slant = self.shallowest_range(position, R_world_from_body, bathymetry)
+        if math.isnan(slant):
+            under = float(bathymetry.depth_at(position[0], position[1]))
+            status = "no_bottom" if not math.isfinite(under) or under + position[2] <= 0 else "out_of_range"
+            return SounderPing(float(t), math.nan, status)
+        draft = -float(position[2]) if cfg.draft_offset_m is None else cfg.draft_offset_m
+        depth = slant * self.scale + cfg.noise_m * noise + draft
+        if cfg.resolution_m > 0:
+            depth = round(depth / cfg.resolution_m) * cfg.resolution_m
+        return SounderPing(float(t), float(depth), "ok")

@@ -50,7 +50,7 @@ def plot_curves(sweepdir: Path, rows: list[dict], out: Path) -> list[Path]:
     """One error-curve figure per (world, platform, rho0)."""
     paths = []
     for (world, platform, rho0), group in group_rows(rows, ("world", "platform", "rho0")).items():
-        fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
+        fig, axes = plt.subplots(1, 2, figsize=(12, 5), layout="constrained")
         by_planner = group_rows(group, ("planner",))
         for i, ((planner,), trials) in enumerate(by_planner.items()):
             curves = [load_curve(sweepdir / r["trial_id"]) for r in trials]
@@ -96,7 +96,7 @@ def plot_rho0(rows: list[dict], out: Path) -> list[Path]:
     for (world, platform), group in group_rows(rows, ("world", "platform")).items():
         if len({r["rho0"] for r in group}) < 2:
             continue
-        fig, (ax_err, ax_re) = plt.subplots(1, 2, figsize=(12, 4.5))
+        fig, (ax_err, ax_re) = plt.subplots(1, 2, figsize=(12, 5), layout="constrained")
         for i, ((planner,), trials) in enumerate(group_rows(group, ("planner",)).items()):
             colour = _colour(planner, i)
             per_rho = sorted(group_rows(trials, ("rho0",)).items())
@@ -129,7 +129,7 @@ def plot_map(folder: Path, out: Path) -> Path:
     x, y = m["x"], m["y"]
     extent = (x[0], x[-1], y[0], y[-1])
     depth_range = (np.nanmin(m["truth"]), np.nanmax(m["truth"]))
-    fig, axes = plt.subplots(1, 4, figsize=(21, 4.8))
+    fig, axes = plt.subplots(1, 4, figsize=(22, 5), layout="constrained")
     panels = ((m["truth"], "Truth", "true depth [m]", "viridis_r", depth_range),
               (m["mean"], "Predicted depth (SOGP mean)", "predicted depth [m]", "viridis_r",
                depth_range),

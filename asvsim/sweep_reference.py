@@ -1,14 +1,14 @@
 """Reference error curves for regression tests: measure them, compare within a band, report changes.
 
-A :class:`ReferenceSet` is a small sweep (fixed seeds, short trials) plus the sample counts
-("checkpoints") at which its curves are kept. The stored reference (JSON, under
-``tests/reference/``) holds, per planner, the NMSE of each seed at each checkpoint and
-their geometric mean over seeds.
+A :class:`ReferenceSet` is a small sweep (fixed worlds and seeds, short trials) plus the
+sample counts ("checkpoints") at which its curves are kept. The stored reference (JSON,
+under ``tests/reference/``) holds, per planner, the metric of each trial (world/seed) at
+each checkpoint and their geometric mean over the trials.
 
 The band is on that geometric mean: at every checkpoint the new value must lie within a
-factor ``1 + tolerance`` of the stored one. The mean over seeds is what is compared
-because one seed's path can change a lot from a harmless change (a near-tie in the
-planner's argmax flips), while a real regression moves the whole seed set; the
+factor ``1 + tolerance`` of the stored one. The mean over the set is what is compared
+because one trial's path can change a lot from a harmless change (a near-tie in the
+planner's argmax flips), while a real regression moves the whole set; the
 tolerance is sized from the measured gaps between planners (see docs/experiments.md),
 so that swapping the informative planner for random, or shrinking the SOGP, breaks it.
 """
@@ -50,10 +50,12 @@ class ReferenceSet:
 REFERENCE_SETS = {
     "kinematic-lake": ReferenceSet(
         name="kinematic-lake",
-        sweep=SweepConfig(worlds=("lake",),
+        # Three lakes, not three seeds: on one lake the informative and lawnmower planners
+        # are deterministic on the kinematic platform, so seeds would repeat one trial.
+        sweep=SweepConfig(worlds=("lake", "lake:1", "lake:2"),
                           planners=("informative", "lawnmower-high", "lawnmower-low", "random"),
-                          platforms=("kinematic",), rho0=(0.6,), seeds=(0, 1, 2),
-                          trial={"samples": 300}),
+                          platforms=("kinematic",), rho0=(0.6,), seeds=(0,),
+                          trial={"samples": 300, "duration_s": 0.0}),
         checkpoints=(50, 100, 200, 300),
         tolerance=0.25),
     "mujoco-short": ReferenceSet(
@@ -93,15 +95,15 @@ def measure(ref: ReferenceSet, workdir: str | Path, executor, *,
     curves: dict[str, dict] = {}
     for row in load_results(workdir):
         c = load_curve(workdir / row["trial_id"])
-        entry = curves.setdefault(row["planner"], {"per_seed": {}})
-        entry["per_seed"][str(row["seed"])] = [value_at(c["sample"], c[ref.metric], n)
-                                               for n in ref.checkpoints]
+        entry = curves.setdefault(row["planner"], {"per_trial": {}})
+        entry["per_trial"][f"{row['world']}/seed{row['seed']}"] = [
+            value_at(c["sample"], c[ref.metric], n) for n in ref.checkpoints]
     for entry in curves.values():
-        seeds = list(entry["per_seed"].values())
-        entry["geomean"] = [geometric_mean([s[i] for s in seeds])
+        trials = list(entry["per_trial"].values())
+        entry["geomean"] = [geometric_mean([t[i] for t in trials])
                             for i in range(len(ref.checkpoints))]
     return {"name": ref.name, "metric": ref.metric, "checkpoints": list(ref.checkpoints),
-            "tolerance": ref.tolerance, "seeds": list(ref.sweep.seeds),
+            "tolerance": ref.tolerance, "worlds": list(sweep.worlds), "seeds": list(sweep.seeds),
             "trial": dict(sweep.trial), "regenerate": REGENERATE,
             "curves": dict(sorted(curves.items()))}
 

@@ -31,6 +31,7 @@ import numpy as np
 from . import __version__
 from .config import dumps_toml, to_mapping
 from .io import atomic_write_csv, atomic_write_json, atomic_write_npz, atomic_write_text
+from .scoring import MapScorer
 from .worlds import World
 
 METRICS_COLUMNS = ("sample", "sim_time_s", "distance_m", "mse", "nmse", "mean_var", "n_bv", "reestimated")
@@ -64,6 +65,9 @@ class RunFolder:
         if exc_type is not None:
             shutil.rmtree(self.path, ignore_errors=True)
             return False
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(self.path, 0o777 & ~umask)  # mkdtemp makes it private; a run folder is not
         if self.final.exists():
             self.final.rmdir()  # empty (checked on entry); a non-empty one makes this fail loudly
         os.replace(self.path, self.final)
@@ -80,17 +84,15 @@ class Recorder:
         self.reestimation_samples: list[int] = []
         self.refit_infos: list[dict] = []
         self.replans = 0
+        self.replan_samples: list[int] = []
         self.replan_wall_s = 0.0
         self.replan_charged_s = 0.0
-        self._truth_cache: dict[int, tuple[np.ndarray, float]] = {}
+        self._scorer = MapScorer(world.eval_grid.points)
+        self._frame = None
 
-    def truth(self, sample_index: int) -> tuple[np.ndarray, float]:
-        """(truth at the evaluation nodes, its variance) for the frame of sample ``sample_index``."""
-        frame = self.world.field.frame_index(sample_index)
-        if frame not in self._truth_cache:
-            values = self.world.eval_grid.values(self.world.field.frame(frame))
-            self._truth_cache = {frame: (values, float(np.var(values)))}
-        return self._truth_cache[frame]
+    def truth(self, sample_index: int) -> np.ndarray:
+        """Truth at the evaluation nodes in the frame of sample ``sample_index`` (0-based)."""
+        return self.world.eval_grid.values(self.world.truth(sample_index))
 
     def ping(self, ping, sample_index: int | None) -> None:
         """Record a ping; ``sample_index`` (0-based) if it became a sample, None for a dropout."""
@@ -101,11 +103,12 @@ class Recorder:
     def sample(self, model, platform, reestimated: bool) -> None:
         """Score ``model`` after a sample on the evaluation grid."""
         n = len(self.metrics) + 1
-        mean, var = model.predict(self.world.eval_grid.points)
-        truth, truth_var = self.truth(n - 1)
-        mse = float(np.mean((mean - truth) ** 2))
-        nmse = mse / truth_var if truth_var > 0 else math.nan
-        self.metrics.append((n, platform.time, platform.distance_m, mse, nmse, float(np.mean(var)),
+        frame = self.world.field.frame_index(n - 1)
+        if frame != self._frame:
+            self._scorer.set_truth(self.truth(n - 1))
+            self._frame = frame
+        mse, nmse, mean_var = self._scorer.score(model)
+        self.metrics.append((n, platform.time, platform.distance_m, mse, nmse, mean_var,
                              model.n_bv, int(reestimated)))
         if reestimated:
             self.reestimation_samples.append(n)
@@ -113,7 +116,9 @@ class Recorder:
     def refit(self, info: dict) -> None:
         self.refit_infos.append(info)
 
-    def replan(self, wall_s: float, charged_s: float) -> None:
+    def replan(self, samples: int, wall_s: float, charged_s: float) -> None:
+        """A plan made after ``samples`` samples, taking ``wall_s`` of compute, charged ``charged_s``."""
+        self.replan_samples.append(samples)
         self.replans += 1
         self.replan_wall_s += wall_s
         self.replan_charged_s += charged_s
@@ -154,7 +159,7 @@ def write_outputs(folder: Path, cfg, world: World, recorder: Recorder, model, su
     atomic_write_csv(folder / "samples.csv", SAMPLES_COLUMNS, recorder.pings)
     grid = world.eval_grid
     mean, var = model.predict(grid.points)
-    truth, _ = recorder.truth(max(len(recorder.metrics) - 1, 0))
+    truth = recorder.truth(max(len(recorder.metrics) - 1, 0))
     pings = np.array([p[2:7] for p in recorder.pings], dtype=float).reshape(-1, 5)
     maps = {"mean": grid.to_map(mean), "var": grid.to_map(var), "truth": grid.to_map(truth)}
     atomic_write_npz(folder / "model.npz", x=grid.x, y=grid.y, **maps,

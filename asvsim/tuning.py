@@ -28,6 +28,7 @@ from asvsim.config import bounds
 from asvsim.control import WaypointController
 from asvsim.control_config import ControllerConfig
 from asvsim.control_eval import fly, track_figures
+from asvsim.control_model import ManeuveringModel
 from asvsim.rng import stream
 
 
@@ -52,14 +53,15 @@ class TuningCost:
 
 @dataclass(frozen=True)
 class Scenario:
-    """One seeded tuning run: current [m/s] towards current_dir_deg (ENU, 0 = east, CCW) and
-    mean wind [m/s] from wind_dir_deg (the direction it blows from, same convention), with gusts."""
+    """One seeded tuning run: uniform current [m/s] and mean wind [m/s] with gusts of
+    standard deviation gust_std [m/s], each flowing *toward* its direction (ENU degrees,
+    0 = east, counter-clockwise), as in ``asvsim.environment``."""
 
     seed: int
     current_speed: float
-    current_dir_deg: float
+    current_toward_deg: float
     wind_speed: float
-    wind_dir_deg: float
+    wind_toward_deg: float
     gust_std: float
 
 
@@ -74,11 +76,29 @@ def draw_scenarios(seed: int, count: int, name: str, current_max: float = 0.4,
     for _ in range(count):
         out.append(Scenario(seed=int(rng.integers(0, 2 ** 31 - 1)),
                             current_speed=float(rng.uniform(0.0, current_max)),
-                            current_dir_deg=float(rng.uniform(0.0, 360.0)),
+                            current_toward_deg=float(rng.uniform(0.0, 360.0)),
                             wind_speed=float(rng.uniform(*wind_range)),
-                            wind_dir_deg=float(rng.uniform(0.0, 360.0)),
+                            wind_toward_deg=float(rng.uniform(0.0, 360.0)),
                             gust_std=float(rng.uniform(0.5, 1.5))))
     return out
+
+
+def physical_loop_factory(model: str = "asv", timestep: float = 0.01) -> Callable:
+    """make_loop(scenario) -> (PhysicalLoop, ManeuveringModel) for the boat ``model``."""
+    from asvsim.environment import CurrentConfig, WindConfig
+    from asvsim.sim import PhysicalLoop, PhysicalLoopConfig
+    from asvsim.vessel import VesselConfig
+
+    def make_loop(scenario: Scenario):
+        vessel = VesselConfig(model=model, timestep=timestep,
+                              wind=WindConfig(mean_speed=scenario.wind_speed, toward_deg=scenario.wind_toward_deg,
+                                              gust_std=scenario.gust_std),
+                              current=CurrentConfig(speed=scenario.current_speed,
+                                                    toward_deg=scenario.current_toward_deg))
+        loop = PhysicalLoop(PhysicalLoopConfig(vessel=vessel), seed=scenario.seed)
+        return loop, ManeuveringModel.from_vessel_params(loop.sim.params)
+
+    return make_loop
 
 
 #: Tunable gains per guidance: (dotted key, lower bound, upper bound), searched in log scale.

@@ -176,7 +176,7 @@ class SparseOnlineGP:
         q = (y - self._alpha @ k) / denom
         r = -1.0 / denom
         gamma = sf2 - k @ e
-        if gamma < self._threshold or not self._keeps_conditioning(e, gamma):
+        if gamma < self._threshold:
             s = np.add(Ck, e, out=self._u)
             self._alpha += q * s
             self._syr(self._C, r, s)
@@ -192,19 +192,28 @@ class SparseOnlineGP:
             if self._m > self._capacity:
                 self._delete(int(np.argmin(self.scores())))
                 self._replacements += 1
+            self._restore_conditioning()
         self._n_updates += 1
         if self._n_updates % self._recondition_every == 0:
             self._recondition()
 
-    def _keeps_conditioning(self, e: np.ndarray, gamma: float) -> bool:
-        """Whether every BV entry keeps a leave-one-out residual 1/Q_ii >= the threshold.
+    def _restore_conditioning(self) -> None:
+        """Delete the most redundant BV entries until every 1/Q_ii >= the novelty threshold.
 
-        Joining grows Q_ii by e_i^2 / gamma; bounding all Q_ii by 1/threshold bounds
-        cond K(BV, BV) by about m * sf2 / threshold, which keeps Q (and so the
-        next gamma) accurate. A point that would break the bound is projected.
+        1/Q_ii is entry i's residual given all the others; joining shrinks the
+        residuals of the entries near the newcomer. Keeping them all above the
+        threshold bounds cond K(BV, BV) (lambda_min >= threshold / m), so Q and
+        the next novelty stay accurate. The removed entry's information is kept
+        by the same projection as a capacity deletion; it counts as a replacement.
         """
-        m = self._m
-        return float(np.max(np.diagonal(self._Q)[:m] + e[:m] ** 2 / gamma, initial=0.0)) * self._threshold <= 1.0
+        limit = 1.0 / self._threshold
+        while self._m > 1:
+            diag = np.diagonal(self._Q)[: self._m]
+            j = int(np.argmax(diag))
+            if diag[j] <= limit:
+                return
+            self._delete(j)
+            self._replacements += 1
 
     @staticmethod
     def _syr(mat: np.ndarray, scale: float, u: np.ndarray) -> None:

@@ -1,6 +1,6 @@
 """Planning: candidate grid, mutual-information DP planner, open-path TSP, and the baselines.
 
-Coordinates are local ENU metres. ``planning`` imports only numpy/scipy (and may
+Coordinates are local ENU metres. ``planning`` imports only numpy (and may
 use ``learning`` models, which it reaches only through the ``predict_cov``
 protocol). See docs/planning.md for the derivations.
 """

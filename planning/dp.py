@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._checks import positive_int
 from .mi import precision_diag
 
 
@@ -54,8 +55,7 @@ def informative_dp(cov_z, n: int) -> DPResult:
     """
     cov_z = np.asarray(cov_z, dtype=float)
     k = len(cov_z)
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
-        raise ValueError(f"n_waypoints must be a positive integer, got {n!r}")
+    n = positive_int(n, "n_waypoints")
     if n > k:
         raise ValueError(f"n_waypoints={n} exceeds the {k} free candidate cells")
     pdiag = precision_diag(cov_z)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._checks import finite, positive_int
 from .area import check_point
 from .dp import DPResult, informative_dp
 from .grid import CandidateGrid
@@ -29,18 +30,13 @@ class InformativePlanner:
                  default_noise_ratio: float = 1e-3):
         if not isinstance(grid, CandidateGrid):
             raise ValueError(f"grid must be a CandidateGrid, got {type(grid).__name__}")
-        if isinstance(n_waypoints, bool) or not isinstance(n_waypoints, (int, np.integer)) or n_waypoints < 1:
-            raise ValueError(f"n_waypoints must be a positive integer, got {n_waypoints!r}")
+        n_waypoints = positive_int(n_waypoints, "n_waypoints")
         if n_waypoints > grid.size:
             raise ValueError(f"n_waypoints={n_waypoints} exceeds the {grid.size} free cells of the grid")
-        if noise_var is not None and not (np.isfinite(noise_var) and noise_var >= 0):
-            raise ValueError(f"noise_var must be finite and >= 0, got {noise_var!r}")
-        if not (np.isfinite(default_noise_ratio) and default_noise_ratio > 0):
-            raise ValueError(f"default_noise_ratio must be finite and > 0, got {default_noise_ratio!r}")
-        self.n_waypoints = int(n_waypoints)
+        self.n_waypoints = n_waypoints
         self.grid = grid
-        self.noise_var = noise_var
-        self.default_noise_ratio = float(default_noise_ratio)
+        self.noise_var = None if noise_var is None else finite(noise_var, "noise_var", ge=0)
+        self.default_noise_ratio = finite(default_noise_ratio, "default_noise_ratio", gt=0)
         self.last_selection: DPResult | None = None
 
     @property
@@ -50,14 +46,11 @@ class InformativePlanner:
 
     def _noise(self, model, latent_cov: np.ndarray) -> float:
         if self.noise_var is not None:
-            return float(self.noise_var)
+            return self.noise_var
         noise = getattr(model, "noise_var", None)
         if noise is None:
             return self.default_noise_ratio * float(np.mean(np.diag(latent_cov)))
-        noise = float(noise)
-        if not (np.isfinite(noise) and noise >= 0):
-            raise ValueError(f"model.noise_var must be finite and >= 0, got {noise!r}")
-        return noise
+        return finite(noise, "model.noise_var", ge=0)
 
     def plan(self, model, start_xy) -> np.ndarray:
         """(n, 2) waypoints [m] from ``start_xy`` (which must lie inside the grid's bounds)."""

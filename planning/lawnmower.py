@@ -20,11 +20,16 @@ import math
 
 import numpy as np
 
+from ._checks import finite, positive_int
 from .area import Area, MaskLike, check_point
 
 #: Samples to finish the sweep for the presets: the paper's high-resolution
 #: lawnmower took 1812 sampling operations, the low-resolution one about 1000.
 PRESET_SAMPLES = {"high": 1812, "low": 1000}
+
+
+class NoSweepError(ValueError):
+    """No sweep line at the requested spacing crosses the feasible area."""
 
 
 def _runs(flags: np.ndarray) -> list[tuple[int, int]]:
@@ -49,25 +54,17 @@ class LawnmowerPlanner:
 
     def __init__(self, spacing: float, heading: float = 0.0, *, bounds, mask: MaskLike = None,
                  resolution: float | None = None, margin: float = 0.0):
-        if not (np.isfinite(spacing) and spacing > 0):
-            raise ValueError(f"spacing must be finite and > 0 [m], got {spacing!r}")
-        if not np.isfinite(heading):
-            raise ValueError(f"heading must be finite [rad], got {heading!r}")
-        res = min(1.0, spacing / 4) if resolution is None else resolution
-        if not (np.isfinite(res) and res > 0):
-            raise ValueError(f"resolution must be finite and > 0 [m], got {resolution!r}")
-        if not (np.isfinite(margin) and margin >= 0):
-            raise ValueError(f"margin must be finite and >= 0 [m], got {margin!r}")
+        self.spacing = finite(spacing, "spacing", gt=0, unit="m")
+        self.heading = finite(heading, "heading", unit="rad")
+        self.resolution = (min(1.0, self.spacing / 4) if resolution is None
+                           else finite(resolution, "resolution", gt=0, unit="m"))
+        self.margin = finite(margin, "margin", ge=0, unit="m")
         self.area = Area(bounds, mask)
-        self.spacing = float(spacing)
-        self.heading = float(heading)
-        self.resolution = float(res)
-        self.margin = float(margin)
         self._lines = self._sweep()
         self.segments = [seg for line in self._lines for seg in line]
         if not self.segments:
-            raise ValueError(f"no sweep line at spacing {spacing} m crosses the feasible area "
-                             f"(margin {margin} m)")
+            raise NoSweepError(f"no sweep line at spacing {spacing} m crosses the feasible area "
+                               f"(margin {margin} m)")
         self.waypoints = np.vstack(self.segments)
         self.waypoints.setflags(write=False)
         self._used = False
@@ -85,17 +82,17 @@ class LawnmowerPlanner:
         """
         if level not in PRESET_SAMPLES:
             raise ValueError(f"level must be one of {sorted(PRESET_SAMPLES)}, got {level!r}")
-        if not (np.isfinite(speed) and speed > 0):
-            raise ValueError(f"speed must be finite and > 0 [m/s], got {speed!r}")
-        if not (np.isfinite(ping_rate) and ping_rate > 0):
-            raise ValueError(f"ping_rate must be finite and > 0 [Hz], got {ping_rate!r}")
+        heading = finite(heading, "heading", unit="rad")
+        finite(speed, "speed", gt=0, unit="m/s")
+        finite(ping_rate, "ping_rate", gt=0, unit="Hz")
+        max_lines = positive_int(max_lines, "max_lines")
         target = PRESET_SAMPLES[level]
         extent = _across_extent(Area(bounds, mask).bounds, heading)
         best, best_err = None, math.inf
         for lines in range(1, max_lines + 1):
             try:
                 planner = cls(extent / lines, heading, bounds=bounds, mask=mask, **kwargs)
-            except ValueError:
+            except NoSweepError:
                 continue              # too few lines to hit any water yet
             samples = planner.sweep_samples(speed, ping_rate)
             if abs(samples - target) < best_err:
@@ -157,14 +154,16 @@ class LawnmowerPlanner:
         dt = t[1] - t[0]
         trim = math.ceil(self.margin / dt - 1e-9)
         lines_runs = []
-        for j, offset in enumerate(offsets):
+        for offset in offsets:
             pts = centre + offset * normal + t[:, None] * along
             runs = []
             for first, last in _runs(self.area.contains(pts[:, 0], pts[:, 1])):
                 first, last = first + trim, last - trim
                 if last > first:
                     runs.append(np.array([pts[first], pts[last]]))
-            if j % 2:
+            if not runs:
+                continue                  # all land: skipped, so the next line still alternates
+            if len(lines_runs) % 2:
                 runs = [seg[::-1] for seg in runs[::-1]]
             lines_runs.append(runs)
         return lines_runs

@@ -19,7 +19,8 @@ what averaging the noise gains (see docs/planning.md).
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg
+
+from ._checks import finite
 
 #: Relative jitter tried, in turn, when S is not numerically positive definite.
 _JITTERS = (0.0, 1e-10, 1e-8, 1e-6)
@@ -36,26 +37,28 @@ def measurement_cov(latent_cov, noise_var: float, name: str = "model.predict_cov
         raise ValueError(f"{name} must return a square (k, k) covariance, got shape {cov.shape}")
     if not np.all(np.isfinite(cov)):
         raise ValueError(f"{name} returned a covariance with NaN or inf entries")
-    noise = float(noise_var)
-    if not np.isfinite(noise) or noise < 0:
-        raise ValueError(f"noise_var must be finite and >= 0, got {noise_var!r}")
+    noise = finite(noise_var, "noise_var", ge=0)
     # Averaging the two triangles removes the asymmetry left by the model's round-off.
     return 0.5 * (cov + cov.T) + noise * np.eye(len(cov))
 
 
-def precision_diag(cov_z: np.ndarray, name: str = "measurement covariance") -> np.ndarray:
-    """diag(S^-1) via a Cholesky factor; a little jitter is added only if S is not PD."""
+def _inverse_cholesky(cov_z: np.ndarray, name: str) -> np.ndarray:
+    """L^-1 for S = L L^T (with jitter only if S is not numerically PD)."""
     k = len(cov_z)
     scale = float(np.mean(np.diag(cov_z)))
     for jitter in _JITTERS:
         try:
-            factor = scipy.linalg.cho_factor(cov_z + jitter * scale * np.eye(k), lower=True)
+            lower = np.linalg.cholesky(cov_z + jitter * scale * np.eye(k))
         except np.linalg.LinAlgError:
             continue
-        # diag(S^-1) = column sums of squares of L^-1, with S = L L^T.
-        linv = scipy.linalg.solve_triangular(factor[0], np.eye(k), lower=True)
-        return np.einsum("ij,ij->j", linv, linv)
+        return np.linalg.inv(lower)
     raise ValueError(f"{name} is not positive definite even with jitter {_JITTERS[-1]} x mean variance")
+
+
+def precision_diag(cov_z: np.ndarray, name: str = "measurement covariance") -> np.ndarray:
+    """diag(S^-1): with S = L L^T, the column sums of squares of L^-1."""
+    linv = _inverse_cholesky(cov_z, name)
+    return np.einsum("ij,ij->j", linv, linv)
 
 
 def mutual_information(cov_z, subset) -> float:
@@ -69,7 +72,8 @@ def mutual_information(cov_z, subset) -> float:
     k = len(cov_z)
     if idx.size == 0 or idx.size >= k or idx.min() < 0 or idx.max() >= k:
         raise ValueError(f"subset must be a non-empty proper subset of range({k}), got {subset!r}")
-    precision = scipy.linalg.cho_solve(scipy.linalg.cho_factor(cov_z, lower=True), np.eye(k))
+    linv = _inverse_cholesky(cov_z, "cov_z")
+    precision_aa = linv[:, idx].T @ linv[:, idx]
     _, logdet_s = np.linalg.slogdet(cov_z[np.ix_(idx, idx)])
-    _, logdet_p = np.linalg.slogdet(precision[np.ix_(idx, idx)])
+    _, logdet_p = np.linalg.slogdet(precision_aa)
     return 0.5 * (logdet_s + logdet_p)

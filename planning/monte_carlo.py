@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._checks import positive_int
 from .area import Area, MaskLike, check_point
 from .tsp import open_tsp
 
@@ -26,17 +27,13 @@ class RandomPlanner:
 
     def __init__(self, n_waypoints: int, rng: np.random.Generator, *, bounds, mask: MaskLike = None,
                  order: bool = True, max_draws: int = 10_000):
-        if isinstance(n_waypoints, bool) or not isinstance(n_waypoints, (int, np.integer)) or n_waypoints < 1:
-            raise ValueError(f"n_waypoints must be a positive integer, got {n_waypoints!r}")
         if not isinstance(rng, np.random.Generator):
             raise ValueError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
-        if isinstance(max_draws, bool) or not isinstance(max_draws, (int, np.integer)) or max_draws < 1:
-            raise ValueError(f"max_draws must be a positive integer, got {max_draws!r}")
-        self.n_waypoints = int(n_waypoints)
+        self.n_waypoints = positive_int(n_waypoints, "n_waypoints")
         self.rng = rng
         self.area = Area(bounds, mask)
         self.order = bool(order)
-        self.max_draws = int(max_draws)
+        self.max_draws = positive_int(max_draws, "max_draws")
 
     @property
     def exhausted(self) -> bool:

@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import itertools
 import math
+import os
 import statistics
 import time
 
@@ -145,11 +146,12 @@ def _plan_case(side: int, n: int, repeats: int, full_naive: bool, rng: np.random
         out["naive_extrapolated"] = False
         reachable = np.isfinite(fast.values)
         out["naive_same_reachable"] = bool(np.array_equal(reachable, np.isfinite(naive)))
-        out["naive_max_abs_diff"] = float(np.max(np.abs(naive - fast.values)[reachable]))
+        out["naive_max_abs_diff"] = float(np.max(np.abs(naive[reachable] - fast.values[reachable])))
     else:
         out["naive_dp_s"] = naive_dp_estimate(S, n, rng)
         out["naive_extrapolated"] = True
     out["speedup_dp"] = out["naive_dp_s"] / dp_time
+    out["speedup_plan"] = out["naive_dp_s"] / plan_time
     return out
 
 
@@ -161,6 +163,8 @@ def run(argv: list[str]) -> dict:
     args = parser.parse_args(argv)
     rng = np.random.default_rng(args.seed)
     result = {
+        # Threaded BLAS on an oversubscribed machine slows factorisations > 128 a lot.
+        "openblas_num_threads": os.environ.get("OPENBLAS_NUM_THREADS", "default"),
         "plan_12x12_n10": {**_plan_case(12, 10, args.repeats, args.full_naive, rng), "goal_s": 0.2},
         "plan_30x30_n10": {**_plan_case(30, 10, args.repeats, args.full_naive, rng), "goal_s": 5.0},
     }

@@ -129,8 +129,9 @@ def test_polygon_fence_agrees_with_matplotlib():
 
 def test_points_along_are_evenly_spaced_on_the_polyline():
     path = np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 10.0]])
-    pts = points_along(path, 3.0, -2.0, 2.0, 10)
+    pts, tangents = points_along(path, 3.0, -2.0, 2.0, 10)
     # From the projection s0 = 3: s = 5, 7, 9, 11, ..., 21 (capped at the end, 20).
     s = np.array([5, 7, 9, 11, 13, 15, 17, 19, 20, 20], dtype=float)
     want = np.where(s[:, None] <= 10, np.c_[s, 0 * s], np.c_[10 + 0 * s, np.minimum(s, 20) - 10])
     np.testing.assert_allclose(pts, want)
+    np.testing.assert_allclose(tangents, np.where(s[:, None] < 10, [1.0, 0.0], [0.0, 1.0]))

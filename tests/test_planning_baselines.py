@@ -213,3 +213,20 @@ def test_registry_builds_every_planner():
     assert planners["lawnmower-low"].exhausted and not planners["informative"].exhausted
     with pytest.raises(ValueError, match="unknown planner 'zigzag'"):
         make_planner("zigzag", **kw)
+
+
+def test_lawnmower_preset_reports_bad_options_not_a_missing_sweep():
+    with pytest.raises(ValueError, match="margin"):
+        LawnmowerPlanner.preset("low", LAKE, margin=-1.0)
+    with pytest.raises(ValueError, match="speed"):
+        LawnmowerPlanner.preset("low", LAKE, speed=0.0)
+
+
+def test_lawnmower_alternates_across_an_all_land_line():
+    # A land strip swallows the middle line; the sweep must still zigzag, not return west.
+    strip = lambda x, y: np.abs(y - 50) > 3
+    planner = LawnmowerPlanner(20.0, 0.0, bounds=(0, 100, 0, 100), mask=strip)
+    ys = [seg[0, 1] for seg in planner.segments]
+    assert 50.0 not in ys and len(ys) == 4
+    directions = [np.sign(seg[1, 0] - seg[0, 0]) for seg in planner.segments]
+    assert directions == [1, -1, 1, -1]

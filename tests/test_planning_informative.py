@@ -241,9 +241,10 @@ def test_chain_objective_telescopes_to_a_set_function():
 def test_plans_from_a_sparse_online_gp():
     learning = pytest.importorskip("learning")
     grid = CandidateGrid((0, 12, 0, 12), shape=(12, 12))
-    sogp = learning.SparseOnlineGP(learning.SquaredExponentialARD(1.0, [2.0, 2.0]), 0.01, capacity=30)
+    sogp = learning.SparseOnlineGP(learning.SquaredExponentialARD(1.0, [2.0, 2.0]), 0.01, capacity=100)
     for x, y in grid.points[grid.points[:, 0] < 6]:
         sogp.update(np.array([x, y]), 0.0)
     planned = InformativePlanner(10, grid=grid).plan(sogp, (0, 0))
-    # The SOGP keeps at most 30 basis vectors, yet it knows the west half: plan in the east.
+    # The SOGP's basis vectors summarise the west half (fewer than the 72 soundings): plan in the east.
+    assert sogp.n_bv < 72
     assert planned.shape == (10, 2) and np.all(planned[:, 0] > 6)

@@ -1,5 +1,6 @@
 """The paper's comparison figures, checked against the fake trials' known curves."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -7,8 +8,9 @@ import pytest
 from test_sweep_run import RUNNER, FakeTrialConfig, fake_curve
 
 from asvsim.executors import LocalExecutor
+from asvsim.sweep_analysis import load_curve
 from asvsim.sweep import run_sweep
-from asvsim.sweep_compare import (final_by, fmt, nmse_at_lawnmower_low_end,
+from asvsim.sweep_compare import (final_by, first_pass_samples, fmt, nmse_at_lawnmower_low_end,
                                   samples_ratio_vs_lawnmower_high)
 from asvsim.sweep_config import SweepConfig
 
@@ -21,7 +23,7 @@ def sweepdir(tmp_path_factory):
     out = tmp_path_factory.mktemp("cmp")
     sweep = SweepConfig(planners=("informative", "lawnmower-high", "lawnmower-low", "random"),
                         seeds=SEEDS, trial={"samples": SAMPLES})
-    run_sweep(sweep, out, LocalExecutor(1), runner=RUNNER, config_cls=FakeTrialConfig,
+    run_sweep(sweep, out, LocalExecutor(in_process=True), runner=RUNNER, config_cls=FakeTrialConfig,
               progress=False)
     return out
 
@@ -30,8 +32,13 @@ def _cfg(planner, seed):
     return FakeTrialConfig(planner=planner, seed=seed, samples=SAMPLES)
 
 
+def fake_pass_end(folder):
+    """A fake lawnmower's sweep ends with its trial (the real one is found from its route)."""
+    return int(load_curve(folder)["sample"][-1])
+
+
 def test_ratio_to_lawnmower_high_is_first_crossing_over_path_length(sweepdir):
-    got = samples_ratio_vs_lawnmower_high(sweepdir)
+    got = samples_ratio_vs_lawnmower_high(sweepdir, pass_end=fake_pass_end)
     assert got["seeds"] == len(SEEDS)
     ratios = []
     for seed in SEEDS:
@@ -45,7 +52,7 @@ def test_ratio_to_lawnmower_high_is_first_crossing_over_path_length(sweepdir):
 
 
 def test_nmse_at_lawnmower_low_end_reads_each_curve_there(sweepdir):
-    got = nmse_at_lawnmower_low_end(sweepdir)
+    got = nmse_at_lawnmower_low_end(sweepdir, pass_end=fake_pass_end)
     end = fake_curve(_cfg("lawnmower-low", 0)).size
     assert got["samples"][0] == end
     for planner in ("informative", "random", "lawnmower-high", "lawnmower-low"):
@@ -64,3 +71,29 @@ def test_final_by_planner_groups_and_formats(sweepdir):
     assert fmt((0.12345, 0.01, 4)) == "0.123 ± 0.01 (n=4)"
     assert fmt((1.0, math.nan, 1)) == "1 (n=1)"
     assert fmt((math.nan, math.nan, 0)) == "n/a"
+
+
+def test_first_pass_samples_is_transit_plus_sweep_length_over_step(tmp_path):
+    """Real lawnmower-low trials (kinematic): the sweep's end read off the record equals
+    (start-to-first-waypoint + sweep length) / step, computed from the planner itself."""
+    from asvsim.geofence import Geofence
+    from asvsim.mission import TrialConfig, build_planner, load_trial_world
+
+    # Through a one-worker pool: its process runs single-threaded BLAS (see asvsim.executors).
+    sweep = SweepConfig(planners=("lawnmower-low",), platforms=("kinematic",),
+                        trial={"samples": 1300, "duration_s": 0.0})
+    run_sweep(sweep, tmp_path / "long", LocalExecutor(1), progress=False)
+    run_sweep(dataclasses.replace(sweep, trial={"samples": 100, "duration_s": 0.0}),
+              tmp_path / "short", LocalExecutor(1), progress=False)
+    cfg = TrialConfig(planner="lawnmower-low", platform="kinematic", samples=1300, duration_s=0.0)
+    world = load_trial_world(cfg)
+    start = world.default_start
+    wps = build_planner(cfg, world, Geofence(world.bathymetry, start)).plan(None, start)
+    length = np.linalg.norm(wps[0] - start) + np.sum(np.linalg.norm(np.diff(wps, axis=0), axis=1))
+    expected = length / world.bathymetry.dx
+    trial = "lake__lawnmower-low__kinematic__rho0.6__seed0"
+    got = first_pass_samples(tmp_path / "long" / trial)
+    assert abs(got - expected) <= 1.0
+    assert got < 1300  # the trial went on into a second sweep
+    with pytest.raises(ValueError, match="raise its sample budget"):
+        first_pass_samples(tmp_path / "short" / trial)

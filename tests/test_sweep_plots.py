@@ -61,7 +61,7 @@ def fake_sweep(tmp_path_factory):
     out = tmp_path_factory.mktemp("sweep")
     sweep = SweepConfig(planners=("informative", "lawnmower-low", "random"),
                         rho0=(0.2, 0.6, 1.0), seeds=(0, 1, 2), trial={"samples": 60})
-    run_sweep(sweep, out, LocalExecutor(1), runner=RUNNER, config_cls=FakeTrialConfig,
+    run_sweep(sweep, out, LocalExecutor(in_process=True), runner=RUNNER, config_cls=FakeTrialConfig,
               progress=False)
     return out
 

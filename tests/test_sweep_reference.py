@@ -17,7 +17,7 @@ REF = ReferenceSet(name="fake", sweep=SweepConfig(planners=("informative", "rand
 
 
 def _measure(tmp_path, sub, **kw):
-    return measure(REF, tmp_path / sub, LocalExecutor(1), runner=RUNNER,
+    return measure(REF, tmp_path / sub, LocalExecutor(in_process=True), runner=RUNNER,
                    config_cls=FakeTrialConfig, **kw)
 
 
@@ -34,7 +34,7 @@ def test_measure_reads_curves_at_checkpoints(tmp_path):
                   for s in (0, 1, 2)]
         for i, n in enumerate(REF.checkpoints):
             vals = [c[n - 1] for c in curves]
-            assert got["curves"][planner]["per_seed"]["1"][i] == vals[1]
+            assert got["curves"][planner]["per_trial"]["lake/seed1"][i] == vals[1]
             assert got["curves"][planner]["geomean"][i] == pytest.approx(
                 np.exp(np.mean(np.log(vals))))
 

@@ -93,7 +93,7 @@ def sweep_of(**kw):
 
 def test_results_csv_matches_each_trials_summary(tmp_path):
     sweep = sweep_of(rho0=(0.3, 0.9))
-    outcome = run_sweep(sweep, tmp_path, LocalExecutor(1), runner=RUNNER,
+    outcome = run_sweep(sweep, tmp_path, LocalExecutor(in_process=True), runner=RUNNER,
                         config_cls=FakeTrialConfig, progress=False)
     assert (outcome.ran, outcome.reused, outcome.failed) == (8, 0, 0)
     rows = read_rows(tmp_path / "results.csv")
@@ -110,7 +110,7 @@ def test_results_csv_matches_each_trials_summary(tmp_path):
 
 def test_finished_trials_are_not_rerun_and_interrupted_ones_are(tmp_path):
     sweep = sweep_of()
-    run_sweep(sweep, tmp_path, LocalExecutor(1), runner=RUNNER,
+    run_sweep(sweep, tmp_path, LocalExecutor(in_process=True), runner=RUNNER,
               config_cls=FakeTrialConfig, progress=False)
     first = sorted(runs_logged(tmp_path))
     assert len(first) == 4
@@ -119,30 +119,30 @@ def test_finished_trials_are_not_rerun_and_interrupted_ones_are(tmp_path):
     victim = tmp_path / first[0]
     (victim / "summary.json").unlink()
     (victim / "partial.npz").write_text("half")
-    outcome = run_sweep(sweep, tmp_path, LocalExecutor(1), runner=RUNNER,
+    outcome = run_sweep(sweep, tmp_path, LocalExecutor(in_process=True), runner=RUNNER,
                         config_cls=FakeTrialConfig, progress=False)
     assert (outcome.ran, outcome.reused) == (1, 3)
     assert sorted(runs_logged(tmp_path)) == sorted(first + [first[0]])
     assert (victim / "summary.json").is_file() and not (victim / "partial.npz").exists()
     # Extending the sweep by a seed runs only the new trials.
-    outcome = run_sweep(sweep_of(seeds=(0, 1, 2)), tmp_path, LocalExecutor(1), runner=RUNNER,
+    outcome = run_sweep(sweep_of(seeds=(0, 1, 2)), tmp_path, LocalExecutor(in_process=True), runner=RUNNER,
                         config_cls=FakeTrialConfig, progress=False)
     assert (outcome.ran, outcome.reused) == (2, 4)
 
 
 def test_finished_trial_of_another_configuration_is_an_error_before_any_run(tmp_path):
-    run_sweep(sweep_of(), tmp_path, LocalExecutor(1), runner=RUNNER,
+    run_sweep(sweep_of(), tmp_path, LocalExecutor(in_process=True), runner=RUNNER,
               config_cls=FakeTrialConfig, progress=False)
     before = runs_logged(tmp_path)
     with pytest.raises(SweepError, match="samples: expected 50, found 30"):
-        run_sweep(sweep_of(trial={"samples": 50}), tmp_path, LocalExecutor(1), runner=RUNNER,
+        run_sweep(sweep_of(trial={"samples": 50}), tmp_path, LocalExecutor(in_process=True), runner=RUNNER,
                   config_cls=FakeTrialConfig, progress=False)
     assert runs_logged(tmp_path) == before
 
 
 def test_a_failing_trial_is_recorded_and_the_others_finish(tmp_path):
     sweep = sweep_of(worlds=("lake", "broken"), seeds=(0,))
-    outcome = run_sweep(sweep, tmp_path, LocalExecutor(1), runner=RUNNER,
+    outcome = run_sweep(sweep, tmp_path, LocalExecutor(in_process=True), runner=RUNNER,
                         config_cls=FakeTrialConfig, progress=False)
     assert outcome.failed == 2
     rows = {r["trial_id"]: r for r in read_rows(tmp_path / "results.csv")}
@@ -152,14 +152,14 @@ def test_a_failing_trial_is_recorded_and_the_others_finish(tmp_path):
     assert all(r["status"] == "done" for r in rows.values() if r["world"] == "lake")
     assert "no such lake" in (tmp_path / broken[0]["trial_id"] / "error.txt").read_text()
     # The failed ones are retried next time; the finished ones are not.
-    outcome = run_sweep(sweep, tmp_path, LocalExecutor(1), runner=RUNNER,
+    outcome = run_sweep(sweep, tmp_path, LocalExecutor(in_process=True), runner=RUNNER,
                         config_cls=FakeTrialConfig, progress=False)
     assert (outcome.ran, outcome.reused) == (2, 2)
 
 
 def test_process_pool_gives_the_same_files_as_serial(tmp_path):
     sweep = sweep_of(seeds=(0, 1, 2))
-    run_sweep(sweep, tmp_path / "a", LocalExecutor(1), runner=RUNNER,
+    run_sweep(sweep, tmp_path / "a", LocalExecutor(in_process=True), runner=RUNNER,
               config_cls=FakeTrialConfig, progress=False)
     run_sweep(sweep, tmp_path / "b", LocalExecutor(2), runner=RUNNER,
               config_cls=FakeTrialConfig, progress=False)
@@ -182,7 +182,7 @@ def test_dask_local_cluster_runs_the_sweep(tmp_path):
         finally:
             executor.close()
     assert (outcome.ran, outcome.failed) == (4, 0)
-    run_sweep(sweep, tmp_path / "local", LocalExecutor(1), runner=RUNNER,
+    run_sweep(sweep, tmp_path / "local", LocalExecutor(in_process=True), runner=RUNNER,
               config_cls=FakeTrialConfig, progress=False)
     assert (tmp_path / "dask/results.csv").read_bytes() == \
         (tmp_path / "local/results.csv").read_bytes()

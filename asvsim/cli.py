@@ -1,0 +1,139 @@
+"""The ``asvsim`` command: ``asvsim trial`` here; ``sweep`` and ``plot`` come from asvsim.sweep_cli.
+
+``asvsim trial`` with no options runs the paper's lake trial on the MuJoCo
+boat for 1200 s and writes runs/<UTC timestamp>/. Options override the
+``--config`` file's values, which override TrialConfig's defaults; the
+resolved configuration is validated as a whole, so a typo names its key.
+Exit status: 0 on success, 2 on bad input (nothing that looks complete is written).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import os
+import sys
+
+# A trial's linear algebra is on ~100 x 100 matrices: BLAS threads only add
+# contention (8x slower on a loaded 2-core machine). Set before numpy loads;
+# a value the user exported wins.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+from datetime import datetime, timezone
+from pathlib import Path
+
+from .bathymetry_io import WorldError  # noqa: E402  (after the thread settings)
+from .config import ConfigError, from_mapping, load_toml, to_mapping  # noqa: E402
+from .worlds import WORLD_CHOICES  # noqa: E402
+
+#: Flag -> TrialConfig field, for the options that override the config file.
+OVERRIDES = {"world": "world", "planner": "planner", "platform": "platform", "samples": "samples",
+             "duration": "duration_s", "seed": "seed", "rho0": "rho0", "capacity": "capacity"}
+
+
+def _add_trial(subparsers) -> None:
+    from .mission import PLANNER_NAMES, PLATFORM_NAMES
+
+    p = subparsers.add_parser(
+        "trial", help="run one closed-loop mapping trial (the paper's Algorithm 2)",
+        description="Run one trial and write config.toml, summary.json, metrics.csv, samples.csv, "
+                    "model.npz and figures/ into --out. Defaults: the paper's lake trial on the "
+                    "MuJoCo boat for 1200 s.")
+    p.add_argument("--config", type=Path, help="TrialConfig TOML file; the options below override it")
+    p.add_argument("--world", help=f"world: {' | '.join(WORLD_CHOICES)} (default lake)")
+    p.add_argument("--planner", choices=PLANNER_NAMES, help="planner (default informative)")
+    p.add_argument("--platform", choices=PLATFORM_NAMES, help="platform (default mujoco)")
+    p.add_argument("--samples", type=int,
+                   help="stop after N samples; alone, it lifts the time limit (add --duration to keep one)")
+    p.add_argument("--duration", type=float, metavar="SECONDS",
+                   help="stop after this much simulated time (default 1200; 0 = no limit)")
+    p.add_argument("--seed", type=int, help="trial seed (default 0)")
+    p.add_argument("--rho0", type=float, help="re-estimation threshold in (0, 1] (default 0.6)")
+    p.add_argument("--capacity", type=int, help="SOGP basis-vector capacity (default 100)")
+    p.add_argument("--out", type=Path, help="output directory (default runs/<UTC timestamp>)")
+    p.add_argument("--no-figures", action="store_true", help="skip figures/")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_trial)
+
+
+def resolve_config(args: argparse.Namespace):
+    """The TrialConfig of ``--config`` with the command-line overrides applied and validated."""
+    from .mission import TrialConfig
+
+    cfg = load_toml(TrialConfig, args.config) if args.config is not None else TrialConfig()
+    data = to_mapping(cfg)
+    for flag, key in OVERRIDES.items():
+        value = getattr(args, flag)
+        if value is not None:
+            data[key] = value
+    if args.samples is not None and args.duration is None:
+        data["duration_s"] = 0.0
+    return from_mapping(TrialConfig, data)
+
+
+def default_out_dir(root: Path = Path("runs")) -> Path:
+    """runs/<UTC timestamp>, with a -N suffix if that exists already."""
+    stamp = datetime.now(timezone.utc).strftime("%Y%m%d-%H%M%SZ")
+    out, n = root / stamp, 1
+    while out.exists():
+        out, n = root / f"{stamp}-{n}", n + 1
+    return out
+
+
+def format_summary(summary: dict, out: Path) -> str:
+    """The short printed summary of a trial."""
+    s = summary
+    return "\n".join([
+        f"{s['world']} / {s['planner']} / {s['platform']} / seed {s['seed']}",
+        f"  samples {s['samples']}  final MSE {s['final_mse']:.4g} m^2  NMSE {s['final_nmse']:.4g}",
+        f"  distance {s['distance_m']:.1f} m  sim time {s['sim_time_s']:.1f} s  wall {s['wall_time_s']:.1f} s "
+        f"({s['real_time_factor']:.0f}x real time)",
+        f"  re-estimations {s['reestimations']}  re-plans {s['replans']}  BV {s['n_bv']}",
+        f"  written to {out}",
+    ])
+
+
+def _trial(args: argparse.Namespace) -> int:
+    from .mission import run_trial
+
+    cfg = resolve_config(args)
+    out = args.out if args.out is not None else default_out_dir()
+    summary = run_trial(cfg, out, progress=not args.quiet, figures=not args.no_figures)
+    print(format_summary(summary, out))
+    return 0
+
+
+def _register_optional(subparsers) -> None:
+    """Subcommands of other modules: asvsim.sweep_cli registers ``sweep`` and ``plot`` when present."""
+    try:
+        module = importlib.import_module("asvsim.sweep_cli")
+    except ModuleNotFoundError as exc:
+        if exc.name != "asvsim.sweep_cli":
+            raise
+        return
+    module.register(subparsers)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="asvsim", description=__doc__.splitlines()[0])
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
+    _add_trial(subparsers)
+    _register_optional(subparsers)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if getattr(args, "func", None) is None:
+        parser.print_help()
+        return 2
+    try:
+        return int(args.func(args))
+    except (ConfigError, WorldError, FileExistsError, ValueError) as exc:
+        print(f"asvsim {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,61 @@
+"""Benchmark: real-time factor of the boat physics, and the bare mj_step ceiling.
+
+``python scripts/bench.py sim [--model asv] [--seconds 600] [--timestep 0.01]``
+
+Simulates ``--seconds`` of a turning boat with hydrodynamics, gusty wind
+(5 m/s + OU gusts 1 m/s) and a current (0.3 m/s uniform + a gyre) at the
+default timestep, in one process on one core, then times the bare ``mj_step``
+of the same compiled model for the same number of steps.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import mujoco
+
+from asvsim.environment import CurrentConfig, WindConfig
+from asvsim.vessel import VesselConfig, VesselSim
+
+
+def run(argv: list[str]) -> dict:
+    ap = argparse.ArgumentParser(prog="bench.py sim")
+    ap.add_argument("--model", default="asv")
+    ap.add_argument("--seconds", type=float, default=600.0)
+    ap.add_argument("--timestep", type=float, default=VesselConfig.timestep)
+    args = ap.parse_args(argv)
+    cfg = VesselConfig(model=args.model, timestep=args.timestep,
+                       wind=WindConfig(mean_speed=5.0, toward_deg=30.0, gust_std=1.0),
+                       current=CurrentConfig(speed=0.3, toward_deg=120.0, gyre_speed=0.2,
+                                             gyre_radius=40.0))
+    sim = VesselSim(cfg, seed=0)
+    n = round(args.seconds / sim.dt)
+    sim.advance(0.8, 0.6, sim.dt)   # warm-up of one step (imports, caches)
+    wall0, cpu0 = time.perf_counter(), time.process_time()
+    sim.advance(0.8, 0.6, (n - 1) * sim.dt)
+    wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
+    simulated = (n - 1) * sim.dt
+
+    data = mujoco.MjData(sim.model)
+    data.qpos[:] = sim.data.qpos
+    step, model = mujoco.mj_step, sim.model
+    wall1 = time.perf_counter()
+    for _ in range(n - 1):
+        step(model, data)
+    bare = time.perf_counter() - wall1
+    s = sim.state
+    return {
+        "model": args.model,
+        "timestep_s": sim.dt,
+        "simulated_s": simulated,
+        "steps": n - 1,
+        "wall_s": wall,
+        "cpu_s": cpu,
+        "real_time_factor": simulated / wall,
+        "real_time_factor_cpu": simulated / cpu,
+        "us_per_step": 1e6 * wall / (n - 1),
+        "bare_mj_step_per_s": (n - 1) / bare,
+        "bare_real_time_factor": simulated / bare,
+        "final_speed_mps": float((s.velocity_world[:2] ** 2).sum() ** 0.5),
+    }
