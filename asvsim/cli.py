@@ -115,7 +115,8 @@ def _register_optional(subparsers) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="asvsim", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        prog="asvsim", description="Closed-loop bathymetry mapping with a simulated twin-thruster ASV.")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     _add_trial(subparsers)
     _register_optional(subparsers)

@@ -70,6 +70,7 @@ class WaypointController:
         self._park_target = None
         self._parking = True
         self._t_prev = None
+        self._nmpc_active = False
 
     # ----------------------------------------------------------------- mission interface
     def set_waypoints(self, points, hit_radius: float | None = None) -> None:
@@ -163,9 +164,18 @@ class WaypointController:
         self._advance_waypoints(x, y)
         if self._parking and self._park_target is None:
             self._park_target = (x, y)
-        if self.nmpc is not None and not self._parking:
-            left, right = self.nmpc.thrusts(estimate, self._path_ahead(), self.config.speed)
-            return self.model.command(left), self.model.command(right)
+        if self.nmpc is not None:
+            if not self._parking:
+                self._nmpc_active = True
+                left, right = self.nmpc.thrusts(estimate, self._path_ahead(), self.config.speed)
+                return self.model.command(left), self.model.command(right)
+            if self._nmpc_active:
+                # Handing over from the NMPC to the autopilots: start them from the boat's state,
+                # and let the NMPC start cold when it takes over again.
+                self._nmpc_active = False
+                self.heading.reset(yaw, r)
+                self.speed.reset(u)
+                self.nmpc.cold_start()
         psi_cmd, u_cmd = self._guidance(x, y, yaw, vx, vy, dt)
         moment = self.heading.moment(psi_cmd, yaw, r, dt)
         force = self.speed.force(u_cmd, u, dt)

@@ -14,7 +14,8 @@ Figures (ENU, metres, seconds):
 - ground speed on the straight parts: ``speed_mean`` and ``speed_within`` (fraction of
   samples within ``speed_tol`` of the command), ``speed_dev_mean`` and ``speed_dev_p95`` (95th percentile of
   |speed - command|);
-- ``missed`` waypoints, ``effort`` (mean of (left^2 + right^2) / 2 of the commands);
+- ``missed`` waypoints, ``time_ratio`` (run time over course length / speed: an orbit
+  around a waypoint that is never hit shows here), ``effort`` (mean of (left^2 + right^2) / 2 of the commands);
 - station keeping: the largest and mean distance to the park point after a settling time.
 """
 
@@ -49,14 +50,18 @@ def lawnmower_course(length: float, spacing: float, rows: int, origin=(0.0, 0.0)
     return np.array(pts, dtype=float)
 
 
-class _Recorder:
-    """Passes commands through and remembers the last one (for the effort figure)."""
+class CommandRecorder:
+    """Wraps a controller: passes its commands through, keeps the last one (for the effort
+    figure) and, with ``keep_estimates``, every (estimate, t) it was called with (to replay)."""
 
-    def __init__(self, controller) -> None:
+    def __init__(self, controller, keep_estimates: bool = False) -> None:
         self.controller = controller
         self.last = (0.0, 0.0)
+        self.seen = [] if keep_estimates else None
 
     def command(self, estimate, t):
+        if self.seen is not None:
+            self.seen.append((estimate, t))
         self.last = self.controller.command(estimate, t)
         return self.last
 
@@ -78,7 +83,7 @@ class Trace:
 def fly(loop, controller, waypoints, max_time: float, record_dt: float = 0.1,
         hit_radius: float | None = None) -> Trace:
     """Follow ``waypoints`` from where the boat is until done or ``max_time`` [s] of loop time pass."""
-    rec = _Recorder(controller)
+    rec = CommandRecorder(controller)
     start = np.asarray(loop.truth.position[:2], dtype=float).copy()
     controller.set_waypoints(waypoints, hit_radius)
     t, pos, vel, idx, cmd = [], [], [], [], []
@@ -112,10 +117,14 @@ def track_figures(trace: Trace, speed: float, hit_radius: float, settle_m: float
             spd.append(np.hypot(vx, vy))
     spd = np.array(spd)
     reached = int(trace.index[-1]) if len(trace.index) else 0
+    legs = np.diff(np.vstack([trace.start, wps]), axis=0)
+    nominal = float(np.sum(np.hypot(legs[:, 0], legs[:, 1]))) / speed
+    duration = float(trace.t[-1] - trace.t[0]) if len(trace.t) else 0.0
     return {
         "reached": reached,
         "missed": n - reached,
-        "duration_s": float(trace.t[-1] - trace.t[0]) if len(trace.t) else 0.0,
+        "duration_s": duration,
+        "time_ratio": duration / nominal if nominal > 0 else float("nan"),
         "xte_mean": float(np.mean(xte)) if xte else float("nan"),
         "xte_straight": float(np.mean(straight)) if straight else float("nan"),
         "xte_max_straight": float(np.max(straight)) if straight else float("nan"),

@@ -28,7 +28,11 @@ Updates (filterpy's ``update``; innovations wrapped for yaw):
 - GNSS: antenna position = p + (R l_ant)_xy, back-dated by the message's latency with the
   velocity and yaw rate (the fix is older than the filter's time); R = h_acc^2 I.
 - Heading: yaw + offset, R = sigma^2.
-Each innovation is chi-square gated (``gate_probability``). ``gate_reset_after`` consecutive
+A heading reading and the GNSS fix of the same epoch go into one update (the fix arrives a
+latency later; the reading waits for it, or is fused alone before the state moves on), which
+halves the number of filterpy updates: ``estimate()`` may therefore not yet include the current
+epoch's heading reading. Each measurement is chi-square gated (``gate_probability``) on its own
+block of the innovation covariance. ``gate_reset_after`` consecutive
 rejected GNSS fixes mean the filter, not the receiver, is wrong (e.g. after a long outage): the
 position covariance is inflated by the innovation and the fix accepted. When the fix state
 improves (single -> float -> fixed), the position error the filter absorbed from the worse,
@@ -46,6 +50,7 @@ import logging
 import math
 from collections import Counter
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 from filterpy.kalman import ExtendedKalmanFilter
@@ -71,7 +76,7 @@ class EkfConfig:
     """
 
     imu_model: ImuConfig = field(default_factory=ImuConfig)
-    noise_inflation: float = field(default=2.0, metadata=bounds(ge=1))
+    noise_inflation: float = field(default=1.3, metadata=bounds(ge=1))
     gate_probability: float = field(default=0.9999, metadata=bounds(gt=0.5, lt=1))
     gate_reset_after: int = field(default=20, metadata=bounds(ge=1))
     expected_datum: str = WGS84
@@ -205,32 +210,46 @@ class _InsFilter(ExtendedKalmanFilter):
         self._refresh_transition(total, (swx / total, swy / total, swz / total),
                                  (sfx / total, sfy / total, sfz / total))
 
+    # Entries of A that depend on the state and inputs, in the order _refresh_transition lists them.
+    _ROWS = np.array([VX, VX, VX, VY, VY, VY, VX, VX, VY, VY, ROLL, ROLL, PITCH, YAW, YAW]
+                     + [ROLL] * 3 + [PITCH] * 3 + [YAW] * 3)
+    _COLS = np.array([ROLL, PITCH, YAW, ROLL, PITCH, YAW, BAX, BAY, BAX, BAY, ROLL, PITCH, ROLL, ROLL, PITCH]
+                     + [BGX, BGY, BGZ] * 3)
+    _EE_ROWS = np.array([ROLL, ROLL, ROLL, PITCH, PITCH, PITCH, YAW, YAW, YAW])
+    _EE_COLS = np.array([ROLL, PITCH, YAW] * 3)
+
     def _refresh_transition(self, T: float, w, f) -> None:
-        """F and Q over a batch of length T [s] at mean corrected rates w and specific force f."""
-        ph, th, ps = (float(v) for v in self.x[ROLL:YAW + 1, 0])
-        A = self._A
-        ax, ay, dax, day = rotate_xy(ph, th, ps, f[0], f[1], f[2])
-        A[VX, ROLL:YAW + 1] = dax
-        A[VY, ROLL:YAW + 1] = day
+        """F and Q over a batch of length T [s] at mean corrected rates w and specific force f.
+
+        A's entries are computed in floats and written with one fancy-index assignment (numpy's
+        per-call overhead, not arithmetic, is the cost at this size).
+        """
+        ph, th, ps = self.x[ROLL:YAW + 1, 0].tolist()
+        _, _, dax, day = rotate_xy(ph, th, ps, f[0], f[1], f[2])
         sr, cr = math.sin(ph), math.cos(ph)
         sp, cp = math.sin(th), math.cos(th)
         sy, cy = math.sin(ps), math.cos(ps)
         tp = sp / cp
-        # d a / d accel bias = -R[:, 0:2]
-        A[VX, BAX], A[VX, BAY] = -cy * cp, -(cy * sp * sr - sy * cr)
-        A[VY, BAX], A[VY, BAY] = -sy * cp, -(sy * sp * sr + cy * cr)
         s = w[1] * sr + w[2] * cr
         c = w[1] * cr - w[2] * sr
-        A[ROLL, ROLL], A[ROLL, PITCH] = c * tp, s / cp ** 2
-        A[PITCH, ROLL] = -s
-        A[YAW, ROLL], A[YAW, PITCH] = c / cp, s * sp / cp ** 2
-        # Euler-rate matrix E: angle rates = E w; the gyro bias enters as -E.
-        E = ((1.0, sr * tp, cr * tp), (0.0, cr, -sr), (0.0, sr / cp, cr / cp))
-        for i, row in enumerate(E):
-            A[ROLL + i, BGX:BGZ + 1] = (-row[0], -row[1], -row[2])
+        # Euler-rate matrix E (angle rates = E w); the gyro bias enters the angles as -E.
+        e01, e02, e11, e12, e21, e22 = sr * tp, cr * tp, cr, -sr, sr / cp, cr / cp
+        A = self._A
+        A[self._ROWS, self._COLS] = (
+            *dax, *day,
+            -cy * cp, -(cy * sp * sr - sy * cr), -sy * cp, -(sy * sp * sr + cy * cr),  # -R[:2, :2]
+            c * tp, s / cp ** 2, -s, c / cp, s * sp / cp ** 2,
+            -1.0, -e01, -e02, 0.0, -e11, -e12, 0.0, -e21, -e22)
+        q = self._qg  # attitude noise: q E E^T
+        ee00 = 1.0 + e01 * e01 + e02 * e02
+        ee01 = e01 * e11 + e02 * e12
+        ee02 = e01 * e21 + e02 * e22
+        ee11 = e11 * e11 + e12 * e12
+        ee12 = e11 * e21 + e12 * e22
+        ee22 = e21 * e21 + e22 * e22
         Qc = self._Qc
-        E = np.array(E)
-        Qc[ROLL:YAW + 1, ROLL:YAW + 1] = self._qg * (E @ E.T)
+        Qc[self._EE_ROWS, self._EE_COLS] = (q * ee00, q * ee01, q * ee02, q * ee01, q * ee11, q * ee12,
+                                            q * ee02, q * ee12, q * ee22)
         AT = A * T
         self.F = self._I + AT + 0.5 * (AT @ AT)
         AQ = A @ Qc
@@ -263,6 +282,7 @@ class NavEkf:
         self._last_fix = FixType.NONE
         self._last_h_acc = math.inf
         self._gnss_rejected_in_row = 0
+        self._pending_heading: HeadingMeasurement | None = None
         self.rejections: Counter = Counter()
         self.accepted: Counter = Counter()
 
@@ -309,6 +329,7 @@ class NavEkf:
         kf.P[YAW, HOFF] = kf.P[HOFF, YAW] = -offset_var
         self.time = float(time)
         self._buffer.clear()
+        self._pending_heading = None
         self.initialized = True
 
     # ----------------------------------------------------------------- prediction
@@ -335,9 +356,14 @@ class NavEkf:
         return True
 
     def _flush(self) -> None:
-        """Propagate state and covariance through the buffered IMU samples."""
+        """Propagate state and covariance through the buffered IMU samples.
+
+        A heading reading held for this epoch is fused first (it belongs to the current state).
+        """
         if not self._buffer:
             return
+        if self._pending_heading is not None:
+            self._fuse(heading=self._pending_heading)
         self.time = self._buffer[-1][0]
         self.kf.predict(u=[s[1:] for s in self._buffer])
         self._buffer.clear()
@@ -351,7 +377,13 @@ class NavEkf:
 
     # ----------------------------------------------------------------- updates
     def add_heading(self, m: HeadingMeasurement | None) -> bool:
-        """Fuse one heading reading. False (logged) if rejected."""
+        """Take one heading reading. False (logged) if it is invalid.
+
+        A reading at the propagated state's epoch is held and fused in one update with that
+        epoch's GNSS fix (which arrives a latency later), or alone before the state is propagated
+        further; an older reading is fused at once. A gated reading is logged and counted
+        (``rejections["heading: gated"]``) when fused.
+        """
         if m is None:
             return self._reject("heading", "missing", "no message", math.nan)
         if not (math.isfinite(m.time) and math.isfinite(m.yaw) and math.isfinite(m.sigma) and m.sigma > 0):
@@ -364,18 +396,10 @@ class NavEkf:
             return self._reject("heading", "future", f"time {m.time!r} ahead of the IMU", m.time)
         self._last_heading_time = m.time
         self._flush()
-        kf = self.kf
-        H = np.zeros((1, N_STATES))
-        H[0, YAW] = H[0, HOFF] = 1.0
-        predicted = float(kf.x[YAW, 0] + kf.x[HOFF, 0])
-        innovation = wrap_angle(m.yaw - predicted)
-        S = float(kf.P[YAW, YAW] + 2.0 * kf.P[YAW, HOFF] + kf.P[HOFF, HOFF]) + m.sigma ** 2
-        if innovation * innovation / S > self._gate1:
-            return self._reject("heading", "gated", f"innovation {math.degrees(innovation):.2f} deg", m.time)
-        hx = np.array([[predicted]])
-        self._update(np.array([[m.yaw]]), H, hx, np.array([[m.sigma ** 2]]),
-                     residual=lambda a, b: np.array([[wrap_angle(float(a[0, 0] - b[0, 0]))]]))
-        self.accepted["heading"] += 1
+        if m.time >= self.time - 1e-9:
+            self._pending_heading = m
+        else:
+            self._fuse(heading=m)
         return True
 
     def add_gnss(self, msg: GnssFix | None, now: float | None = None) -> bool:
@@ -389,37 +413,82 @@ class NavEkf:
         if problem is not None:
             return self._reject("gnss", problem[0], problem[1], msg.time, quiet=problem[0] == "no fix")
         self._last_gnss_time = msg.time
-        self._flush()
-        kf = self.kf
-        lag = max(0.0, self.time - msg.time)
+        # Update the last propagated state, not a freshly flushed one: with the fix's epoch on a
+        # propagation epoch (10 Hz GNSS and heading share their epochs) the fix arrives a few
+        # IMU samples late and applies to the state at its own time exactly (lag 0), with no
+        # extra batch propagation. Otherwise the prediction is back-dated by the lag.
+        if self.time < msg.time:
+            self._flush()
+        self._inflate_on_better_fix(msg)
+        return self._fuse(gnss=msg, heading=self._pending_heading)
+
+    def _gnss_part(self, msg: GnssFix) -> _Part:
+        """Measurement model of a fix: antenna = p + (R l)_xy, back-dated by the fix's age."""
+        x = self.kf.x[:, 0].tolist()
+        lag = self.time - msg.time
         e, n, _ = self.frame.to_enu(msg.latitude_deg, msg.longitude_deg, msg.height_m)
-        z = np.array([[float(e)], [float(n)]])
-        x = kf.x[:, 0]
-        r_yaw = self.kf.rate_body[2]
-        yaw_then = float(x[YAW]) - r_yaw * lag
-        lx, ly, dax, day = rotate_xy(float(x[ROLL]), float(x[PITCH]), yaw_then, *self._antenna_from_imu)
-        hx = np.array([[x[X] + lx - x[VX] * lag], [x[Y] + ly - x[VY] * lag]])
+        yaw_then = x[YAW] - self.kf.rate_body[2] * lag
+        lx, ly, dax, day = rotate_xy(x[ROLL], x[PITCH], yaw_then, *self._antenna_from_imu)
         H = np.zeros((2, N_STATES))
         H[0, X] = H[1, Y] = 1.0
         H[0, VX] = H[1, VY] = -lag
         H[0, ROLL:YAW + 1] = dax
         H[1, ROLL:YAW + 1] = day
-        R = np.eye(2) * msg.h_acc_m ** 2
-        self._inflate_on_better_fix(msg)
-        y = z - hx
-        S = H @ kf.P @ H.T + R
-        d2 = float((y.T @ np.linalg.solve(S, y))[0, 0])
-        if d2 > self._gate2:
-            self._gnss_rejected_in_row += 1
-            if self._gnss_rejected_in_row < self.cfg.gate_reset_after:
-                return self._reject("gnss", "gated", f"innovation {np.hypot(*y[:, 0]):.3f} m "
-                                    f"(chi2 {d2:.1f})", msg.time)
-            log.warning("t=%.2f: %d GNSS fixes gated in a row; inflating the position covariance",
-                        msg.time, self._gnss_rejected_in_row)
-            kf.P[X:Y + 1, X:Y + 1] += y @ y.T + R
-            self.accepted["gnss_reset"] += 1
+        return _Part("gnss", msg.time, (float(e), float(n)), H,
+                     (x[X] + lx - x[VX] * lag, x[Y] + ly - x[VY] * lag), msg.h_acc_m ** 2, self._gate2, False)
+
+    def _heading_part(self, m: HeadingMeasurement) -> _Part:
+        """Measurement model of a heading reading: yaw + offset, the innovation wrapped."""
+        H = np.zeros((1, N_STATES))
+        H[0, YAW] = H[0, HOFF] = 1.0
+        predicted = float(self.kf.x[YAW, 0] + self.kf.x[HOFF, 0])
+        return _Part("heading", m.time, (m.yaw,), H, (predicted,), m.sigma ** 2, self._gate1, True)
+
+    def _fuse(self, gnss: GnssFix | None = None, heading: HeadingMeasurement | None = None) -> bool:
+        """Fuse a fix and/or a heading reading of the current epoch; True if the fix was used.
+
+        Both go into one filterpy update; each is gated on its own block of the innovation
+        covariance, and if one fails the other is fused alone.
+        """
+        parts = []
+        if gnss is not None:
+            parts.append(self._gnss_part(gnss))
+        if heading is not None:
+            self._pending_heading = None
+            parts.append(self._heading_part(heading))
+        chi = self._update(parts)
+        if chi is not None:
+            passing = [p for p, c in zip(parts, chi) if c <= p.gate]
+            if passing:
+                self._update(passing)
+            for part, c in zip(parts, chi):
+                if c > part.gate and part.source == "heading":
+                    innovation = math.degrees(wrap_angle(part.z[0] - part.hx[0]))
+                    self._reject("heading", "gated", f"innovation {innovation:.2f} deg (chi2 {c:.1f})", part.time)
+        accepted = {p.source for p, c in zip(parts, chi or [0.0] * len(parts)) if c <= p.gate}
+        if "heading" in accepted:
+            self.accepted["heading"] += 1
+        if gnss is None:
+            return False
+        if "gnss" in accepted:
+            self._gnss_rejected_in_row = 0
+            self.accepted["gnss"] += 1
+            return True
+        return self._gnss_gated(parts[0], chi[0])
+
+    def _gnss_gated(self, part: _Part, chi_square: float) -> bool:
+        """Count a gated fix; after ``gate_reset_after`` in a row trust the receiver instead."""
+        self._gnss_rejected_in_row += 1
+        y = np.subtract(part.z, part.hx)
+        if self._gnss_rejected_in_row < self.cfg.gate_reset_after:
+            return self._reject("gnss", "gated", f"innovation {math.hypot(*y):.3f} m (chi2 {chi_square:.1f})",
+                                part.time)
+        log.warning("t=%.2f: %d GNSS fixes gated in a row; inflating the position covariance",
+                    part.time, self._gnss_rejected_in_row)
+        self.kf.P[X:Y + 1, X:Y + 1] += np.outer(y, y) + np.eye(2) * part.r
+        self._update([part._replace(gate=math.inf)])
         self._gnss_rejected_in_row = 0
-        self._update(z, H, hx, R)
+        self.accepted["gnss_reset"] += 1
         self.accepted["gnss"] += 1
         return True
 
@@ -447,16 +516,46 @@ class NavEkf:
             self.kf.P[Y, Y] += self._last_h_acc ** 2
         self._last_fix, self._last_h_acc = msg.fix, msg.h_acc_m
 
-    def _update(self, z, H, hx, R, residual=np.subtract) -> None:
+    def _update(self, parts: list[_Part]) -> list[float] | None:
+        """One filterpy update with the stacked ``parts``; None if it stands.
+
+        Each part's chi-square y_i' S_ii^-1 y_i is read from filterpy's own innovation y and
+        covariance S (built from the prior P), so gating costs no second computation. If any
+        part exceeds its gate (or the result is not finite) the prior is restored and the
+        chi-squares are returned.
+        """
         kf = self.kf
         x0, P0 = kf.x.copy(), kf.P.copy()
-        kf.update(z, HJacobian=lambda _x: H, Hx=lambda _x: hx, R=R, residual=residual)
-        if not (np.all(np.isfinite(kf.x)) and np.all(np.isfinite(kf.P))):
+        if len(parts) == 1:
+            p = parts[0]
+            z, H, hx = np.array(p.z).reshape(-1, 1), p.H, np.array(p.hx).reshape(-1, 1)
+            R = np.eye(len(p.z)) * p.r
+        else:
+            z = np.array([v for p in parts for v in p.z]).reshape(-1, 1)
+            hx = np.array([v for p in parts for v in p.hx]).reshape(-1, 1)
+            H = np.vstack([p.H for p in parts])
+            R = np.diag([p.r for p in parts for _ in p.z])
+        angles = [i for i, v in enumerate(v for p in parts for v in [p.angle] * len(p.z)) if v]
+        kf.update(z, HJacobian=lambda _x: H, Hx=lambda _x: hx, R=R,
+                  residual=lambda a, b: _residual(a, b, angles))
+        y, S = kf.y[:, 0], kf.S
+        chi = []
+        row = 0
+        for p in parts:
+            k = len(p.z)
+            yb = y[row:row + k]
+            chi.append(float(yb @ np.linalg.solve(S[row:row + k, row:row + k], yb)))
+            row += k
+        if not all(math.isfinite(c) for c in chi) or not (np.all(np.isfinite(kf.x)) and np.all(np.isfinite(kf.P))):
             kf.x, kf.P = x0, P0
             log.error("t=%.2f: update produced a non-finite state; undone", self.time)
             self.rejections["non-finite update"] += 1
-            return
+            return [math.inf] * len(parts)
+        if any(c > p.gate for c, p in zip(chi, parts)):
+            kf.x, kf.P = x0, P0
+            return chi
         kf.x[YAW, 0] = wrap_angle(float(kf.x[YAW, 0]))
+        return None
 
     def _reject(self, source: str, key: str, detail: str, t: float, quiet: bool = False) -> bool:
         """Count and log a rejected input (``quiet``: routine, e.g. no fix during an outage)."""
@@ -471,25 +570,47 @@ class NavEkf:
             raise RuntimeError("estimate: the filter has not been initialised")
         self._flush()
         kf = self.kf
-        x = kf.x[:, 0]
-        roll, pitch, yaw = float(x[ROLL]), float(x[PITCH]), float(x[YAW])
-        R = rotation_zyx(roll, pitch, yaw)
-        lever_w = R @ self.imu_lever
-        w_body = np.array(kf.rate_body)
-        v_imu = x[VX:VY + 1]
-        v = v_imu - np.cross(R @ w_body, lever_w)[:2]
-        lx, ly, dax, day = rotate_xy(roll, pitch, yaw, *(-self.imu_lever))
+        x = kf.x[:, 0].tolist()
+        roll, pitch, yaw = x[ROLL], x[PITCH], x[YAW]
+        l0, l1, l2 = self.imu_lever
+        wx, wy, wz = kf.rate_body
+        # Origin = IMU point - R l; its velocity = v_imu - R (w x l) (rigid body, w in body axes).
+        ox, oy, dox, doy = rotate_xy(roll, pitch, yaw, -l0, -l1, -l2)
+        cx, cy_, _, _ = rotate_xy(roll, pitch, yaw, wy * l2 - wz * l1, wz * l0 - wx * l2, wx * l1 - wy * l0)
+        vx, vy = x[VX] - cx, x[VY] - cy_
         J = np.zeros((2, N_STATES))
         J[0, X] = J[1, Y] = 1.0
-        J[0, ROLL:YAW + 1] = dax
-        J[1, ROLL:YAW + 1] = day
-        cy, sy = math.cos(yaw), math.sin(yaw)
-        nu = np.array([cy * v[0] + sy * v[1], -sy * v[0] + cy * v[1], w_body[2]])
-        position = np.array([x[X] + lx, x[Y] + ly])
+        J[0, ROLL:YAW + 1] = dox
+        J[1, ROLL:YAW + 1] = doy
+        c, s = math.cos(yaw), math.sin(yaw)
+        position = np.array([x[X] + ox, x[Y] + oy])
+        velocity = np.array([vx, vy])
+        nu = np.array([c * vx + s * vy, -s * vx + c * vy, wz])
         cov = J @ kf.P @ J.T
-        for arr in (position, v, nu, cov):
+        for arr in (position, velocity, nu, cov):
             arr.setflags(write=False)
-        return NavEstimate(self.time, position, yaw, v, nu, cov, float(kf.P[YAW, YAW]), roll, pitch)
+        return NavEstimate(self.time, position, yaw, velocity, nu, cov, float(kf.P[YAW, YAW]), roll, pitch)
+
+
+class _Part(NamedTuple):
+    """One measurement block: z, its prediction hx and Jacobian H (rows, N_STATES), variance r."""
+
+    source: str
+    time: float
+    z: tuple
+    H: np.ndarray
+    hx: tuple
+    r: float
+    gate: float
+    angle: bool  # its residuals are wrapped to (-pi, pi]
+
+
+def _residual(a: np.ndarray, b: np.ndarray, angle_rows: list[int]) -> np.ndarray:
+    """Measurement residual a - b with the rows holding angles wrapped to (-pi, pi]."""
+    y = a - b
+    for i in angle_rows:
+        y[i, 0] = wrap_angle(float(y[i, 0]))
+    return y
 
 
 def _vector3(name: str, value) -> np.ndarray:

@@ -3,7 +3,7 @@
 Drawn with matplotlib's object API (``Figure`` + Agg canvas, no pyplot state),
 so figures can be made from worker processes, and written atomically. Maps are
 in ENU metres (x east, y north) with depth in metres, positive down (deeper is
-darker, as on a chart).
+darker, as on a chart); land is tan.
 """
 
 from __future__ import annotations
@@ -17,6 +17,8 @@ from matplotlib.figure import Figure
 from .io import atomic_write_bytes
 
 DPI = 110
+#: Land (NaN) is drawn in this colour, so it never reads as shallow water.
+LAND_COLOUR = "#d8c9a3"
 
 
 def _save(fig: Figure, path: Path) -> None:
@@ -29,6 +31,7 @@ def _map(path: Path, x, y, values, title: str, label: str, cmap: str, vmin=None,
          overlay=None) -> None:
     fig = Figure(figsize=(6.0, 5.0))
     ax = fig.add_subplot()
+    ax.set_facecolor(LAND_COLOUR)
     mesh = ax.pcolormesh(x, y, values, shading="nearest", cmap=cmap, vmin=vmin, vmax=vmax)
     fig.colorbar(mesh, ax=ax, label=label)
     if overlay is not None:

@@ -65,10 +65,13 @@ class Geofence:
 
         Legs already clear are kept as they are; blocked legs get detours. The
         result ends at each waypoint in turn and does not repeat ``start_xy``.
+        A waypoint outside the reachable water is a ValueError.
         """
         out: list[np.ndarray] = []
         here = np.asarray(start_xy, dtype=float)
         for wp in np.asarray(waypoints, dtype=float).reshape(-1, 2):
+            if not bool(self.contains(wp[0], wp[1])):
+                raise ValueError(f"waypoint {wp.tolist()} is not water reachable from the start")
             if self.clear(here, wp):
                 out.append(wp)
             else:
@@ -101,8 +104,6 @@ class Geofence:
         jb, ib = self._nearest_wet_node(b, self._reachable)
         src, dst = ja * nx + ia, jb * nx + ib
         _, pred = dijkstra(self._graph, indices=src, return_predecessors=True)
-        if dst != src and pred[dst] < 0:
-            raise ValueError(f"no water route from {a.tolist()} to {b.tolist()}")
         chain = [dst]
         while chain[-1] != src:
             chain.append(int(pred[chain[-1]]))

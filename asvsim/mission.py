@@ -57,7 +57,11 @@ class GPConfig:
     ``lengthscales_m`` (east, north) replaces the conversion when given.
     novelty_tol: a ping joins the BV set when its novelty exceeds this fraction
     of sf2. refit_method: the LOO-CV optimiser ("lbfgs" or the paper's
-    "gradient_ascent").
+    "gradient_ascent"). refit_log_range: every re-estimate keeps each log
+    hyperparameter within this of its *initial* value (3: a factor of 20 either
+    way), so repeated fits on a few BV points cannot drift without bound.
+    min_refit_bv: no re-estimation on a BV set smaller than this (LOO-CV on a
+    handful of points is noise); rho then keeps growing until it is allowed.
     """
 
     signal_var: float = field(default=math.exp(4.0), metadata=bounds(gt=0))
@@ -66,6 +70,8 @@ class GPConfig:
     lengthscales_m: tuple[float, float] | None = field(default=None, metadata=bounds(gt=0))
     novelty_tol: float = field(default=1e-6, metadata=bounds(ge=0, lt=1))
     refit_method: str = field(default="lbfgs", metadata=bounds(choices=("lbfgs", "gradient_ascent")))
+    refit_log_range: float = field(default=3.0, metadata=bounds(gt=0))
+    min_refit_bv: int = field(default=10, metadata=bounds(ge=2))
 
 
 @dataclass(frozen=True)
@@ -149,6 +155,14 @@ def initial_model(cfg: TrialConfig, world: World) -> SparseOnlineGP:
     return SparseOnlineGP(kernel, cfg.gp.noise_var, capacity=cfg.capacity, novelty_tol=cfg.gp.novelty_tol)
 
 
+def refit_bounds(cfg: TrialConfig, world: World) -> np.ndarray:
+    """(4, 2) box for [log sf2, log l_east, log l_north, log sn2]: initial value +/- refit_log_range."""
+    theta0 = np.concatenate(([math.log(cfg.gp.signal_var)], np.log(lengthscales_m(cfg.gp, world.datum)),
+                             [math.log(cfg.gp.noise_var)]))
+    r = cfg.gp.refit_log_range
+    return np.column_stack([theta0 - r, theta0 + r])
+
+
 def build_planner(cfg: TrialConfig, world: World, fence: Geofence):
     """The named planner over the world's bounds, restricted to water reachable from the start."""
     common = dict(bounds=world.bathymetry.bounds, mask=fence.contains)
@@ -202,6 +216,7 @@ def run_mission(cfg: TrialConfig, world: World, recorder, progress=None) -> Spar
     planner = build_planner(cfg, world, fence)
     budget = Budget(cfg)
     platform = make_platform(cfg, world, start)
+    box = refit_bounds(cfg, world)
     samples, idle, compute_s = 0, 0, 0.0
     try:
         while not budget.spent(samples, platform.time):
@@ -215,8 +230,7 @@ def run_mission(cfg: TrialConfig, world: World, recorder, progress=None) -> Spar
             compute_s += time.perf_counter() - t0
             charge = compute_s if cfg.planning.replan_charge == "wall" else cfg.planning.replan_fixed_s
             charge = min(charge, budget.time_left(platform.time))
-            recorder.replan(samples, compute_s, charge)
-            platform.hold(charge)
+            recorder.replan(samples, compute_s, platform.hold(charge))
             compute_s = 0.0
             before = (samples, platform.time)
             for ping in platform.travel(route):
@@ -226,11 +240,11 @@ def run_mission(cfg: TrialConfig, world: World, recorder, progress=None) -> Spar
                 recorder.ping(ping, samples)
                 model.update((ping.est_x, ping.est_y), ping.measured)
                 samples += 1
-                # rho = BV replacements since the reset / capacity: 0 until the set is full
-                reestimated = model.rho > cfg.rho0
+                # rho = BV replacements since the reset / capacity (learning.SparseOnlineGP.rho)
+                reestimated = model.rho > cfg.rho0 and model.n_bv >= cfg.gp.min_refit_bv
                 if reestimated:
                     t0 = time.perf_counter()
-                    recorder.refit(model.refit_hyperparameters(method=cfg.gp.refit_method))
+                    recorder.refit(model.refit_hyperparameters(method=cfg.gp.refit_method, bounds=box))
                     model.reset_replacements()  # "since the last re-estimation", also if the path goes on
                     compute_s += time.perf_counter() - t0
                 recorder.sample(model, platform, reestimated)

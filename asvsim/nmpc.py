@@ -165,6 +165,10 @@ class NmpcTracker:
         self._lo_w, self._hi_w = w_lo, np.ones(2 * N)
         self.reset()
 
+    def cold_start(self) -> None:
+        """Drop the warm start (after a pause the shifted old solution says nothing)."""
+        self._guess = None
+
     def reset(self) -> None:
         """Forget the warm start, the current estimate and the last applied thrust."""
         self._guess = None

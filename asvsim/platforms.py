@@ -9,6 +9,7 @@ it. Both expose the same small interface:
 * ``travel(route)``: a generator of pings until the route is done (the mission
   may stop iterating early: the platform is then wherever it got to);
 * ``hold(seconds)``: park for that long without sampling (re-planning);
+  returns the simulated seconds that actually passed;
 * ``close()``.
 """
 
@@ -50,7 +51,8 @@ class KinematicPlatform:
 
     It pings once per ``step_m`` of travel along the route (spacing carried over
     from one route to the next), at its exact position, measuring the exact
-    truth of the frame in force (``world.truth(pings so far)``). Time advances
+    truth of the frame in force (``world.truth(samples so far)``; a ping that
+    grazes land reads NaN and, like a dropout, is no sample). Time advances
     by distance / speed; it plans instantly, so ``hold`` does nothing: the
     result is independent of the machine's speed.
     """
@@ -67,7 +69,7 @@ class KinematicPlatform:
         self._since_ping = 0.0
         self.distance_m = 0.0
         self.time = 0.0
-        self.pings = 0
+        self.samples = 0
 
     @property
     def position(self) -> np.ndarray:
@@ -93,13 +95,14 @@ class KinematicPlatform:
         self.time = self.distance_m / self.speed_mps
 
     def _ping(self) -> Ping:
-        depth = float(self.world.truth(self.pings).depth_at(self._xy[0], self._xy[1]))
-        self.pings += 1
+        depth = float(self.world.truth(self.samples).depth_at(self._xy[0], self._xy[1]))
+        self.samples += math.isfinite(depth)
         x, y = float(self._xy[0]), float(self._xy[1])
         return Ping(self.time, x, y, x, y, depth, depth)
 
-    def hold(self, seconds: float) -> None:
+    def hold(self, seconds: float) -> float:
         """The ideal robot plans instantly: no time passes."""
+        return 0.0
 
     def close(self) -> None:
         """Nothing to release."""
@@ -171,15 +174,17 @@ class MujocoPlatform:
             for p in self.loop.pop_pings():
                 yield Ping(p.time, p.x_est, p.y_est, p.x_true, p.y_true, p.depth, p.true_depth)
 
-    def hold(self, seconds: float) -> None:
+    def hold(self, seconds: float) -> float:
         """Park for ``seconds`` of simulated time; pings meanwhile are not samples."""
         self.controller.park(self.position)
+        start = self.loop.time
         remaining = float(seconds)
         while remaining > 1e-12:
             chunk = min(self.step_s, remaining)
             self._run(chunk)
             remaining -= chunk
         self.loop.pop_pings()
+        return self.loop.time - start
 
     def close(self) -> None:
         """Nothing to release (MuJoCo's buffers go with the object)."""

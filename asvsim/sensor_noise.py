@@ -60,9 +60,14 @@ class ErrorProcess:
         # Turn-on bias from the stationary law; carried between blocks as the filter state.
         self._state = sigma_b * rng.standard_normal(self._n)
         self._errors = np.empty((0, self._n))
-        self._bias = np.empty((0, self._n))
-        self._row = 0
-        self.bias = self._state.copy()
+        self._rows: list[list[float]] = []
+        self._bias = self._state[None, :].copy()  # before any sample: the turn-on bias
+        self._row = self._block  # the first sample draws a block
+
+    @property
+    def bias(self) -> np.ndarray:
+        """(n,) Gauss-Markov part of the last sample's error (the turn-on bias before any)."""
+        return self._bias[min(self._row, self._bias.shape[0]) - 1].copy()
 
     def _refill(self) -> None:
         draws = self._rng.standard_normal((self._block, 2 * self._n))
@@ -74,20 +79,22 @@ class ErrorProcess:
         self._state = bias[-1].copy()
         self._bias = bias
         self._errors = bias + self._white * draws[:, self._n:]
+        self._rows = self._errors.tolist()  # plain floats: the hot path adds them to scalars
         self._row = 0
 
     def next(self) -> np.ndarray:
         """The (n,) error of the next sample (a view into the block: copy it to keep it)."""
-        if self._row >= self._errors.shape[0]:
+        if self._row >= self._block:
             self._refill()
-        row = self._row
-        self._row = row + 1
-        self.bias = self._bias[row]
-        return self._errors[row]
+        self._row += 1
+        return self._errors[self._row - 1]
 
     def next_list(self) -> list[float]:
         """As :meth:`next`, as a list of floats (cheaper to add to scalars on the hot path)."""
-        return self.next().tolist()
+        if self._row >= self._block:
+            self._refill()
+        self._row += 1
+        return self._rows[self._row - 1]
 
 
 def allan_deviation(samples, dt: float, cluster_sizes) -> tuple[np.ndarray, np.ndarray]:

@@ -123,15 +123,19 @@ class Imu:
     @property
     def bias(self) -> np.ndarray:
         """(6,) true biases of the last sample: gyro [rad/s] then accelerometer [m/s^2]."""
-        return np.array(self._errors.bias)
+        return self._errors.bias
 
     def sample(self, t: float, angular_velocity_body, specific_force_body) -> ImuSample:
         """Reading at time ``t`` [s] of true body rates [rad/s] and specific force [m/s^2] (FLU)."""
         e0, e1, e2, e3, e4, e5 = self._errors.next_list()
-        w0, w1, w2 = angular_velocity_body
-        f0, f1, f2 = specific_force_body
-        return ImuSample(float(t), (float(w0) + e0, float(w1) + e1, float(w2) + e2),
-                         (float(f0) + e3, float(f1) + e4, float(f2) + e5))
+        # tolist() turns numpy truth into plain floats at once (numpy scalars would slow the EKF).
+        w0, w1, w2 = _floats(angular_velocity_body)
+        f0, f1, f2 = _floats(specific_force_body)
+        return ImuSample(float(t), (w0 + e0, w1 + e1, w2 + e2), (f0 + e3, f1 + e4, f2 + e5))
+
+
+def _floats(values) -> list[float]:
+    return values.tolist() if isinstance(values, np.ndarray) else [float(v) for v in values]
 
 
 def wrap_angle(angle: float) -> float:

@@ -79,6 +79,8 @@ def register(subparsers) -> None:
     q.add_argument("sweepdir", type=Path, help="a directory written by `asvsim sweep`")
     q.add_argument("--maps", nargs="*", default=[], metavar="TRIAL_ID",
                    help="trial folders to draw maps of (truth, mean, variance, path)")
+    q.add_argument("--pool-worlds", action="store_true",
+                   help="pool the worlds (e.g. lake:0..lake:9) as repetitions in each figure")
     q.add_argument("--out", type=Path, help="figure directory (default SWEEPDIR/figures)")
     q.set_defaults(func=cmd_plot)
 
@@ -137,7 +139,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
     from asvsim.sweep_plots import plot_sweep
 
     try:
-        paths = plot_sweep(args.sweepdir, args.out, maps=args.maps)
+        paths = plot_sweep(args.sweepdir, args.out, maps=args.maps, pool_worlds=args.pool_worlds)
     except (SweepError, ConfigError, FileNotFoundError, ValueError) as exc:
         return _error("plot", exc)
     for path in paths:

@@ -3,9 +3,9 @@
 ``pass_end`` (folder -> sample) says where a lawnmower trial's sweep ends; the default,
 :func:`first_pass_samples`, reads it off the trial's record.
 
-Every figure is per seed first and then summarised over seeds (mean, sample s.d., n),
-so a pairing such as "informative against lawnmower-high" compares trials of the same
-seed on the same world. Nothing is tuned here: each figure is a direct reading of the
+Every figure is per trial first and then summarised over the sweep's trials (mean,
+sample s.d., n), and a pairing such as "informative against lawnmower-high" compares
+trials of the same world and seed. Nothing is tuned here: each figure is a direct reading of the
 stored curves, and a claim that does not hold shows up as such.
 """
 
@@ -53,62 +53,84 @@ def first_pass_samples(folder: str | Path) -> int:
     return int(curve["sample"][beyond[0]])
 
 
-def _curves(sweepdir: Path, rows: list[dict]) -> dict[int, dict]:
-    """Seed -> metrics curve of the given trials (one per seed)."""
-    return {r["seed"]: load_curve(sweepdir / r["trial_id"]) for r in rows}
+def _curves(sweepdir: Path, rows: list[dict]) -> dict[tuple, dict]:
+    """(world, seed) -> metrics curve of the given trials."""
+    return {(r["world"], r["seed"]): load_curve(sweepdir / r["trial_id"]) for r in rows}
 
 
-def _pass_ends(sweepdir: Path, rows: list[dict], pass_end: Callable) -> dict[int, int]:
-    """Seed -> the sample at which the lawnmower trial's first sweep ends."""
-    return {r["seed"]: pass_end(sweepdir / r["trial_id"]) for r in rows}
+def _pass_ends(sweepdir: Path, rows: list[dict], pass_end: Callable) -> dict[tuple, int]:
+    """(world, seed) -> the sample at which the lawnmower trial's first sweep ends."""
+    return {(r["world"], r["seed"]): pass_end(sweepdir / r["trial_id"]) for r in rows}
 
 
-def _by_planner(rows: list[dict], world: str, platform: str, rho0: float | None) -> dict:
-    keep = [r for r in rows if r["world"] == world and r["platform"] == platform
+def _by_planner(sweepdir: Path, platform: str, rho0: float | None) -> dict[str, list[dict]]:
+    """Finished trials of ``platform`` (and ``rho0``) grouped by planner."""
+    keep = [r for r in load_results(sweepdir) if r["platform"] == platform
             and (rho0 is None or r["rho0"] == rho0)]
     return {k[0]: v for k, v in group_rows(keep, ("planner",)).items()}
 
 
-def samples_ratio_vs_lawnmower_high(sweepdir: str | Path, world: str = "lake",
-                                    platform: str = "kinematic", rho0: float = 0.6,
+def samples_ratio_vs_lawnmower_high(sweepdir: str | Path, platform: str = "kinematic",
+                                    rho0: float = 0.6, informative_dir: str | Path | None = None,
                                     pass_end: Callable = first_pass_samples) -> dict:
     """Comparison 1: samples informative needs to reach the NMSE lawnmower-high has when its
-    sweep ends, per seed, and that count divided by the sweep's sample count. NaN where the
-    informative trial never gets there."""
+    sweep ends, and that count divided by the sweep's sample count, per (world, seed).
+
+    ``informative_dir``: a sweep with longer informative trials (same worlds and seeds) to
+    look in, for when informative does not get there within ``sweepdir``'s budget. NaN
+    where it never does; ``reached`` counts where it did.
+    """
     sweepdir = Path(sweepdir)
-    planners = _by_planner(load_results(sweepdir), world, platform, rho0)
+    planners = _by_planner(sweepdir, platform, rho0)
     lh = _curves(sweepdir, planners["lawnmower-high"])
     lh_end = _pass_ends(sweepdir, planners["lawnmower-high"], pass_end)
-    inf = _curves(sweepdir, planners["informative"])
-    per_seed = {}
-    for seed in sorted(set(lh) & set(inf)):
-        n_lh = float(lh_end[seed])
-        target = value_at(lh[seed]["sample"], lh[seed]["nmse"], n_lh)
-        n_inf = samples_to_reach(inf[seed]["sample"], inf[seed]["nmse"], target)
-        per_seed[seed] = {"lh_samples": n_lh, "lh_final_nmse": target,
-                          "informative_samples": n_inf, "ratio": n_inf / n_lh}
-    return {"per_seed": per_seed,
-            "lh_samples": mean_sd(v["lh_samples"] for v in per_seed.values()),
-            "lh_final_nmse": mean_sd(v["lh_final_nmse"] for v in per_seed.values()),
-            "informative_samples": mean_sd(v["informative_samples"] for v in per_seed.values()),
-            "ratio": mean_sd(v["ratio"] for v in per_seed.values()),
-            "reached": sum(math.isfinite(v["ratio"]) for v in per_seed.values()),
-            "seeds": len(per_seed)}
+    inf_dir = Path(informative_dir) if informative_dir is not None else sweepdir
+    inf = _curves(inf_dir, _by_planner(inf_dir, platform, rho0)["informative"])
+    per_trial = {}
+    for key in sorted(set(lh) & set(inf)):
+        n_lh = float(lh_end[key])
+        target = value_at(lh[key]["sample"], lh[key]["nmse"], n_lh)
+        n_inf = samples_to_reach(inf[key]["sample"], inf[key]["nmse"], target)
+        per_trial[key] = {"lh_samples": n_lh, "lh_final_nmse": target,
+                          "informative_samples": n_inf, "ratio": n_inf / n_lh,
+                          "informative_budget": float(inf[key]["sample"][-1])}
+    values = per_trial.values()
+    return {"per_trial": per_trial,
+            "lh_samples": mean_sd(v["lh_samples"] for v in values),
+            "lh_final_nmse": mean_sd(v["lh_final_nmse"] for v in values),
+            "informative_samples": mean_sd(v["informative_samples"] for v in values),
+            "informative_budget": mean_sd(v["informative_budget"] for v in values),
+            "ratio": mean_sd(v["ratio"] for v in values),
+            "reached": sum(math.isfinite(v["ratio"]) for v in values),
+            "trials": len(per_trial)}
 
 
-def nmse_at_lawnmower_low_end(sweepdir: str | Path, world: str = "lake",
-                              platform: str = "kinematic", rho0: float = 0.6,
-                              pass_end: Callable = first_pass_samples) -> dict:
-    """Comparison 2: each planner's NMSE at the sample count where lawnmower-low (same seed)
-    finishes its path. Returns {"samples": mean_sd, planner: mean_sd of NMSE}."""
+def nmse_at_lawnmower_low_end(sweepdir: str | Path, platform: str = "kinematic",
+                              rho0: float = 0.6, pass_end: Callable = first_pass_samples) -> dict:
+    """Comparison 2: each planner's NMSE at the sample count where lawnmower-low (same world
+    and seed) finishes its sweep. Returns {"samples": mean_sd, planner: mean_sd of NMSE}."""
     sweepdir = Path(sweepdir)
-    planners = _by_planner(load_results(sweepdir), world, platform, rho0)
-    ends = {seed: float(n) for seed, n in _pass_ends(sweepdir, planners["lawnmower-low"], pass_end).items()}
-    out = {"samples": mean_sd(ends.values())}
+    planners = _by_planner(sweepdir, platform, rho0)
+    ends = _pass_ends(sweepdir, planners["lawnmower-low"], pass_end)
+    out = {"samples": mean_sd(float(n) for n in ends.values())}
     for planner, rows in planners.items():
-        curves = _curves(sweepdir, rows)
-        out[planner] = mean_sd(value_at(c["sample"], c["nmse"], ends[s])
-                               for s, c in curves.items() if s in ends)
+        out[planner] = mean_sd(value_at(c["sample"], c["nmse"], ends[key])
+                               for key, c in _curves(sweepdir, rows).items() if key in ends)
+    return out
+
+
+def samples_to_reach_by_planner(sweepdir: str | Path, targets: tuple[float, ...],
+                                platform: str = "kinematic", rho0: float = 0.6) -> dict:
+    """Per planner and NMSE target: mean_sd of the samples each trial needs to get there,
+    over the trials that do, and how many of all do ({planner: {target: (stat, reached, n)}})."""
+    sweepdir = Path(sweepdir)
+    out = {}
+    for planner, rows in _by_planner(sweepdir, platform, rho0).items():
+        curves = _curves(sweepdir, rows).values()
+        out[planner] = {}
+        for target in targets:
+            hits = [samples_to_reach(c["sample"], c["nmse"], target) for c in curves]
+            out[planner][target] = (mean_sd(hits), sum(math.isfinite(h) for h in hits), len(hits))
     return out
 
 
@@ -134,5 +156,7 @@ def fmt(stat: tuple[float, float, int], digits: int = 3) -> str:
     mean, sd, n = stat
     if n == 0:
         return "n/a"
+    if math.isfinite(sd) and sd <= 1e-9 * abs(mean):
+        sd = 0.0  # identical trials: float round-off of their mean, not a spread
     sd_text = f" ± {sd:.{digits}g}" if math.isfinite(sd) else ""
     return f"{mean:.{digits}g}{sd_text} (n={n})"

@@ -50,6 +50,7 @@ def plot_curves(sweepdir: Path, rows: list[dict], out: Path) -> list[Path]:
     """One error-curve figure per (world, platform, rho0)."""
     paths = []
     for (world, platform, rho0), group in group_rows(rows, ("world", "platform", "rho0")).items():
+        pooled = len({r["trial_id"].split("__")[0] for r in group}) > 1
         fig, axes = plt.subplots(1, 2, figsize=(12, 5), layout="constrained")
         by_planner = group_rows(group, ("planner",))
         for i, ((planner,), trials) in enumerate(by_planner.items()):
@@ -62,7 +63,7 @@ def plot_curves(sweepdir: Path, rows: list[dict], out: Path) -> list[Path]:
                     ax.plot([], [], color=colour, label=f"{planner}: no finite {metric} values")
                     continue
                 ax.plot(st.samples, st.mean, color=colour,
-                        label=f"{planner} (mean of {len(curves)} seed{'s' * (len(curves) > 1)})")
+                        label=f"{planner} (mean of {len(curves)} trial{'s' * (len(curves) > 1)})")
                 # Clipped to the min-max range: a log axis cannot show mean - sd < 0.
                 ax.fill_between(st.samples, np.maximum(st.mean - st.std, st.lo),
                                 np.minimum(st.mean + st.std, st.hi), color=colour, alpha=0.2,
@@ -83,9 +84,10 @@ def plot_curves(sweepdir: Path, rows: list[dict], out: Path) -> list[Path]:
             ax.set_ylabel(METRIC_LABELS[metric])
             ax.grid(True, which="both", alpha=0.3)
             ax.legend(fontsize=8)
+        over = "seeds and worlds" if pooled else "seeds"
         fig.suptitle(f"Mapping error vs samples: world {world}, {platform} platform, "
-                     f"rho0 = {rho0:g}\nline: mean over seeds; band: +/- 1 s.d.; dotted: "
-                     f"min/max; x: where the trials end")
+                     f"rho0 = {rho0:g}\nline: mean over trials ({over}); band: +/- 1 s.d.; "
+                     "dotted: min/max; x: where the trials end")
         paths.append(_save(fig, out / f"curves_{slug(world)}_{platform}_rho{rho0:g}.png"))
     return paths
 
@@ -106,7 +108,7 @@ def plot_rho0(rows: list[dict], out: Path) -> list[Path]:
                 ax.errorbar(rho, [s[0] for s in stats],
                             yerr=[0 if np.isnan(s[1]) else s[1] for s in stats],
                             color=colour, marker="o", capsize=3,
-                            label=f"{planner} (mean +/- 1 s.d. over seeds)")
+                            label=f"{planner} (mean +/- 1 s.d. over trials)")
         ax_err.set_ylabel("final NMSE (MSE / variance of the true depth)")
         ax_re.set_ylabel("hyperparameter re-estimations per trial")
         for ax in (ax_err, ax_re):
@@ -156,15 +158,22 @@ def plot_map(folder: Path, out: Path) -> Path:
 
 
 def plot_sweep(sweepdir: str | Path, out: str | Path | None = None,
-               maps: list[str] = ()) -> list[Path]:
-    """All figures of a sweep directory; returns the PNG paths written."""
+               maps: list[str] = (), pool_worlds: bool = False) -> list[Path]:
+    """All figures of a sweep directory; returns the PNG paths written.
+
+    pool_worlds: treat the sweep's worlds (e.g. seeded lake variants) as one set of
+    repetitions, so each figure shows the spread over worlds and seeds together.
+    """
     sweepdir = Path(sweepdir)
     out = Path(out) if out is not None else sweepdir / "figures"
     rows = load_results(sweepdir)
     if not rows:
         raise SweepError(f"{sweepdir}: no finished trials to plot")
-    paths = plot_curves(sweepdir, rows, out) + plot_rho0(rows, out)
     known = {r["trial_id"] for r in rows}
+    if pool_worlds:
+        label = f"{len({r['world'] for r in rows})} worlds pooled"
+        rows = [dict(r, world=label) for r in rows]
+    paths = plot_curves(sweepdir, rows, out) + plot_rho0(rows, out)
     for tid in maps:
         if tid not in known:
             raise SweepError(f"--maps: {tid!r} is not a finished trial of {sweepdir}")

@@ -127,7 +127,10 @@ def diff_report(old: dict | None, new: dict) -> list[str]:
     """Human-readable changes from the stored reference ``old`` to ``new`` (per planner and
     checkpoint, relative change of the geometric mean), flagging those outside the band."""
     if old is None:
-        return [f"{new['name']}: new reference (no previous file)"]
+        return [f"{new['name']}: new reference (no previous file)"] + [
+            f"{new['name']}/{planner} @ {n}: {v:.4g}"
+            for planner, entry in new["curves"].items()
+            for n, v in zip(new["checkpoints"], entry["geomean"])]
     lines = []
     if old.get("checkpoints") != new["checkpoints"] or old.get("trial") != new["trial"]:
         lines.append(f"{new['name']}: set-up changed (checkpoints {old.get('checkpoints')} -> "

@@ -40,6 +40,10 @@ SAMPLES_COLUMNS = ("ping", "sample", "time_s", "x_true", "y_true", "x_est", "y_e
 #: summary.json keys whose values depend on the machine's speed (wall clock); with
 #: ``planning.replan_charge = "wall"`` on the MuJoCo platform the whole run does.
 SUMMARY_VARYING = ("wall_time_s", "real_time_factor", "replan_wall_s")
+#: Every file of a finished trial folder (figures only when asked for).
+TRIAL_FILES = ("config.toml", "summary.json", "metrics.csv", "samples.csv", "model.npz")
+FIGURE_FILES = ("figures/truth.png", "figures/prediction.png", "figures/variance.png",
+                "figures/path.png", "figures/mse.png")
 
 
 class RunFolder:

@@ -2,11 +2,14 @@
 
 The cost of one run (documented in docs/control.md) is
 
-    J = w_xte * xte_mean [m] + w_speed * speed_dev_mean [m/s] + w_effort * effort + w_missed * missed
+    J = w_xte * xte_mean [m] + w_speed * speed_dev_mean [m/s] + w_effort * effort
+        + w_time * (time_ratio - 1) + w_missed * missed
 
 with the figures of ``asvsim.control_eval.track_figures`` (mean cross-track error over the
-whole run, mean |ground speed - command| on the straight parts, mean squared command, and
-waypoints not reached in the time allowed). A configuration's cost is the mean over its
+whole run, mean |ground speed - command| on the straight parts, mean squared command, run
+time over the nominal course time, and waypoints not reached in the time allowed). The
+time term makes slow turning and orbiting a waypoint cost smoothly, before the cliff of a
+missed waypoint. A configuration's cost is the mean over its
 scenarios. Gains are searched by bounded Nelder-Mead in normalised log coordinates
 (each gain between its bounds, z in [0, 1] -> lo * (hi/lo)^z), starting from the given
 configuration; the best configuration evaluated is returned, so tuning can never make
@@ -39,6 +42,7 @@ class TuningCost:
     w_xte: float = field(default=1.0, metadata=bounds(ge=0))
     w_speed: float = field(default=2.0, metadata=bounds(ge=0))
     w_effort: float = field(default=0.2, metadata=bounds(ge=0))
+    w_time: float = field(default=2.0, metadata=bounds(ge=0))
     w_missed: float = field(default=10.0, metadata=bounds(ge=0))
     settle_m: float = field(default=15.0, metadata=bounds(ge=0))
 
@@ -48,7 +52,8 @@ class TuningCost:
         xte = figures["xte_mean"]
         return (self.w_xte * (xte if math.isfinite(xte) else 10.0)
                 + self.w_speed * (dev if math.isfinite(dev) else 1.0)
-                + self.w_effort * figures["effort"] + self.w_missed * figures["missed"])
+                + self.w_effort * figures["effort"] + self.w_time * (figures["time_ratio"] - 1.0)
+                + self.w_missed * figures["missed"])
 
 
 @dataclass(frozen=True)

@@ -116,16 +116,16 @@ class VesselSim:
         self._params = vessel_params(self.hull)
         self._wind = Wind(cfg.wind, seed)
         self._current = Current(cfg.current)
-        self._sites = {}
+        self._site_cache = {}
         for name in ("imu", "gnss", "sounder", "thruster_left", "thruster_right"):
             sid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, name)
-            self._sites[name] = (m.site_pos[sid].copy(), np.array(_rotation_rows(*m.site_quat[sid].tolist())))
-        arm, rot = self._sites["imu"]
-        self._imu_arm = tuple(float(a) for a in arm)
-        self._imu_rot = None if np.allclose(rot, np.eye(3)) else rot
+            rot = np.array(_rotation_rows(*m.site_quat[sid].tolist()))
+            self._site_cache[name] = (tuple(m.site_pos[sid].tolist()),
+                                      None if np.allclose(rot, np.eye(3)) else rot)
         dt = cfg.timestep
         self._env_every = {"wind": max(1, round(cfg.wind.update_period_s / dt)),
                            "current": max(1, round(cfg.current.update_period_s / dt))}
+        self._env_period = math.gcd(*self._env_every.values())   # steps between environment updates
         # start upright, floating at the design draft, at rest
         g = self.hull.geometry
         z0 = -(g.keel_z + design_draft(self.hull))
@@ -179,7 +179,15 @@ class VesselSim:
 
     def step(self, left: float, right: float) -> None:
         """One physics step with thruster commands in [-1, 1] (fraction of max shaft speed)."""
-        self._run(1, _check_command("left", left), _check_command("right", right))
+        # fast path for the common case; NaN and non-numbers fall through to the named checks
+        try:
+            ok = -1.0 <= left <= 1.0 and -1.0 <= right <= 1.0
+        except TypeError:
+            ok = False
+        if not ok:
+            _check_command("left", left)
+            _check_command("right", right)
+        self._run(1, float(left), float(right))
 
     def advance(self, left: float, right: float, duration: float) -> None:
         """Step for ``duration`` seconds (a whole number of steps) with constant commands."""
@@ -212,25 +220,29 @@ class VesselSim:
     def _thrust(self, n: float) -> float:
         return self.hull.max_forward * n * n if n >= 0.0 else -self.hull.max_reverse * n * n
 
-    def _site(self, name: str) -> tuple[np.ndarray, np.ndarray]:
-        try:
-            return self._sites[name]
-        except KeyError:
-            raise ValueError(f"unknown site {name!r}; known: {', '.join(self._sites)}") from None
-
     def site_pose(self, name: str) -> tuple[np.ndarray, np.ndarray]:
         """(position_world (3,) [m], R_world_from_site (3,3)); our sites are aligned with the body (FLU)."""
-        r, Rs = self._site(name)
-        q = self.data.qpos
-        R = np.array(_rotation_rows(*q[3:7].tolist()))
-        return q[:3] + R @ r, R @ Rs
+        (rx, ry, rz), Rs = self._site_floats(name)
+        px, py, pz, qw, qx, qy, qz = self.data.qpos.tolist()
+        rows = _rotation_rows(qw, qx, qy, qz)
+        pos = np.array([p0 + a * rx + b * ry + c * rz for p0, (a, b, c) in zip((px, py, pz), rows)])
+        R = np.array(rows)
+        return pos, (R if Rs is None else R @ Rs)
 
     def site_velocity(self, name: str) -> np.ndarray:
         """World velocity (3,) [m/s] of a site: v_origin + R (omega x r)."""
-        r, _ = self._site(name)
-        q, v = self.data.qpos, self.data.qvel
-        R = np.array(_rotation_rows(*q[3:7].tolist()))
-        return v[:3] + R @ np.cross(v[3:6], r)
+        (rx, ry, rz), _ = self._site_floats(name)
+        rows = _rotation_rows(*self.data.qpos[3:7].tolist())
+        vx, vy, vz, p, q, r = self.data.qvel.tolist()
+        cx, cy, cz = q * rz - r * ry, r * rx - p * rz, p * ry - q * rx
+        return np.array([v0 + a * cx + b * cy + c * cz for v0, (a, b, c) in zip((vx, vy, vz), rows)])
+
+    def _site_floats(self, name: str) -> tuple[tuple[float, float, float], np.ndarray | None]:
+        """A site's body position as floats and its rotation (None when aligned with the body)."""
+        try:
+            return self._site_cache[name]
+        except KeyError:
+            raise ValueError(f"unknown site {name!r}; known: {', '.join(self._site_cache)}") from None
 
     def imu_truth(self) -> tuple[np.ndarray, np.ndarray]:
         """Noise-free (angular velocity (3,) [rad/s], specific force (3,) [m/s^2]) at site 'imu', site axes.
@@ -241,7 +253,7 @@ class VesselSim:
         over that step. At rest it reads (0, 0, +9.81). Plain floats: this runs
         at the IMU rate, every physics step.
         """
-        rx, ry, rz = self._imu_arm
+        (rx, ry, rz), imu_rot = self._site_cache["imu"]
         (r11, r12, r13), (r21, r22, r23), (r31, r32, r33) = _rotation_rows(*self.data.qpos[3:7].tolist())
         vx, vy, vz, p, q, r = vel = self.data.qvel.tolist()
         prev = vel if self._steps == 0 else self._prev
@@ -254,8 +266,8 @@ class VesselSim:
         fy = r12 * ax + r22 * ay + r32 * az + (dr * rx - dp * rz) + (r * cx - p * cz)
         fz = r13 * ax + r23 * ay + r33 * az + (dp * ry - dq * rx) + (p * cy - q * cx)
         w, f = np.array((p, q, r)), np.array((fx, fy, fz))
-        if self._imu_rot is not None:
-            return self._imu_rot.T @ w, self._imu_rot.T @ f
+        if imu_rot is not None:
+            return imu_rot.T @ w, imu_rot.T @ f
         return w, f
 
     def wind_velocity_world(self) -> np.ndarray:
@@ -295,11 +307,10 @@ class VesselSim:
         pvx, pvy, pvz, pp, pq, pr = self._prev
         env = self._env
         every = self._env_every
-        w_every, c_every = every["wind"], every["current"]
         step = self._steps
         alpha = ADDED_MASS_FILTER
         first = step == 0
-        env_period = math.gcd(w_every, c_every)
+        env_period = self._env_period
         env_due = (-step) % env_period          # steps until the next environment update
         for _ in range(n_steps):
             if env_due == 0:

@@ -17,6 +17,8 @@ def _informative(*, bounds=None, mask=None, shape=(12, 12), grid=None, n_waypoin
         if bounds is None:
             raise ValueError("informative planner needs bounds (or a grid)")
         grid = CandidateGrid(bounds, shape=shape, mask=mask)
+    elif bounds is not None or mask is not None:
+        raise ValueError("informative planner takes a grid or bounds/mask, not both")
     return InformativePlanner(n_waypoints, grid=grid, **kw)
 
 

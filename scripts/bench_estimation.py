@@ -3,12 +3,14 @@
 ``python scripts/bench.py estimation [--duration S] [--seed N] [--no-figures]``
 
 1. A timed run of the standard navigation scenario (asvsim.nav_eval; 600 s, current 0.3 m/s,
-   wind 5 m/s with gusts, waypoint controller): wall time of the whole loop (physics + sensors +
-   EKF + controller), with the physics steps (``sim.step``) and the controller's calls timed
-   inside the same run, so the shares come from one run.
+   wind 5 m/s with gusts, waypoint controller): wall and CPU time of the whole loop (physics +
+   sensors + EKF + controller), the controller's calls timed inside it; then physics alone:
+   a fresh boat stepped through the run's own command sequence (it retraces the same
+   trajectory, checked), so both figures describe the same run.
 2. The same run again, recording every EKF input, replayed through a copy of the filter as it
-   was at t = 0 to time each operation alone: an IMU sample (buffering plus its share of the
-   batch propagation), one batch propagation, a GNSS update, a heading update, an estimate.
+   was at t = 0 to time each operation alone (CPU time): an IMU sample (buffering plus its
+   share of the batch propagation), one batch propagation, a GNSS update, a heading update,
+   an estimate.
 3. Unless --no-figures: the navigation figures of the recorded run (nav_eval.navigation_figures).
 """
 
@@ -17,47 +19,57 @@ from __future__ import annotations
 import argparse
 import copy
 import logging
+import os
 import time
 
+import numpy as np
+
 from asvsim.nav_eval import NavScenario, navigation_figures, run_navigation
+from asvsim.vessel import VesselSim
 
 clock = time.perf_counter
+cpu = time.process_time  # the machine may be shared: CPU time is the steadier figure
 
 
 def _timed_run(scenario: NavScenario, seed: int) -> dict:
-    spent = {"physics": 0.0, "control": 0.0}
+    """Time the closed loop, then physics alone replaying the same commands on a fresh boat."""
+    spent = {"control_wall": 0.0, "control_cpu": 0.0}
+    commands = []
 
     def prepare(loop, controller):
-        step = loop.sim.step
-
-        def timed_step(left, right):
-            t0 = clock()
-            step(left, right)
-            spent["physics"] += clock() - t0
-
-        loop.sim.step = timed_step  # the instance attribute shadows the method for this run
-
         class TimedController:
             def command(self, estimate, t):
-                t0 = clock()
+                t0, c0 = clock(), cpu()
                 out = controller.command(estimate, t)
-                spent["control"] += clock() - t0
+                spent["control_wall"] += clock() - t0
+                spent["control_cpu"] += cpu() - c0
+                commands.append(out)
                 return out
 
+        spent["start"], spent["start_cpu"] = clock(), cpu()  # building the boat is not the loop
         return TimedController()
 
-    t0 = clock()
-    run_navigation(scenario, seed=seed, record=False, prepare=prepare)
-    wall = clock() - t0  # includes building the loop (about 0.1 s)
+    loop, _, _ = run_navigation(scenario, seed=seed, record=False, prepare=prepare)
+    wall, busy = clock() - spent["start"], cpu() - spent["start_cpu"]
+    sim = VesselSim(scenario.loop_config().vessel, seed=seed)
+    hold = round(1.0 / (loop.cfg.control_rate_hz * sim.dt))
+    n_steps = round(scenario.duration_s / sim.dt)
+    t0, c0 = clock(), cpu()
+    for k in range(n_steps):
+        sim.step(*commands[k // hold])
+    physics_wall, physics_cpu = clock() - t0, cpu() - c0
+    assert np.allclose(sim.state.position, loop.truth.position), "replay must retrace the loop's boat"
     d = scenario.duration_s
     return {
-        "sim_s": d, "wall_s": wall,
-        "rtf_closed_loop": d / wall,
-        "rtf_physics_sensors_ekf": d / (wall - spent["control"]),
-        "rtf_physics_only": d / spent["physics"],
-        "ms_per_sim_s": {"total": 1e3 * wall / d, "physics": 1e3 * spent["physics"] / d,
-                         "controller": 1e3 * spent["control"] / d,
-                         "sensors_ekf_loop": 1e3 * (wall - spent["physics"] - spent["control"]) / d},
+        "sim_s": d, "wall_s": wall, "cpu_s": busy,
+        "rtf_closed_loop": {"wall": d / wall, "cpu": d / busy},
+        "rtf_physics_sensors_ekf": {"wall": d / (wall - spent["control_wall"]),
+                                    "cpu": d / (busy - spent["control_cpu"])},
+        "rtf_physics_only": {"wall": d / physics_wall, "cpu": d / physics_cpu},
+        "cpu_ms_per_sim_s": {"total": 1e3 * busy / d, "physics_replayed": 1e3 * physics_cpu / d,
+                             "controller": 1e3 * spent["control_cpu"] / d,
+                             "sensors_ekf_loop": 1e3 * (busy - physics_cpu - spent["control_cpu"]) / d},
+        "load_average_1min": os.getloadavg()[0],
     }
 
 
@@ -74,19 +86,38 @@ def _capture(ekf, events: list) -> None:
 
 
 def _replay(ekf, events: list) -> dict:
-    """Time each EKF operation alone, replaying ``events`` on ``ekf`` (the t = 0 filter)."""
+    """CPU time of each EKF operation alone, replaying ``events`` on ``ekf`` (the t = 0 filter).
+
+    Runs of consecutive IMU samples are timed as one interval; before a call that propagates
+    the buffered samples (a heading update, an estimate, a GNSS fix newer than the propagated
+    state), that propagation is timed on its own.
+    """
     totals = dict.fromkeys(("add_imu", "flush", "add_heading", "add_gnss", "estimate"), 0.0)
     counts = dict.fromkeys(totals, 0)
-    for name, args, kwargs in events:
-        if name != "add_imu" and ekf._buffer:
-            t0 = clock()
-            ekf._flush()  # the batch propagation the next call would do, timed on its own
-            totals["flush"] += clock() - t0
+    i = 0
+    while i < len(events):
+        name, args, kwargs = events[i]
+        if name == "add_imu":
+            j = i
+            while j < len(events) and events[j][0] == "add_imu":
+                j += 1
+            c0 = cpu()
+            for _, a, k in events[i:j]:
+                ekf.add_imu(*a, **k)
+            totals["add_imu"] += cpu() - c0
+            counts["add_imu"] += j - i
+            i = j
+            continue
+        if ekf._buffer and (name != "add_gnss" or ekf.time < args[0].time):
+            c0 = cpu()
+            ekf._flush()
+            totals["flush"] += cpu() - c0
             counts["flush"] += 1
-        t0 = clock()
+        c0 = cpu()
         getattr(ekf, name)(*args, **kwargs)
-        totals[name] += clock() - t0
+        totals[name] += cpu() - c0
         counts[name] += 1
+        i += 1
     us = {k: 1e6 * totals[k] / max(1, counts[k]) for k in totals}
     return {
         "predict_us_per_imu_sample": 1e6 * (totals["add_imu"] + totals["flush"]) / max(1, counts["add_imu"]),

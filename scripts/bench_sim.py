@@ -5,12 +5,15 @@
 Simulates ``--seconds`` of a turning boat with hydrodynamics, gusty wind
 (5 m/s + OU gusts 1 m/s) and a current (0.3 m/s uniform + a gyre) at the
 default timestep, in one process on one core, then times the bare ``mj_step``
-of the same compiled model for the same number of steps.
+of the same compiled model for the same number of steps. Wall-clock and CPU
+figures are both given: on a shared machine the wall clock includes waiting
+for a core, so the CPU figure is what one idle core would do.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 import mujoco
@@ -40,10 +43,10 @@ def run(argv: list[str]) -> dict:
     data = mujoco.MjData(sim.model)
     data.qpos[:] = sim.data.qpos
     step, model = mujoco.mj_step, sim.model
-    wall1 = time.perf_counter()
+    wall1, cpu1 = time.perf_counter(), time.process_time()
     for _ in range(n - 1):
         step(model, data)
-    bare = time.perf_counter() - wall1
+    bare, bare_cpu = time.perf_counter() - wall1, time.process_time() - cpu1
     s = sim.state
     return {
         "model": args.model,
@@ -57,5 +60,9 @@ def run(argv: list[str]) -> dict:
         "us_per_step": 1e6 * wall / (n - 1),
         "bare_mj_step_per_s": (n - 1) / bare,
         "bare_real_time_factor": simulated / bare,
+        "bare_real_time_factor_cpu": simulated / bare_cpu,
+        # a shared machine slows the wall clock, not the CPU time: report the load too
+        "load_average_1min": os.getloadavg()[0],
+        "cpus": os.cpu_count(),
         "final_speed_mps": float((s.velocity_world[:2] ** 2).sum() ** 0.5),
     }

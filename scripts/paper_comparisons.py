@@ -1,6 +1,8 @@
 """The README's table of the paper's comparisons, from finished sweep directories.
 
-    python scripts/paper_comparisons.py --static runs/paper_static --rho runs/paper_rho0 \\
+    python scripts/paper_comparisons.py --static runs/paper_static \\
+        --static-long runs/paper_informative_long --variants runs/paper_static_variants \\
+        --variants-long runs/paper_informative_long_variants --rho runs/paper_rho0 \\
         --dynamic runs/paper_dynamic --mujoco runs/paper_mujoco \\
         --mujoco-kinematic runs/paper_mujoco_kinematic --out runs/paper_table.md
 
@@ -17,26 +19,35 @@ from pathlib import Path
 
 from asvsim.io import atomic_write_text
 from asvsim.sweep_compare import (final_by, fmt, nmse_at_lawnmower_low_end,
-                                  samples_ratio_vs_lawnmower_high)
+                                  samples_ratio_vs_lawnmower_high, samples_to_reach_by_planner)
 
 PLANNERS = ("informative", "lawnmower-high", "lawnmower-low", "random")
+TARGETS = (0.5, 0.1, 0.05, 0.02)
 
 
-def static_rows(sweepdir: Path) -> list[str]:
-    r1 = samples_ratio_vs_lawnmower_high(sweepdir)
+def static_rows(label: str, sweepdir: Path, long_dir: Path | None) -> list[str]:
+    r1 = samples_ratio_vs_lawnmower_high(sweepdir, informative_dir=long_dir)
     r2 = nmse_at_lawnmower_low_end(sweepdir)
-    rows = [
-        "| 1 | samples informative needs to reach lawnmower-high's final NMSE, as a ratio to "
-        "lawnmower-high's samples | about 1000 / 1700 = 0.59 | "
-        f"{fmt(r1['ratio'])}: informative {fmt(r1['informative_samples'], 4)} samples vs "
+    reach = samples_to_reach_by_planner(sweepdir, TARGETS)
+    reach_cells = "; ".join(
+        f"{p}: " + ", ".join(f"{t:g} → {fmt(stat, 4) if k else 'never'}"
+                             + (f" [{k}/{n}]" if 0 < k < n else "")
+                             for t, (stat, k, n) in reach[p].items())
+        for p in PLANNERS if p in reach)
+    return [
+        f"| 1 ({label}) | samples informative needs to reach the NMSE at which lawnmower-high "
+        "ends its sweep, as a ratio to lawnmower-high's samples | about 1000 / 1700 = 0.59 | "
+        f"{fmt(r1['ratio'])}: informative {fmt(r1['informative_samples'], 4)} vs "
         f"lawnmower-high {fmt(r1['lh_samples'], 4)} samples (target NMSE "
-        f"{fmt(r1['lh_final_nmse'])}); reached in {r1['reached']} of {r1['seeds']} seeds |",
-        f"| 2 | NMSE at the sample count where lawnmower-low finishes "
+        f"{fmt(r1['lh_final_nmse'])}); reached in {r1['reached']} of {r1['trials']} trials "
+        f"within {fmt(r1['informative_budget'], 4)} samples |",
+        f"| 1b ({label}) | samples to reach NMSE 0.5 / 0.1 / 0.05 / 0.02 (mean over the trials "
+        "that do [how many of all, if not all]) | — | " + reach_cells + " |",
+        f"| 2 ({label}) | NMSE at the sample count where lawnmower-low finishes "
         f"({fmt(r2['samples'], 4)} samples) | informative lowest; lawnmower-low about twice "
         "informative's error (MSE 0.4 vs 0.2 in the paper's units) | "
         + "; ".join(f"{p} {fmt(r2[p])}" for p in PLANNERS if p in r2) + " |",
     ]
-    return rows
 
 
 def rho_rows(sweepdir: Path) -> list[str]:
@@ -77,6 +88,12 @@ def mujoco_rows(sweepdir: Path, kinematic: Path | None) -> list[str]:
 def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--static", type=Path, help="sweep of the four planners (kinematic)")
+    parser.add_argument("--static-long", type=Path,
+                        help="longer informative trials of the --static worlds and seeds")
+    parser.add_argument("--variants", type=Path,
+                        help="sweep of the four planners on seeded lake variants")
+    parser.add_argument("--variants-long", type=Path,
+                        help="longer informative trials of the --variants worlds")
     parser.add_argument("--rho", type=Path, help="sweep of rho0 for the informative planner")
     parser.add_argument("--dynamic", type=Path, help="sweep on the dynamic world")
     parser.add_argument("--mujoco", type=Path, help="sweep on the mujoco platform")
@@ -87,7 +104,9 @@ def main(argv: list[str]) -> int:
     lines = ["| # | comparison | paper | measured here: mean ± s.d. (n = seeds) |",
              "|---|---|---|---|"]
     if args.static:
-        lines += static_rows(args.static)
+        lines += static_rows("default lake", args.static, args.static_long)
+    if args.variants:
+        lines += static_rows("lake variants", args.variants, args.variants_long)
     if args.rho:
         lines += rho_rows(args.rho)
     if args.dynamic:

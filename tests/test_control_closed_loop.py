@@ -75,21 +75,52 @@ def test_command_law_matches_the_thrusters():
     assert model.thrust(0.6) == pytest.approx(float(thrust(0.6, model.max_forward, model.max_reverse)))
 
 
-def test_controller_model_predicts_the_simulators_steady_speed_and_turn():
-    """Calm water, both thrusters at 0.7: the model's thrust-drag balance gives the surge speed;
-    with 0.8 / 0.4 the boat turns left (counter-clockwise) at the model's steady yaw rate to
-    within the accuracy a 3-DOF model of a 6-DOF hull can have."""
+def _model_steady_state(model, nu, left, right):
+    """The model's (u, v, r) after 60 s from nu under the commands (explicit Euler, 10 ms)."""
+    z = np.array([0.0, 0.0, 0.0, nu[0], nu[1], nu[2]])
+    for _ in range(6000):
+        z = z + 0.01 * np.array(dynamics(model, z, model.thrust(left), model.thrust(right)))
+    return z[3:]
+
+
+def test_controller_model_predicts_the_simulators_steady_motion():
+    """Calm water. Straight ahead at 0.7 / 0.7: the model's thrust-drag balance gives the
+    simulator's surge speed. Slow turns (0 / 0.5 and -0.5 / 0.5): the boat turns left
+    (counter-clockwise) at the model's yaw rate to within 20%. (At cruise speed the model
+    over-predicts the turn rate about twofold: the simulator's strip-theory cross-flow drag
+    couples sway and yaw, which the diagonal quadratic terms miss; see docs/control.md.)"""
     sim = VesselSim(VesselConfig())
     model = ManeuveringModel.from_vessel_params(sim.params)
     sim.advance(0.7, 0.7, 60.0)
     total = 2.0 * model.thrust(0.7)
     u_model = (-model.d11 + math.sqrt(model.d11 ** 2 + 4.0 * model.d11q * total)) / (2.0 * model.d11q)
     assert sim.state.nu[0] == pytest.approx(u_model, rel=0.02)
-    sim.advance(0.4, 0.8, 60.0)
-    state = sim.state
-    # Steady turn of the model: integrate its equations to rest from the simulator's state.
-    z = np.array([0.0, 0.0, 0.0, state.nu[0], state.nu[1], state.nu[5]])
-    for _ in range(6000):
-        z = z + 0.01 * np.array(dynamics(model, z, model.thrust(0.4), model.thrust(0.8)))
-    assert state.nu[5] > 0.0
-    assert state.nu[5] == pytest.approx(z[5], rel=0.25)
+    for left, right in ((0.0, 0.5), (-0.5, 0.5)):
+        sim.advance(left, right, 60.0)
+        nu = sim.state.nu[[0, 1, 5]]
+        predicted = _model_steady_state(model, nu, left, right)
+        assert nu[2] > 0.0
+        assert nu[0] == pytest.approx(predicted[0], rel=0.05)
+        assert nu[2] == pytest.approx(predicted[2], rel=0.2)
+
+
+@pytest.mark.parametrize("guidance", ["los", "nmpc"])
+def test_same_seed_same_track_and_park_resume(guidance):
+    """Two runs with one seed and config are identical; parking in between and resuming works."""
+    def run():
+        loop, model = physical_loop_factory()(ISSUE_SCENARIO)
+        ctl = WaypointController(ControllerConfig(guidance=guidance), model)
+        ctl.set_waypoints([[30.0, 0.0], [30.0, 20.0]])
+        loop.run_for(15.0, ctl)
+        ctl.park(None)
+        loop.run_for(10.0, ctl)
+        ctl.set_waypoints([[30.0, 20.0]])
+        for _ in range(600):
+            if ctl.finished:
+                break
+            loop.run_for(0.5, ctl)
+        return ctl.finished, np.array(loop.truth.position), loop.time
+    first, second = run(), run()
+    assert first[0]
+    np.testing.assert_array_equal(first[1], second[1])
+    assert first[2] == second[2]

@@ -88,3 +88,17 @@ def test_current_moves_a_thrusting_boat_relative_to_ground():
     push = VesselSim(VesselConfig(current=CurrentConfig(speed=0.3, toward_deg=0.0)), seed=0)
     push.advance(0.8, 0.8, 40.0)
     assert push.state.velocity_world[0] == pytest.approx(calm.state.velocity_world[0] + 0.3, rel=2e-3)
+
+
+def test_drifting_boat_follows_a_spatially_varying_gyre():
+    """Around a gyre the boat's ground velocity tracks the local current where it is."""
+    cfg = VesselConfig(initial_xy=(30.0, 0.0),
+                       current=CurrentConfig(gyre_speed=0.3, gyre_center=(0.0, 0.0), gyre_radius=30.0))
+    sim = VesselSim(cfg, seed=0)
+    sim.advance(0.0, 0.0, 60.0)
+    x, y = sim.state.position[:2]
+    assert math.hypot(x, y) == pytest.approx(30.0, rel=0.05)        # carried round, about on its circle
+    for _ in range(3):
+        sim.advance(0.0, 0.0, 20.0)
+        local = np.array(Current(cfg.current).velocity(*sim.state.position[:2], sim.time))
+        assert np.linalg.norm(sim.state.velocity_world[:2] - local) < 0.03 * np.linalg.norm(local)

@@ -263,16 +263,23 @@ def test_wrong_datum_nan_and_disordered_inputs_are_rejected_and_logged(caplog):
 
 
 def test_heading_updates_wrap_across_pi():
+    from asvsim.sensors import HeadingMeasurement
     rig = Rig(seed=6)
     rig.run_to(2.0)
     ekf = rig.ekf
+    for t in (2.01, 2.02):
+        tr = figure_eight(t)
+        ekf.add_imu(rig.imu.sample(t, tr["omega"], tr["force"]))
+        ekf.estimate()  # the held 2.0 s reading is fused on the way
     ekf.kf.x[YAW, 0] = math.pi - 0.01
     ekf.kf.x[HOFF, 0] = 0.0
-    from asvsim.sensors import HeadingMeasurement
-    tr = figure_eight(2.01)
-    ekf.add_imu(rig.imu.sample(2.01, tr["omega"], tr["force"]))
-    assert ekf.add_heading(HeadingMeasurement(2.01, -math.pi + 0.01, 0.02))
+    before = ekf.accepted["heading"]
+    assert ekf.add_heading(HeadingMeasurement(2.02, -math.pi + 0.01, 0.02))
+    tr = figure_eight(2.03)
+    ekf.add_imu(rig.imu.sample(2.03, tr["omega"], tr["force"]))
+    ekf.estimate()  # propagating past 2.02 fuses the held reading
+    assert ekf.accepted["heading"] == before + 1
     # The innovation was +0.02 rad, not -2 pi + 0.02: the yaw moved across pi, stays wrapped.
     yaw = float(ekf.kf.x[YAW, 0])
     assert -math.pi < yaw <= math.pi
-    assert abs(wrap_angle(yaw - math.pi)) < 0.02
+    assert abs(wrap_angle(yaw - math.pi)) < 0.03

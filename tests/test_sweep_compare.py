@@ -11,7 +11,7 @@ from asvsim.executors import LocalExecutor
 from asvsim.sweep_analysis import load_curve
 from asvsim.sweep import run_sweep
 from asvsim.sweep_compare import (final_by, first_pass_samples, fmt, nmse_at_lawnmower_low_end,
-                                  samples_ratio_vs_lawnmower_high)
+                                  samples_ratio_vs_lawnmower_high, samples_to_reach_by_planner)
 from asvsim.sweep_config import SweepConfig
 
 SEEDS = (0, 1, 2, 3)
@@ -39,16 +39,40 @@ def fake_pass_end(folder):
 
 def test_ratio_to_lawnmower_high_is_first_crossing_over_path_length(sweepdir):
     got = samples_ratio_vs_lawnmower_high(sweepdir, pass_end=fake_pass_end)
-    assert got["seeds"] == len(SEEDS)
+    assert got["trials"] == len(SEEDS) and got["reached"] == len(SEEDS)
     ratios = []
     for seed in SEEDS:
         lh = fake_curve(_cfg("lawnmower-high", seed))
         inf = fake_curve(_cfg("informative", seed))
         first = next(i + 1 for i, v in enumerate(inf) if v <= lh[-1])
         ratios.append(first / lh.size)
-        assert got["per_seed"][seed]["informative_samples"] == first
+        assert got["per_trial"][("lake", seed)]["informative_samples"] == first
     assert got["ratio"][0] == pytest.approx(np.mean(ratios))
     assert got["ratio"][1] == pytest.approx(np.std(ratios, ddof=1))
+
+
+def test_ratio_looks_up_informative_in_another_sweep(sweepdir, tmp_path):
+    # Informative trials of 5 samples, looked up instead of the sweep's own 80-sample ones,
+    # cannot reach lawnmower-high's end-of-sweep NMSE: not reached, and their budget shows.
+    short = SweepConfig(planners=("informative",), seeds=SEEDS, trial={"samples": 5})
+    run_sweep(short, tmp_path, LocalExecutor(in_process=True), runner=RUNNER,
+              config_cls=FakeTrialConfig, progress=False)
+    got = samples_ratio_vs_lawnmower_high(sweepdir, informative_dir=tmp_path,
+                                          pass_end=fake_pass_end)
+    assert got["trials"] == len(SEEDS) and got["reached"] == 0
+    assert math.isnan(got["ratio"][0]) and got["informative_budget"][0] == 5
+    assert samples_ratio_vs_lawnmower_high(sweepdir, pass_end=fake_pass_end)["reached"] == 4
+
+
+def test_samples_to_reach_by_planner_counts_the_trials_that_get_there(sweepdir):
+    got = samples_to_reach_by_planner(sweepdir, (0.5, 0.01))
+    for planner in ("informative", "random"):
+        curves = [fake_curve(_cfg(planner, s)) for s in SEEDS]
+        hits = [next((i + 1 for i, v in enumerate(c) if v <= 0.5), math.nan) for c in curves]
+        stat, reached, n = got[planner][0.5]
+        assert (reached, n) == (sum(not math.isnan(h) for h in hits), len(SEEDS))
+        assert stat[0] == pytest.approx(np.nanmean(hits))
+        assert got[planner][0.01][1] == 0  # below every fake floor
 
 
 def test_nmse_at_lawnmower_low_end_reads_each_curve_there(sweepdir):
@@ -70,6 +94,7 @@ def test_final_by_planner_groups_and_formats(sweepdir):
     assert got["random"]["reestimations"][0] == 2
     assert fmt((0.12345, 0.01, 4)) == "0.123 ± 0.01 (n=4)"
     assert fmt((1.0, math.nan, 1)) == "1 (n=1)"
+    assert fmt((0.05, 7e-18, 10)) == "0.05 ± 0 (n=10)"
     assert fmt((math.nan, math.nan, 0)) == "n/a"
 
 

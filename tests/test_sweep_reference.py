@@ -53,7 +53,10 @@ def test_band_passes_itself_and_catches_weaker_runs(tmp_path):
 
 def test_diff_report_and_storage(tmp_path):
     new = _measure(tmp_path, "a")
-    assert diff_report(None, new) == ["fake: new reference (no previous file)"]
+    first = diff_report(None, new)
+    assert first[0] == "fake: new reference (no previous file)"
+    assert first[1] == f"fake/informative @ 10: {new['curves']['informative']['geomean'][0]:.4g}"
+    assert len(first) == 1 + 2 * len(REF.checkpoints)
     path = save_reference(tmp_path / "ref" / "fake.json", new)
     assert load_reference(path) == new
     assert load_reference(tmp_path / "missing.json") is None

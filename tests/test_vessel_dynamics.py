@@ -170,3 +170,18 @@ def test_site_pose_and_velocity_follow_rigid_body_kinematics():
                                  math.sin(s.rpy[2]) * math.cos(s.rpy[1]), -math.sin(s.rpy[1])])
     v = sim.site_velocity("gnss")
     assert np.allclose(v, s.velocity_world + R @ np.cross(s.nu[3:], r_body))
+
+
+@pytest.mark.parametrize("model", ["asv", "otter"])
+def test_manoeuvre_converges_from_the_largest_timestep(model):
+    """A hard manoeuvre (spin, sprint, turn) at dt = 0.05 s stays stable and close to dt = 0.005 s."""
+    states = []
+    for dt in (0.005, 0.05):
+        sim = VesselSim(VesselConfig(model=model, timestep=dt, wind=WindConfig(mean_speed=8.0, toward_deg=30.0)),
+                        seed=0)
+        for left, right, duration in ((1.0, -1.0, 10.0), (1.0, 1.0, 15.0), (1.0, 0.2, 15.0)):
+            sim.advance(left, right, duration)
+        states.append(sim.state)
+    fine, coarse = states
+    assert np.linalg.norm(coarse.velocity_world - fine.velocity_world) < 0.03 * np.linalg.norm(fine.velocity_world)
+    assert abs(coarse.rpy[2] - fine.rpy[2]) < 0.03

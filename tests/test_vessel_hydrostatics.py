@@ -131,3 +131,67 @@ def test_large_heel_rights_itself():
     sim.advance(0.0, 0.0, 15.0)
     assert abs(sim.state.rpy[0]) < math.radians(1.0)
     assert abs(sim.state.rpy[1]) < math.radians(1.0)
+
+
+def _clip_polygon_below_water(poly, level):
+    """Sutherland-Hodgman: the part of a convex polygon (list of (y, z)) with z <= level."""
+    out = []
+    for i, (p, q) in enumerate(zip(poly, poly[1:] + poly[:1])):
+        pin, qin = p[1] <= level, q[1] <= level
+        if pin:
+            out.append(p)
+        if pin != qin:
+            t = (level - p[1]) / (q[1] - p[1])
+            out.append((p[0] + t * (q[0] - p[0]), level))
+    return out
+
+
+def _polygon_area_centroid(poly):
+    a = cy = cz = 0.0
+    for (y0, z0), (y1, z1) in zip(poly, poly[1:] + poly[:1]):
+        c = y0 * z1 - y1 * z0
+        a += c
+        cy += (y0 + y1) * c
+        cz += (z0 + z1) * c
+    a *= 0.5
+    return (a, cy / (6 * a), cz / (6 * a)) if abs(a) > 1e-15 else (0.0, 0.0, 0.0)
+
+
+def test_box_catamaran_at_large_heel_matches_exact_section_clipping():
+    """For box pontoons heeled about x, the immersed volume and its centroid follow from clipping
+    each rectangular section by the water line exactly: an independent check of the table."""
+    from asvsim.hydrostatics import PontoonGeometry
+    geom = PontoonGeometry(length=2.0, x_center=0.0, beam=0.3, y_centers=(0.35, -0.35), keel_z=-0.12,
+                           height=0.4, chine_height=1e-6, section_exponent=0.0, planform=(1.0,))
+    table = build_table(geom)
+
+    def exact(z0, roll):
+        c, s = math.cos(roll), math.sin(roll)
+        vol = sy = sz = 0.0
+        for y0 in geom.y_centers:
+            corners = [(y0 - 0.15, -0.12), (y0 + 0.15, -0.12), (y0 + 0.15, 0.28), (y0 - 0.15, 0.28)]
+            # world (y, z) of a body point heeled by roll: (y c - z s, z0 + y s + z c)
+            world = [(y * c - z * s, z0 + y * s + z * c) for y, z in corners]
+            a, cy_w, cz_w = _polygon_area_centroid(_clip_polygon_below_water(world, 0.0))
+            yb, zb = cy_w * c + (cz_w - z0) * s, -cy_w * s + (cz_w - z0) * c     # back to body axes
+            vol += a * geom.length
+            sy += a * geom.length * yb
+            sz += a * geom.length * zb
+        return vol, sy, sz
+
+    full = 2 * 0.3 * 0.4 * 2.0
+    for roll_deg in (5, 15, 30, 45, 60, -75, 85):
+        roll = math.radians(roll_deg)
+        # float it at a fixed displacement (a third of the hull) by bisection on the exact volume
+        lo, hi = -1.0, 1.0
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (lo, mid) if exact(mid, roll)[0] < full / 3 else (mid, hi)
+        z0 = 0.5 * (lo + hi)
+        vol, sy, sz = exact(z0, roll)
+        got = table.lookup(z0, roll, 0.0)
+        assert got[0] == pytest.approx(vol, abs=0.005 * full), roll_deg
+        assert got[2] == pytest.approx(sy, abs=0.005 * full * 0.5), roll_deg
+        assert got[3] == pytest.approx(sz, abs=0.005 * full * 0.3), roll_deg
+        # the righting lever (body y of the buoyancy centre) grows with heel toward the low side
+        assert got[2] / got[0] * math.copysign(1, roll_deg) < 0

@@ -1,0 +1,85 @@
+"""Closed-loop benchmark: ``python scripts/bench.py closed-loop [--duration 600] [--skip-figures]``.
+
+Measures, in one run on one core:
+- the real-time factor of the physical loop (physics, sensors, EKF, controller at 10 Hz)
+  flying a long lawnmower under 0.3 m/s current and 5 m/s gusty wind for ``--duration``
+  simulated seconds, beside the physics-only factor (``VesselSim.advance``, same config);
+- the cost of one ``WaypointController.command()`` for pursuit and LOS, replayed on the
+  estimates recorded during that run;
+- the NMPC's solve times at 10 Hz (median, 99th percentile, max) and the tracking figures
+  of pursuit, LOS and NMPC on the issue's course (lawnmower, 80 m legs, 20 m apart).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from asvsim.control import WaypointController
+from asvsim.control_config import ControllerConfig
+from asvsim.control_eval import CommandRecorder, fly, lawnmower_course, track_figures
+from asvsim.tuning import Scenario, physical_loop_factory
+
+SCENARIO = Scenario(seed=3, current_speed=0.3, current_toward_deg=90.0, wind_speed=5.0,
+                    wind_toward_deg=45.0, gust_std=1.0)
+
+
+def _loop_rtf(duration: float) -> tuple[dict, list, object]:
+    loop, model = physical_loop_factory()(SCENARIO)
+    ctl = WaypointController(ControllerConfig(guidance="los"), model)
+    ctl.set_waypoints(lawnmower_course(100.0, 20.0, 10))
+    rec = CommandRecorder(ctl, keep_estimates=True)
+    started = time.perf_counter()
+    loop.run_for(duration, rec)
+    loop_wall = time.perf_counter() - started
+
+    sim = physical_loop_factory()(SCENARIO)[0].sim
+    started = time.perf_counter()
+    sim.advance(0.55, 0.55, duration)
+    physics_wall = time.perf_counter() - started
+    return ({"loop_rtf": duration / loop_wall, "physics_rtf": duration / physics_wall,
+             "loop_wall_s": loop_wall, "physics_wall_s": physics_wall, "duration_s": duration,
+             "waypoints_reached": ctl.reached}, rec.seen, model)
+
+
+def _command_cost(seen: list, model) -> dict:
+    out = {}
+    for guidance in ("pursuit", "los"):
+        ctl = WaypointController(ControllerConfig(guidance=guidance), model)
+        ctl.set_waypoints(lawnmower_course(100.0, 20.0, 10))
+        started = time.perf_counter()
+        for estimate, t in seen:
+            ctl.command(estimate, t)
+        out[f"{guidance}_command_us"] = (time.perf_counter() - started) / len(seen) * 1e6
+    return out
+
+
+def _figures() -> dict:
+    course = lawnmower_course(80.0, 20.0, 3)
+    out = {}
+    for guidance in ("pursuit", "los", "nmpc"):
+        loop, model = physical_loop_factory()(SCENARIO)
+        config = ControllerConfig(guidance=guidance)
+        ctl = WaypointController(config, model)
+        fig = track_figures(fly(loop, ctl, course, max_time=400.0), config.speed, config.hit_radius)
+        if ctl.nmpc is not None:
+            ms = np.array(ctl.nmpc.solve_times) * 1e3
+            fig.update(solve_ms_median=float(np.median(ms)), solve_ms_p99=float(np.percentile(ms, 99)),
+                       solve_ms_max=float(ms.max()), solves=int(ms.size), solve_failures=ctl.nmpc.failures,
+                       horizon_s=config.nmpc.horizon_s, intervals=config.nmpc.intervals)
+        out[guidance] = fig
+    return out
+
+
+def run(argv: list[str]) -> dict:
+    ap = argparse.ArgumentParser(prog="bench.py closed-loop")
+    ap.add_argument("--duration", type=float, default=600.0, help="simulated seconds of the RTF run")
+    ap.add_argument("--skip-figures", action="store_true", help="only the real-time factors and command cost")
+    args = ap.parse_args(argv)
+    result, seen, model = _loop_rtf(args.duration)
+    result.update(_command_cost(seen, model))
+    if not args.skip_figures:
+        result["figures"] = _figures()
+    return result

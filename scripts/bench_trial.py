@@ -1,0 +1,58 @@
+"""Benchmark: wall time and real-time factor of the default trials.
+
+``python scripts/bench.py trial [--duration S] [--samples N] [--seed S]``
+
+* the default 1200 s trial on the MuJoCo boat (informative planner, lake,
+  re-planning wall time charged as simulated time), and
+* a 2000-sample trial on the kinematic platform.
+
+For each: the mission loop's wall time and real-time factor (sim time / wall,
+from summary.json), and the whole run_trial call (world, loop, files, figures)
+in wall and in process CPU time (the machine may be shared).
+Goal (issue 7): the MuJoCo trial at >= 100x real time, aim 200x.
+"""
+
+from __future__ import annotations
+
+import os
+
+# As the asvsim command does: small-matrix work, one BLAS thread (set before numpy loads).
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import argparse  # noqa: E402
+import tempfile  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+from asvsim.mission import TrialConfig, run_trial  # noqa: E402
+
+
+def _measure(cfg: TrialConfig, folder: Path) -> dict:
+    t0, c0 = time.perf_counter(), time.process_time()
+    summary = run_trial(cfg, folder, progress=False, figures=True)
+    total, cpu = time.perf_counter() - t0, time.process_time() - c0
+    return {
+        "sim_time_s": summary["sim_time_s"], "samples": summary["samples"],
+        "loop_wall_s": summary["wall_time_s"], "real_time_factor": summary["real_time_factor"],
+        "run_trial_wall_s": total, "run_trial_cpu_s": cpu,
+        # On a shared machine wall time includes waiting for the CPU; this does not.
+        "real_time_factor_cpu": summary["sim_time_s"] / cpu,
+        "final_mse": summary["final_mse"], "final_nmse": summary["final_nmse"],
+        "reestimations": summary["reestimations"], "replans": summary["replans"],
+        "replan_wall_s": summary["replan_wall_s"],
+    }
+
+
+def run(argv: list[str]) -> dict:
+    p = argparse.ArgumentParser(prog="bench.py trial")
+    p.add_argument("--duration", type=float, default=1200.0, help="MuJoCo trial length [s]")
+    p.add_argument("--samples", type=int, default=2000, help="kinematic trial length [samples]")
+    p.add_argument("--seed", type=int, default=0)
+    args = p.parse_args(argv)
+    with tempfile.TemporaryDirectory(prefix="bench-trial-") as tmp:
+        boat = _measure(TrialConfig(duration_s=args.duration, seed=args.seed), Path(tmp) / "mujoco")
+        kin = _measure(TrialConfig(platform="kinematic", samples=args.samples, duration_s=0.0, seed=args.seed),
+                       Path(tmp) / "kinematic")
+    return {"mujoco": boat, "kinematic": kin, "goal_mujoco_rtf": 100.0, "aim_mujoco_rtf": 200.0,
+            "mujoco_meets_goal": boat["real_time_factor"] >= 100.0, "cpus": os.cpu_count()}
