@@ -15,12 +15,14 @@ Prediction (each IMU sample, ``dt`` since the previous one; docs/sensors_estimat
     yaw'   = (w_y sin(roll) + w_z cos(roll)) / cos(pitch)
     a_xy   = rows 0, 1 of R(roll, pitch, yaw) f     (gravity has no horizontal part)
     p' = v, v' = a_xy;  biases: first-order Gauss-Markov (the IMU model's time constants).
-The state is integrated sample by sample in plain floats (the hot path: about 3 us a sample);
-samples are buffered and the covariance is propagated once per batch, when a measurement or an
-estimate is needed (10-20 Hz), with the transition matrix of the batch:
-    F = I + A T + (A T)^2 / 2,  Q = Qc T + (A Qc + Qc A^T) T^2 / 2 + A Qc A^T T^3 / 3,
+Samples are buffered (about 1 us each) and integrated in plain floats, and the covariance is
+propagated once per batch, when a measurement or an estimate is needed (10 Hz in the loop),
+with the transition matrix of the batch:
+    F = I + A T + (A T)^2 / 2,  Q = Qc T,
 A being the Jacobian of the model at the batch's mean inputs. Over T <= 0.1 s the inputs barely
-change, so this matches per-sample propagation to second order at a tenth of the cost. This is
+change, so this matches per-sample propagation to second order at a tenth of the cost; the
+(A Qc + Qc A^T) T^2 / 2 and A Qc A^T T^3 / 3 terms of Q changed the Monte Carlo check of P
+(tests) by under 0.1 % and are left out. This is
 filterpy's ``ExtendedKalmanFilter.predict`` with ``predict_x`` overridden to integrate the batch
 and refresh ``F`` and ``Q``.
 
@@ -252,8 +254,7 @@ class _InsFilter(ExtendedKalmanFilter):
                                             q * ee02, q * ee12, q * ee22)
         AT = A * T
         self.F = self._I + AT + 0.5 * (AT @ AT)
-        AQ = A @ Qc
-        self.Q = Qc * T + (AQ + AQ.T) * (0.5 * T * T) + (AQ @ A.T) * (T ** 3 / 3.0)
+        self.Q = Qc * T
 
 
 class NavEkf:
@@ -274,8 +275,9 @@ class NavEkf:
         self.kf = _InsFilter(cfg)
         self._gate2 = _chi2_gate(2, cfg.gate_probability)
         self._gate1 = _chi2_gate(1, cfg.gate_probability)
-        self._buffer: list[tuple] = []
-        self.time = math.nan
+        self._buffer: list[tuple] = []  # (dt, gyro (3), accel (3)) since the last propagation
+        self.time = math.nan  # time of the propagated state [s]
+        self._imu_time = math.nan  # time of the latest IMU sample [s]
         self.initialized = False
         self._last_gnss_time = -math.inf
         self._last_heading_time = -math.inf
@@ -327,8 +329,8 @@ class NavEkf:
                        + [imu_model.accel_bias_sigma ** 2] * 2 + [offset_var])
         # yaw = reading - offset: the two start anti-correlated.
         kf.P[YAW, HOFF] = kf.P[HOFF, YAW] = -offset_var
-        self.time = float(time)
-        self._buffer.clear()
+        self.time = self._imu_time = float(time)
+        self._buffer = []
         self._pending_heading = None
         self.initialized = True
 
@@ -347,10 +349,11 @@ class NavEkf:
             return self._reject("imu", "non-finite", f"sample {sample}", t)
         if not self.initialized:
             return self._reject("imu", "not initialised", "filter not initialised", t)
-        dt = t - (self._buffer[-1][0] if self._buffer else self.time)
+        dt = t - self._imu_time
         if dt <= 0.0:
             return self._reject("imu", "out of order", f"time {t!r} not after the last one", t)
-        self._buffer.append((t, dt, g0, g1, g2, a0, a1, a2))
+        self._imu_time = t
+        self._buffer.append((dt, g0, g1, g2, a0, a1, a2))
         if len(self._buffer) >= self.cfg.max_batch:
             self._flush()
         return True
@@ -364,16 +367,16 @@ class NavEkf:
             return
         if self._pending_heading is not None:
             self._fuse(heading=self._pending_heading)
-        self.time = self._buffer[-1][0]
-        self.kf.predict(u=[s[1:] for s in self._buffer])
-        self._buffer.clear()
+        self.time = self._imu_time
+        self.kf.predict(u=self._buffer)
+        self._buffer = []
         P = self.kf.P
         self.kf.P = 0.5 * (P + P.T)
 
     @property
     def imu_time(self) -> float:
         """Time of the latest accepted IMU sample [s] (the filter's time once flushed)."""
-        return self._buffer[-1][0] if self._buffer else self.time
+        return self._imu_time
 
     # ----------------------------------------------------------------- updates
     def add_heading(self, m: HeadingMeasurement | None) -> bool:
@@ -528,25 +531,28 @@ class NavEkf:
         x0, P0 = kf.x.copy(), kf.P.copy()
         if len(parts) == 1:
             p = parts[0]
-            z, H, hx = np.array(p.z).reshape(-1, 1), p.H, np.array(p.hx).reshape(-1, 1)
-            R = np.eye(len(p.z)) * p.r
+            H, R = p.H, np.eye(len(p.z)) * p.r
         else:
-            z = np.array([v for p in parts for v in p.z]).reshape(-1, 1)
-            hx = np.array([v for p in parts for v in p.hx]).reshape(-1, 1)
             H = np.vstack([p.H for p in parts])
             R = np.diag([p.r for p in parts for _ in p.z])
-        angles = [i for i, v in enumerate(v for p in parts for v in [p.angle] * len(p.z)) if v]
+        z = np.array([v for p in parts for v in p.z]).reshape(-1, 1)
+        hx = np.array([v for p in parts for v in p.hx]).reshape(-1, 1)
+        angles = [i for i, is_angle in enumerate(a for p in parts for a in [p.angle] * len(p.z)) if is_angle]
         kf.update(z, HJacobian=lambda _x: H, Hx=lambda _x: hx, R=R,
                   residual=lambda a, b: _residual(a, b, angles))
-        y, S = kf.y[:, 0], kf.S
+        y, S = kf.y[:, 0].tolist(), kf.S.tolist()
         chi = []
         row = 0
-        for p in parts:
-            k = len(p.z)
-            yb = y[row:row + k]
-            chi.append(float(yb @ np.linalg.solve(S[row:row + k, row:row + k], yb)))
-            row += k
-        if not all(math.isfinite(c) for c in chi) or not (np.all(np.isfinite(kf.x)) and np.all(np.isfinite(kf.P))):
+        for p in parts:  # blocks of one or two rows: closed-form inverses
+            if len(p.z) == 1:
+                chi.append(y[row] ** 2 / S[row][row])
+            else:
+                a, b, d = S[row][row], S[row][row + 1], S[row + 1][row + 1]
+                y0, y1 = y[row], y[row + 1]
+                chi.append((d * y0 * y0 - 2.0 * b * y0 * y1 + a * y1 * y1) / (a * d - b * b))
+            row += len(p.z)
+        # One sum is finite iff every entry is.
+        if not math.isfinite(sum(chi) + float(kf.x.sum()) + float(kf.P.sum())):
             kf.x, kf.P = x0, P0
             log.error("t=%.2f: update produced a non-finite state; undone", self.time)
             self.rejections["non-finite update"] += 1

@@ -12,6 +12,7 @@ from scipy.optimize import linprog
 from asvsim.allocation import allocate
 from asvsim.autopilot import HeadingReference, pid_gains
 from asvsim.control_config import HeadingGains
+from asvsim.control_eval import Trace, lawnmower_course, square_course, track_figures
 from asvsim.guidance import IntegralLos, WaypointFence, leg_coordinates, points_along, wrap_angle
 
 LEVER, FWD, REV = 0.3, 40.0, 25.0
@@ -135,3 +136,35 @@ def test_points_along_are_evenly_spaced_on_the_polyline():
     want = np.where(s[:, None] <= 10, np.c_[s, 0 * s], np.c_[10 + 0 * s, np.minimum(s, 20) - 10])
     np.testing.assert_allclose(pts, want)
     np.testing.assert_allclose(tangents, np.where(s[:, None] < 10, [1.0, 0.0], [0.0, 1.0]))
+
+
+def test_courses_have_the_stated_shape():
+    sq = square_course(40.0, origin=(5.0, -5.0))
+    sides = np.hypot(*np.diff(np.vstack([[5.0, -5.0], sq]), axis=0).T)
+    np.testing.assert_allclose(sides, 40.0)
+    np.testing.assert_allclose(sq[-1], [5.0, -5.0])
+    mow = lawnmower_course(80.0, 20.0, 3)
+    legs = np.diff(np.vstack([[0.0, 0.0], mow]), axis=0)
+    np.testing.assert_allclose(np.abs(legs).sum(axis=1), [80, 20, 80, 20, 80])
+    assert np.all(legs[::2, 1] == 0) and np.all(legs[1::2, 0] == 0)  # rows east-west, steps north
+    with pytest.raises(ValueError, match="lawnmower"):
+        lawnmower_course(80.0, -1.0, 3)
+
+
+def test_track_figures_of_a_synthetic_run():
+    """A boat 0.5 m left of a 100 m east leg at 1.45 m/s, then 1.0 m right of a north leg:
+    cross-track, straight-part speed and time ratio by hand."""
+    t = np.arange(0.0, 100.0, 0.5)
+    first = t < 50.0
+    x = np.where(first, 1.45 * t, 101.0)
+    y = np.where(first, 0.5, 1.45 * (t - 50.0))
+    vel = np.where(first[:, None], [1.45, 0.0], [0.0, 1.45])
+    index = np.where(first, 0, 1)
+    trace = Trace(t, np.c_[x, y], vel, index, np.full((t.size, 2), 0.5), np.array([0.0, 0.0]),
+                  np.array([[100.0, 0.0], [100.0, 100.0]]))
+    fig = track_figures(trace, speed=1.5, hit_radius=3.0, settle_m=15.0)
+    assert fig["xte_mean"] == pytest.approx(0.75)
+    assert fig["speed_mean"] == pytest.approx(1.45) and fig["speed_within"] == 1.0
+    assert fig["speed_dev_mean"] == pytest.approx(0.05)
+    assert fig["effort"] == pytest.approx(0.25)
+    assert fig["missed"] == 1 and fig["time_ratio"] == pytest.approx(99.5 / (200.0 / 1.5))

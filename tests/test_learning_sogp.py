@@ -1,0 +1,260 @@
+"""Sparse online GP against the exact GP, the paper's deletion/projection maths, and bad input."""
+
+import numpy as np
+import pytest
+
+from learning import ExactGP, SparseOnlineGP, SquaredExponentialARD
+
+KERNEL = SquaredExponentialARD(1.0, (0.3, 0.4))
+NOISE = 0.01
+
+
+def _field(X):
+    """A smooth test field on the unit square."""
+    return np.sin(4 * X[:, 0]) + np.cos(3 * X[:, 1]) + 0.5 * X[:, 0] * X[:, 1]
+
+
+def _separated(rng, n, min_dist):
+    """n points in the unit square at least min_dist apart (rejection sampling)."""
+    pts = []
+    while len(pts) < n:
+        p = rng.uniform(0, 1, 2)
+        if all(np.hypot(*(p - q)) >= min_dist for q in pts):
+            pts.append(p)
+    return np.array(pts)
+
+
+def _order_in(model, X):
+    """Index into X of each BV input of model (BV order is an implementation detail)."""
+    B = model.bv_inputs
+    idx = [int(np.argmin(np.abs(X - b).sum(axis=1))) for b in B]
+    assert np.allclose(X[idx], B, rtol=0, atol=0)
+    return np.array(idx)
+
+
+def _state(model):
+    return (model.alpha, model.C, model.Q, model.bv_inputs, model.bv_targets, model.n_updates,
+            model.replacements)
+
+
+@pytest.mark.parametrize("perm_seed", [0, 1, 2, 3])
+def test_equals_exact_gp_whatever_the_order(perm_seed):
+    rng = np.random.default_rng(42)
+    X = rng.uniform(0, 1, (40, 2))
+    y = _field(X) + rng.normal(0, 0.1, 40)
+    Xs = np.vstack((rng.uniform(0, 1, (30, 2)), X[:5]))
+    order = np.random.default_rng(perm_seed).permutation(40)
+    sogp = SparseOnlineGP(KERNEL, NOISE, capacity=100, novelty_tol=0.0)
+    sogp.update_batch(X[order], y[order])
+    exact = ExactGP(KERNEL, NOISE).fit(X, y)
+    assert sogp.n_bv == 40
+    mean, var = sogp.predict(Xs)
+    mean_ex, var_ex = exact.predict(Xs)
+    np.testing.assert_allclose(mean, mean_ex, rtol=1e-6, atol=1e-6 * np.abs(mean_ex).max())
+    np.testing.assert_allclose(var, var_ex, rtol=1e-6)
+    np.testing.assert_allclose(sogp.predict_cov(Xs), exact.predict_cov(Xs), rtol=1e-6, atol=1e-8)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3, 4])
+def test_overflow_deletes_lowest_score_with_the_papers_re_update(seed):
+    rng = np.random.default_rng(seed)
+    cap = 15
+    X = _separated(rng, cap + 1, 0.12)
+    y = _field(X) + rng.normal(0, 0.1, cap + 1)
+    model = SparseOnlineGP(KERNEL, NOISE, capacity=cap, novelty_tol=0.0)
+    model.update_batch(X, y)
+    assert model.n_bv == cap and model.replacements == 1
+
+    # Before deletion the state is the exact GP's on all cap + 1 points.
+    K = KERNEL(X)
+    Ky_inv = np.linalg.inv(K + NOISE * np.eye(cap + 1))
+    alpha, C, Q = Ky_inv @ y, -Ky_inv, np.linalg.inv(K)
+    scores = np.abs(alpha) / np.diag(Q)
+    j = int(np.argmin(scores))
+    keep = np.delete(np.arange(cap + 1), j)
+    assert set(_order_in(model, X)) == set(keep)
+
+    # Deleting j = projecting k(., x_j) onto the others: e = K_rr^-1 k_rj.
+    e = np.linalg.solve(K[np.ix_(keep, keep)], K[keep, j])
+    alpha_hat = alpha[keep] + alpha[j] * e
+    Cj = C[keep, j]
+    C_hat = C[np.ix_(keep, keep)] + np.outer(e, Cj) + np.outer(Cj, e) + C[j, j] * np.outer(e, e)
+    pos = np.searchsorted(keep, _order_in(model, X))  # model's order within keep
+    np.testing.assert_allclose(model.alpha, alpha_hat[pos], rtol=1e-7, atol=1e-9)
+    np.testing.assert_allclose(model.C, C_hat[np.ix_(pos, pos)], rtol=1e-7, atol=1e-9)
+    np.testing.assert_allclose(model.Q, np.linalg.inv(K[np.ix_(keep, keep)])[np.ix_(pos, pos)],
+                               rtol=1e-7, atol=1e-9)
+
+
+def test_projected_update_is_the_bayes_update_of_the_bv_values():
+    rng = np.random.default_rng(7)
+    B = _separated(rng, 6, 0.35)
+    yB = _field(B)
+    model = SparseOnlineGP(KERNEL, NOISE, novelty_tol=0.5)
+    model.update_batch(B, yB)
+    assert model.n_bv == 6
+    x = B[2] + np.array([0.03, -0.02])  # close to a BV: novelty far below half the prior
+    y = 1.7
+    mean_x, var_x = ExactGP(KERNEL, NOISE).fit(B, yB).predict(x[None])
+    K = KERNEL(B)
+    mu, Sigma = K @ model.alpha, K + K @ model.C @ K
+    model.update(x, y)
+    assert model.n_bv == 6 and np.array_equal(model.bv_inputs, B)
+    # Moment matching with f(x) ~ a^T f_B, a = K^-1 k(B, x), and the exact moments of f(x).
+    Sa = Sigma @ np.linalg.solve(K, KERNEL(B, x[None])[:, 0])
+    denom = var_x[0] + NOISE
+    np.testing.assert_allclose(K @ model.alpha, mu + Sa * (y - mean_x[0]) / denom, rtol=1e-9)
+    np.testing.assert_allclose(K + K @ model.C @ K, Sigma - np.outer(Sa, Sa) / denom, rtol=1e-8, atol=1e-12)
+
+
+def test_capacity_is_never_exceeded_and_replacements_are_counted():
+    rng = np.random.default_rng(3)
+    X = rng.uniform(0, 1, (600, 2))
+    y = _field(X) + rng.normal(0, 0.1, 600)
+    model = SparseOnlineGP(KERNEL, NOISE, capacity=20)
+    sizes = []
+    for xi, yi in zip(X, y):
+        before = (model.n_bv, model.replacements)
+        model.update(xi, yi)
+        sizes.append(model.n_bv)
+        # A ping adds at most one entry; any deletion is counted.
+        grown = model.n_bv - before[0]
+        deleted = model.replacements - before[1]
+        assert grown + deleted in (0, 1)
+    assert max(sizes) == 20
+    assert model.replacements > 0 and model.rho == pytest.approx(model.replacements / 20)
+    Kb = KERNEL(model.bv_inputs)
+    np.testing.assert_allclose(model.Q @ Kb, np.eye(20), atol=1e-7)
+    model.reset_replacements()
+    assert model.replacements == 0 and model.rho == 0.0
+
+
+# Stated bounds: RMS of (SOGP mean - exact mean) over the map, relative to the spread of the
+# exact mean, for 1500 noisy pings of a smooth field on a 120 m square (lengthscale 25 m).
+@pytest.mark.parametrize("capacity, bound", [(50, 0.10), (100, 0.01)])
+def test_error_against_exact_gp_under_capacity(capacity, bound):
+    rng = np.random.default_rng(11)
+    X = rng.uniform(0, 120, (1500, 2))
+    f = 10 + 4 * np.sin(X[:, 0] / 25) * np.cos(X[:, 1] / 30) + 2 * np.cos((X[:, 0] + X[:, 1]) / 40)
+    y = f + rng.normal(0, 0.3, 1500)
+    kern = SquaredExponentialARD(16.0, (25.0, 25.0))
+    grid = np.stack(np.meshgrid(np.linspace(0, 120, 40), np.linspace(0, 120, 40)), -1).reshape(-1, 2)
+    mean_ex, _ = ExactGP(kern, 0.09).fit(X, y).predict(grid)
+    model = SparseOnlineGP(kern, 0.09, capacity=capacity)
+    model.update_batch(X, y)
+    mean, var = model.predict(grid)
+    assert model.n_bv <= capacity and model.replacements > 0
+    assert np.sqrt(np.mean((mean - mean_ex) ** 2)) < bound * np.std(mean_ex)
+    assert np.all(var <= kern.signal_var + 1e-9)
+
+
+def test_same_stream_gives_identical_state():
+    rng = np.random.default_rng(5)
+    X = rng.uniform(0, 1, (300, 2))
+    y = _field(X)
+    runs = []
+    for _ in range(2):
+        model = SparseOnlineGP(KERNEL, NOISE, capacity=25, recondition_every=50)
+        model.update_batch(X, y)
+        runs.append(_state(model))
+    for a, b in zip(*runs):
+        assert np.array_equal(a, b)
+
+
+def test_refit_rebuilds_from_the_bv_set_and_resets_rho():
+    rng = np.random.default_rng(9)
+    X = rng.uniform(0, 1, (400, 2))
+    y = _field(X) + rng.normal(0, 0.1, 400)
+    model = SparseOnlineGP(SquaredExponentialARD(3.0, (0.6, 0.6)), 0.2, capacity=30)
+    model.update_batch(X, y)
+    B, yB = model.bv_inputs, model.bv_targets
+    before = _state(model)
+    other = model.with_hyperparameters(KERNEL, NOISE)
+    for a, b in zip(before, _state(model)):
+        assert np.array_equal(a, b)  # with_hyperparameters leaves self alone
+    info = model.refit_hyperparameters()
+    assert model.replacements == 0 and info["loo"] > info["loo_initial"]
+    assert model.kernel != other.kernel
+    # The rebuilt model is the exact GP on the old BV set under the new hyperparameters.
+    exact = ExactGP(model.kernel, model.noise_var).fit(B, yB)
+    assert model.n_bv == len(B)
+    grid = rng.uniform(0, 1, (50, 2))
+    np.testing.assert_allclose(model.predict(grid)[0], exact.predict(grid)[0], rtol=1e-6, atol=1e-6)
+
+
+def test_bad_input_raises_naming_the_argument_and_changes_nothing():
+    rng = np.random.default_rng(1)
+    model = SparseOnlineGP(KERNEL, NOISE, capacity=10)
+    model.update_batch(rng.uniform(0, 1, (30, 2)), rng.normal(size=30))
+    before = _state(model)
+    bad_rows = np.vstack((rng.uniform(0, 1, (3, 2)), [[np.nan, 0.5]]))
+    calls = [
+        ("x", lambda: model.update([np.nan, 0.1], 1.0)),
+        ("x", lambda: model.update([0.1, 0.2, 0.3], 1.0)),
+        ("x", lambda: model.update([[0.1, 0.2]], 1.0)),
+        ("y", lambda: model.update([0.1, 0.2], np.inf)),
+        ("y", lambda: model.update([0.1, 0.2], np.nan)),
+        ("y", lambda: model.update([0.1, 0.2], [1.0, 2.0])),
+        ("X", lambda: model.update_batch(bad_rows, np.zeros(4))),
+        ("y", lambda: model.update_batch(bad_rows[:3], np.zeros(4))),
+        ("y", lambda: model.update_batch(bad_rows[:3], [0.0, np.inf, 1.0])),
+        ("X", lambda: model.predict(np.zeros((3, 3)))),
+        ("X", lambda: model.predict_cov(np.array([[0.0, np.inf]]))),
+        ("noise_var", lambda: model.with_hyperparameters(KERNEL, 0.0)),
+        ("kernel", lambda: model.with_hyperparameters(SquaredExponentialARD(1.0, (1.0,)), NOISE)),
+    ]
+    for name, call in calls:
+        with pytest.raises(ValueError, match=name):
+            call()
+        for a, b in zip(before, _state(model)):
+            assert np.array_equal(a, b), f"rejected call naming {name!r} changed the model"
+
+
+@pytest.mark.parametrize("kwargs, name", [
+    ({"noise_var": -1.0}, "noise_var"),
+    ({"capacity": 0}, "capacity"),
+    ({"capacity": 2.5}, "capacity"),
+    ({"novelty_tol": -0.1}, "novelty_tol"),
+    ({"novelty_tol": np.nan}, "novelty_tol"),
+    ({"recondition_every": 0}, "recondition_every"),
+    ({"kernel": "se"}, "kernel"),
+])
+def test_bad_construction_names_the_argument(kwargs, name):
+    args = {"kernel": KERNEL, "noise_var": NOISE} | kwargs
+    with pytest.raises(ValueError, match=name):
+        SparseOnlineGP(**args)
+
+
+@pytest.mark.slow
+def test_100k_updates_with_duplicates_stay_finite_symmetric_and_conditioned():
+    rng = np.random.default_rng(2024)
+    kern = SquaredExponentialARD(np.e**4, (31.0, 37.0))
+    model = SparseOnlineGP(kern, np.exp(-2), capacity=100)
+    n = 100_000
+    fresh = rng.uniform(0, 170, (n, 2))
+    kind = rng.integers(0, 3, n)  # 0 fresh point, 1 exact duplicate of a BV, 2 near duplicate
+    offsets = rng.normal(0, 1, (n, 2)) * 10.0 ** rng.uniform(-7, 0, (n, 1))  # 0.1 um .. 1 m
+    picks = rng.random(n)
+    noise = rng.normal(0, 0.3, n)
+    for i in range(n):
+        x = fresh[i]
+        if kind[i] and model.n_bv:
+            b = model.bv_inputs[int(picks[i] * model.n_bv)]
+            x = b if kind[i] == 1 else b + offsets[i]
+        model.update(x, 10 + 4 * np.sin(x[0] / 25) * np.cos(x[1] / 30) + noise[i])
+    alpha, C, Q, B = model.alpha, model.C, model.Q, model.bv_inputs
+    assert model.n_bv <= 100
+    assert np.all(np.isfinite(alpha)) and np.all(np.isfinite(C)) and np.all(np.isfinite(Q))
+    assert np.array_equal(C, C.T) and np.array_equal(Q, Q.T)
+    Kb = kern(B)
+    np.testing.assert_allclose(Q @ Kb, np.eye(len(B)), atol=1e-6)  # Q has not drifted from K^-1
+    # The implied posterior covariance of the BV values is positive semi-definite, and the
+    # variance over the map, computed without the clamp, is non-negative and below the prior.
+    assert np.linalg.eigvalsh(Kb + Kb @ C @ Kb).min() > -1e-8 * kern.signal_var
+    grid = np.stack(np.meshgrid(np.linspace(0, 170, 50), np.linspace(0, 165, 50)), -1).reshape(-1, 2)
+    Ks = kern(grid, B)
+    raw_var = kern.signal_var + np.einsum("ij,ij->i", Ks @ C, Ks)
+    assert raw_var.min() >= 0.0 and raw_var.max() <= kern.signal_var
+    mean, _ = model.predict(grid)
+    truth = 10 + 4 * np.sin(grid[:, 0] / 25) * np.cos(grid[:, 1] / 30)
+    assert np.sqrt(np.mean((mean - truth) ** 2)) < 0.1
