@@ -97,8 +97,9 @@ class LosGains:
 class ParkGains:
     """Station keeping at a point with an underactuated boat.
 
-    The bow is aimed at the point while it is farther than aim_radius [m] (with that
-    hysteresis the boat ends up facing into the disturbance); the surge-speed reference is
+    The bow is aimed at the point from the moment the boat is farther than reaim_radius [m]
+    until it is back inside aim_radius [m], then that heading is held (with this hysteresis
+    the boat ends up facing into the disturbance); the surge-speed reference is
     speed_gain [1/s] times the along-bow distance, capped at max_speed [m/s] (reverse
     allowed, at reverse_fraction of it because the thrusters are weaker astern).
     """
@@ -107,9 +108,13 @@ class ParkGains:
     max_speed: float = field(default=0.8, metadata=bounds(gt=0, le=5))
     reverse_fraction: float = field(default=0.5, metadata=bounds(ge=0, le=1))
     aim_radius: float = field(default=1.0, metadata=bounds(gt=0, le=50))
+    reaim_radius: float = field(default=1.5, metadata=bounds(gt=0, le=100))
 
     def __post_init__(self) -> None:
         _validate(self, "park.")
+        if not self.reaim_radius > self.aim_radius:
+            raise ConfigError(f"park.reaim_radius: {self.reaim_radius!r} must be > park.aim_radius "
+                              f"({self.aim_radius!r})")
 
 
 @dataclass(frozen=True)

@@ -208,7 +208,7 @@ def run_mission(cfg: TrialConfig, world: World, recorder, progress=None) -> Spar
 
     ``recorder`` receives ``ping(ping, sample_index_or_None)``, ``sample(model,
     platform, reestimated)``, ``replan(samples, wall_s, charged_s)`` and ``refit(info)``;
-    ``progress`` (a tqdm-like object with ``update(n)``) advances by samples.
+    ``progress(samples, sim_time_s)``, if given, is called after every sample.
     """
     start = world.check_start(cfg.start_xy if cfg.start_xy is not None else world.default_start)
     fence = Geofence(world.bathymetry, start)
@@ -249,11 +249,13 @@ def run_mission(cfg: TrialConfig, world: World, recorder, progress=None) -> Spar
                     compute_s += time.perf_counter() - t0
                 recorder.sample(model, platform, reestimated)
                 if progress is not None:
-                    progress.update(1)
+                    progress(samples, platform.time)
                 if budget.spent(samples, platform.time):
                     break
-                if reestimated and not planner.exhausted:
-                    break  # Algorithm 2: re-plan with the new hyperparameters
+                if reestimated:
+                    if not planner.exhausted:
+                        break  # Algorithm 2: re-plan with the new hyperparameters
+                    compute_s = 0.0  # a fixed sweep goes on: the boat fits on the move, unparked
             idle = idle + 1 if (samples, platform.time) == before else 0
             if idle >= MAX_IDLE_PLANS:
                 raise RuntimeError(f"planner {cfg.planner!r} produced {MAX_IDLE_PLANS} plans in a row "
@@ -275,13 +277,18 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, progress: bool = True, figu
         raise TypeError(f"cfg must be a TrialConfig, got {type(cfg).__name__}")
     world = load_trial_world(cfg)
     world.check_start(cfg.start_xy if cfg.start_xy is not None else world.default_start)
-    total = cfg.samples if cfg.samples is not None else None
+    # The bar counts samples when they are the budget, else simulated seconds.
+    by_samples = cfg.samples is not None
+    total = cfg.samples if by_samples else cfg.duration_s
     with RunFolder(out_dir) as folder:
         recorder = Recorder(world)
         wall0 = time.perf_counter()
-        with tqdm(total=total, disable=not progress, unit="sample", desc=f"trial {cfg.planner}/{cfg.platform}",
-                  leave=False) as bar:
-            model = run_mission(cfg, world, recorder, progress=bar)
+        with tqdm(total=total, disable=not progress, unit="sample" if by_samples else "sim s",
+                  desc=f"trial {cfg.planner}/{cfg.platform}", leave=False) as bar:
+            def advance(samples: int, sim_time: float) -> None:
+                bar.update((samples if by_samples else min(sim_time, total)) - bar.n)
+
+            model = run_mission(cfg, world, recorder, progress=advance)
         wall = time.perf_counter() - wall0
         summary = recorder.summary(cfg, model, wall_time_s=wall)
         write_outputs(folder.path, cfg, world, recorder, model, summary, figures=figures)

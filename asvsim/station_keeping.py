@@ -1,8 +1,8 @@
 """Station keeping at a point for an underactuated (no sway thrust) boat.
 
 The boat cannot push sideways, so it holds a point by pointing its bow at it and
-controlling surge along the bow. With hysteresis on the aiming (aim while farther than
-2 * aim_radius, stop re-aiming once inside aim_radius and keep that heading) a steady
+controlling surge along the bow. With hysteresis on the aiming (aim once farther than
+reaim_radius, stop re-aiming once inside aim_radius and keep that heading) a steady
 disturbance (wind, current) pushes the boat downstream of the point, where aiming at
 the point means facing into the disturbance: the boat settles bow-to-weather, the one
 attitude in which surge alone can balance the push. The along-bow distance drives the
@@ -32,7 +32,7 @@ class StationKeeper:
         g = self.gains
         dx, dy = target[0] - x, target[1] - y
         dist = math.hypot(dx, dy)
-        if dist > 2.0 * g.aim_radius:
+        if dist > g.reaim_radius:
             self.aiming = True
         elif dist < g.aim_radius:
             if self.aiming or self.hold_heading is None:

@@ -134,6 +134,28 @@ def samples_to_reach_by_planner(sweepdir: str | Path, targets: tuple[float, ...]
     return out
 
 
+def platform_cost(physical_dir: str | Path, kinematic_dir: str | Path,
+                  physical: str = "mujoco") -> dict:
+    """What the physical platform costs against the ideal one, per planner: the physical
+    trials' final MSE, the kinematic trial's MSE (same world, seed, planner) at the same
+    sample count, and their ratio ({planner: {"physical", "kinematic", "ratio"}: mean_sd})."""
+    physical_dir, kinematic_dir = Path(physical_dir), Path(kinematic_dir)
+    phys = _by_planner(physical_dir, physical, None)
+    kin = _by_planner(kinematic_dir, "kinematic", None)
+    out = {}
+    for planner in sorted(set(phys) & set(kin)):
+        kin_curves = _curves(kinematic_dir, kin[planner])
+        pairs = []
+        for key, c in _curves(physical_dir, phys[planner]).items():
+            if key in kin_curves:
+                k = kin_curves[key]
+                pairs.append((float(c["mse"][-1]), value_at(k["sample"], k["mse"], c["sample"][-1])))
+        out[planner] = {"physical": mean_sd(a for a, _ in pairs),
+                        "kinematic": mean_sd(b for _, b in pairs),
+                        "ratio": mean_sd(a / b for a, b in pairs)}
+    return out
+
+
 def final_by(sweepdir: str | Path, key: str, metric: str = "final_nmse",
              world: str | None = None, platform: str | None = None,
              planner: str | None = None) -> dict:

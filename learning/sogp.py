@@ -315,5 +315,6 @@ class SparseOnlineGP:
         kernel, noise_var, info = fit_hyperparameters(self.bv_inputs, self.bv_targets, self._kernel,
                                                       self._noise_var, method=method, bounds=bounds, **options)
         rebuilt = self.with_hyperparameters(kernel, noise_var)
+        rebuilt.reset_replacements()  # rho counts from this re-estimation on
         self.__dict__.update(rebuilt.__dict__)
         return info

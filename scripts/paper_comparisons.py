@@ -18,7 +18,7 @@ import sys
 from pathlib import Path
 
 from asvsim.io import atomic_write_text
-from asvsim.sweep_compare import (final_by, fmt, nmse_at_lawnmower_low_end,
+from asvsim.sweep_compare import (final_by, fmt, nmse_at_lawnmower_low_end, platform_cost,
                                   samples_ratio_vs_lawnmower_high, samples_to_reach_by_planner)
 
 PLANNERS = ("informative", "lawnmower-high", "lawnmower-low", "random")
@@ -74,14 +74,12 @@ def mujoco_rows(sweepdir: Path, kinematic: Path | None) -> list[str]:
     rows = ["| 5a | mujoco platform, 1200 s, final MSE | informative field run: 1.40 m² "
             "after about 1128 samples | " + cells + " |"]
     if kinematic is not None:
-        kin = final_by(kinematic, "planner", metric="final_mse", platform="kinematic")
-        cells = "; ".join(
-            f"{p}: mujoco {fmt(stats[p]['final_mse'])} vs kinematic {fmt(kin[p]['final_mse'])} m²"
-            f" (ratio {stats[p]['final_mse'][0] / kin[p]['final_mse'][0]:.3g})"
-            for p in ("informative", "random") if p in stats and p in kin)
+        cost = platform_cost(sweepdir, kinematic)
+        cells = "; ".join(f"{p}: mujoco {fmt(c['physical'])} vs kinematic {fmt(c['kinematic'])} m²,"
+                          f" ratio {fmt(c['ratio'])}" for p, c in cost.items())
         rows.append("| 5b | cost of the physical boat (dynamics, EKF error, sounder footprint) "
-                    "against the ideal kinematic platform, same world and sample count | "
-                    "not reported | " + cells + " |")
+                    "against the ideal kinematic platform: MSE at the same sample count, same "
+                    "world and seed | not reported | " + cells + " |")
     return rows
 
 
@@ -98,7 +96,8 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--dynamic", type=Path, help="sweep on the dynamic world")
     parser.add_argument("--mujoco", type=Path, help="sweep on the mujoco platform")
     parser.add_argument("--mujoco-kinematic", type=Path,
-                        help="kinematic sweep with the mujoco trials' sample count")
+                        help="kinematic sweep of the --mujoco worlds, seeds and planners "
+                             "(at least as many samples)")
     parser.add_argument("--out", type=Path, help="also write the table here (Markdown)")
     args = parser.parse_args(argv)
     lines = ["| # | comparison | paper | measured here: mean ± s.d. (n = seeds) |",

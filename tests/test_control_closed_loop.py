@@ -55,11 +55,12 @@ def test_nmpc_tracks_as_well_as_los(runs):
     assert runs["nmpc"]["xte_mean"] <= 0.5
 
 
-@pytest.mark.parametrize("wind_toward_deg", [0.0, 90.0])
-def test_station_keeping_holds_within_3_m_in_5_m_s_wind(wind_toward_deg):
-    """Head wind from astern (0 deg: the boat faces east) and beam wind (90 deg), 1 m/s gusts."""
-    scenario = Scenario(seed=5, current_speed=0.0, current_toward_deg=0.0, wind_speed=5.0,
-                        wind_toward_deg=wind_toward_deg, gust_std=1.0)
+@pytest.mark.parametrize("wind_toward_deg,current_speed", [(0.0, 0.0), (90.0, 0.0), (270.0, 0.3)])
+def test_station_keeping_holds_within_3_m_in_5_m_s_wind(wind_toward_deg, current_speed):
+    """Wind from astern (0 deg: the boat starts facing east), on the beam (90 deg), and on
+    the other beam with a 0.3 m/s current at 60 degrees to it; 1 m/s gusts throughout."""
+    scenario = Scenario(seed=5, current_speed=current_speed, current_toward_deg=wind_toward_deg + 60.0,
+                        wind_speed=5.0, wind_toward_deg=wind_toward_deg, gust_std=1.0)
     loop, model = physical_loop_factory()(scenario)
     ctl = WaypointController(ControllerConfig(), model)
     held = hold_station(loop, ctl, (0.0, 0.0), duration=150.0, settle=10.0)

@@ -37,6 +37,7 @@ def test_config_round_trips_through_toml(tmp_path):
     ("guidance = \"zigzag\"\n", "guidance"),
     ("[park]\nspeed_gian = 1.0\n", "park.speed_gian"),
     ("hit_radius = -3\n", "hit_radius"),
+    ("[park]\naim_radius = 2.0\nreaim_radius = 1.5\n", "park.reaim_radius"),
 ])
 def test_bad_gains_in_toml_name_the_key(tmp_path, text, key):
     path = tmp_path / "bad.toml"
@@ -121,3 +122,15 @@ def test_guidance_turns_the_right_way(guidance):
         left, right = ctl.command(_estimate(0.0, 0.0, 0.0, u=1.5), 0.1 * k)
     assert right > left
     assert -1.0 <= left <= 1.0 and -1.0 <= right <= 1.0
+
+
+def test_los_turns_back_for_a_waypoint_it_overshot():
+    """Past the end of the leg without a hit, the controller steers for the waypoint itself.
+    Boat at (25, 3) heading north, waypoint (20, 0) behind it: LOS along the leg's line would
+    turn right (course -27 deg); pointing at the waypoint (bearing -149 deg) is a left turn."""
+    ctl = WaypointController(ControllerConfig(guidance="los"), MODEL)
+    ctl.set_waypoints([[20.0, 0.0]], hit_radius=2.0)
+    ctl.command(_estimate(0.0, 0.0, math.pi / 2, u=1.5), 0.0)  # the leg starts here
+    for k in range(1, 6):
+        left, right = ctl.command(_estimate(25.0, 3.0, math.pi / 2, u=1.5), 0.1 * k)
+    assert right > left and not ctl.finished

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from learning import ExactGP, SparseOnlineGP, SquaredExponentialARD
+from learning import ExactGP, SparseOnlineGP, SquaredExponentialARD, fit_hyperparameters
 
 KERNEL = SquaredExponentialARD(1.0, (0.3, 0.4))
 NOISE = 0.01
@@ -161,7 +161,7 @@ def test_same_stream_gives_identical_state():
         assert np.array_equal(a, b)
 
 
-def test_refit_rebuilds_from_the_bv_set_and_resets_rho():
+def test_rebuild_and_refit_use_the_bv_set_and_reset_rho():
     rng = np.random.default_rng(9)
     X = rng.uniform(0, 1, (400, 2))
     y = _field(X) + rng.normal(0, 0.1, 400)
@@ -169,17 +169,23 @@ def test_refit_rebuilds_from_the_bv_set_and_resets_rho():
     model.update_batch(X, y)
     B, yB = model.bv_inputs, model.bv_targets
     before = _state(model)
-    other = model.with_hyperparameters(KERNEL, NOISE)
+    rebuilt = model.with_hyperparameters(KERNEL, NOISE)
     for a, b in zip(before, _state(model)):
         assert np.array_equal(a, b)  # with_hyperparameters leaves self alone
+    # Shorter lengthscales keep every BV entry: the rebuild is the exact GP on the BV set.
+    assert rebuilt.n_bv == len(B)
+    grid = rng.uniform(0, 1, (50, 2))
+    exact = ExactGP(KERNEL, NOISE).fit(B, yB)
+    np.testing.assert_allclose(rebuilt.predict(grid)[0], exact.predict(grid)[0], rtol=1e-6, atol=1e-6)
+
+    kern_fit, noise_fit, _ = fit_hyperparameters(B, yB, model.kernel, model.noise_var)
     info = model.refit_hyperparameters()
     assert model.replacements == 0 and info["loo"] > info["loo_initial"]
-    assert model.kernel != other.kernel
-    # The rebuilt model is the exact GP on the old BV set under the new hyperparameters.
-    exact = ExactGP(model.kernel, model.noise_var).fit(B, yB)
-    assert model.n_bv == len(B)
-    grid = rng.uniform(0, 1, (50, 2))
-    np.testing.assert_allclose(model.predict(grid)[0], exact.predict(grid)[0], rtol=1e-6, atol=1e-6)
+    assert model.kernel == kern_fit and model.noise_var == noise_fit
+    expected = SparseOnlineGP(SquaredExponentialARD(3.0, (0.6, 0.6)), 0.2, capacity=30)
+    expected.update_batch(X, y)
+    expected = expected.with_hyperparameters(kern_fit, noise_fit)
+    np.testing.assert_array_equal(model.predict(grid)[0], expected.predict(grid)[0])
 
 
 def test_bad_input_raises_naming_the_argument_and_changes_nothing():

@@ -11,7 +11,8 @@ from asvsim.executors import LocalExecutor
 from asvsim.sweep_analysis import load_curve
 from asvsim.sweep import run_sweep
 from asvsim.sweep_compare import (final_by, first_pass_samples, fmt, nmse_at_lawnmower_low_end,
-                                  samples_ratio_vs_lawnmower_high, samples_to_reach_by_planner)
+                                  platform_cost, samples_ratio_vs_lawnmower_high,
+                                  samples_to_reach_by_planner)
 from asvsim.sweep_config import SweepConfig
 
 SEEDS = (0, 1, 2, 3)
@@ -84,6 +85,22 @@ def test_nmse_at_lawnmower_low_end_reads_each_curve_there(sweepdir):
         assert got[planner][0] == pytest.approx(np.mean(expected))
     # The ordering the fake was built with is what comes out.
     assert got["informative"][0] < got["random"][0] < got["lawnmower-low"][0]
+
+
+def test_platform_cost_compares_at_the_physical_trials_sample_count(sweepdir, tmp_path):
+    # Stand-in "physical" trials: the fake on the mujoco platform with fewer samples.
+    phys = SweepConfig(planners=("informative", "random"), platforms=("mujoco",), seeds=SEEDS,
+                       trial={"samples": 50, "capacity": 25})
+    run_sweep(phys, tmp_path, LocalExecutor(in_process=True), runner=RUNNER,
+              config_cls=FakeTrialConfig, progress=False)
+    got = platform_cost(tmp_path, sweepdir)
+    for planner in ("informative", "random"):
+        a = [4 * fake_curve(FakeTrialConfig(planner=planner, seed=s, samples=50, capacity=25,
+                                            platform="mujoco"))[-1] for s in SEEDS]
+        b = [4 * fake_curve(_cfg(planner, s))[49] for s in SEEDS]
+        assert got[planner]["physical"][0] == pytest.approx(np.mean(a))
+        assert got[planner]["kinematic"][0] == pytest.approx(np.mean(b))
+        assert got[planner]["ratio"][0] == pytest.approx(np.mean(np.divide(a, b)))
 
 
 def test_final_by_planner_groups_and_formats(sweepdir):
