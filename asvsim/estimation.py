@@ -4,8 +4,9 @@ State (13): the IMU point's horizontal position p = (x, y) ENU [m] and velocity 
 body attitude as ZYX Euler angles (roll, pitch, yaw) [rad], the gyro bias (3) [rad/s], the
 horizontal accelerometer bias (2) [m/s^2] and the heading source's offset [rad] (a random
 constant: a compass's residual deviation would otherwise pull the yaw, and through the GNSS
-lever arm the position, off by more than their covariance admits). Navigating the IMU point (not the hull's origin)
-makes the mechanisation exact: no lever-arm angular-acceleration terms enter the prediction.
+lever arm the position, off by more than their covariance admits). Navigating the IMU point
+(not the hull's origin) makes the mechanisation exact: no lever-arm angular-acceleration
+terms enter the prediction.
 The output (``NavEstimate``) is moved to the body origin with the IMU lever arm.
 
 Prediction (each IMU sample, ``dt`` since the previous one; docs/sensors_estimation.md):
@@ -27,8 +28,11 @@ filterpy's ``ExtendedKalmanFilter.predict`` with ``predict_x`` overridden to int
 and refresh ``F`` and ``Q``.
 
 Updates (filterpy's ``update``; innovations wrapped for yaw):
-- GNSS: antenna position = p + (R l_ant)_xy, back-dated by the message's latency with the
-  velocity and yaw rate (the fix is older than the filter's time); R = h_acc^2 I.
+- GNSS: antenna position = p + (R l_ant)_xy; R = h_acc^2 I. A fix applies to the last
+  propagated state; if that is later than the fix, the prediction is back-dated by the
+  difference with the velocity and yaw rate. In the loop a fix's epoch is a propagation epoch
+  (10 Hz), so latency costs nothing: the fix arrives a few IMU samples late and updates the
+  state at its own time, before those samples are integrated.
 - Heading: yaw + offset, R = sigma^2.
 A heading reading and the GNSS fix of the same epoch go into one update (the fix arrives a
 latency later; the reading waits for it, or is fused alone before the state moves on), which
@@ -281,7 +285,6 @@ class NavEkf:
         self.initialized = False
         self._last_gnss_time = -math.inf
         self._last_heading_time = -math.inf
-        self._last_fix = FixType.NONE
         self._last_h_acc = math.inf
         self._gnss_rejected_in_row = 0
         self._pending_heading: HeadingMeasurement | None = None
@@ -310,7 +313,7 @@ class NavEkf:
             e, n, _ = self.frame.to_enu(gnss.latitude_deg, gnss.longitude_deg, gnss.height_m)
             p = np.array([float(e), float(n)]) - (R @ self._antenna_from_imu)[:2]
             pos_sigma = gnss.h_acc_m
-            self._last_fix, self._last_h_acc = gnss.fix, gnss.h_acc_m
+            self._last_h_acc = gnss.h_acc_m
             self._last_gnss_time = gnss.time
         elif fallback_origin_xy is not None:
             p = _vector2("fallback_origin_xy", fallback_origin_xy) + (R @ self.imu_lever)[:2]
@@ -517,7 +520,7 @@ class NavEkf:
             # The estimate carries the old state's correlated error; it is no longer averaged down.
             self.kf.P[X, X] += self._last_h_acc ** 2
             self.kf.P[Y, Y] += self._last_h_acc ** 2
-        self._last_fix, self._last_h_acc = msg.fix, msg.h_acc_m
+        self._last_h_acc = msg.h_acc_m
 
     def _update(self, parts: list[_Part]) -> list[float] | None:
         """One filterpy update with the stacked ``parts``; None if it stands.

@@ -39,7 +39,7 @@ from enum import IntEnum
 
 import numpy as np
 
-from asvsim.config import ConfigError, bounds
+from asvsim.config import bounds
 from asvsim.geo import WGS84, LocalFrame
 from asvsim.sensor_noise import ErrorProcess
 
@@ -85,11 +85,11 @@ class GnssConfig:
     def __post_init__(self) -> None:
         for i, (start, duration) in enumerate(self.scheduled_outages):
             if not (math.isfinite(start) and math.isfinite(duration) and start >= 0 and duration > 0):
-                raise ConfigError(f"scheduled_outages[{i}]: need start >= 0 and duration > 0 s, "
+                raise ValueError(f"scheduled_outages[{i}]: need start >= 0 and duration > 0 s, "
                                   f"got {(start, duration)}")
         for i, glitch in enumerate(self.scheduled_glitches):
             if not all(math.isfinite(v) for v in glitch) or glitch[0] < 0:
-                raise ConfigError(f"scheduled_glitches[{i}]: need finite (time >= 0, east, north), "
+                raise ValueError(f"scheduled_glitches[{i}]: need finite (time >= 0, east, north), "
                                   f"got {glitch}")
 
     @property

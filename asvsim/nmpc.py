@@ -95,7 +95,8 @@ class CurrentObserver:
 
 
 class NmpcTracker:
-    """Thrusts from the NMPC above; ``solve_times`` keeps every solve's wall time [s]."""
+    """Thrusts from the NMPC above; ``solve_times`` keeps every solve's wall time [s] and
+    ``solve_cpu_times`` its CPU time [s] (on a loaded machine the two differ)."""
 
     def __init__(self, config: ControllerConfig, model: ManeuveringModel, control_dt: float = 0.1) -> None:
         g = config.nmpc
@@ -105,6 +106,7 @@ class NmpcTracker:
         self.control_dt = control_dt
         self.w_min = -model.max_reverse / model.max_forward
         self.solve_times: list[float] = []
+        self.solve_cpu_times: list[float] = []
         self.failures = 0
 
         z = ca.SX.sym("z", 6)
@@ -219,9 +221,10 @@ class NmpcTracker:
             # The estimate's yaw is wrapped, the model's is not: move the guess by whole turns.
             psi_guess = guess[2:self._nz:6]
             psi_guess += 2.0 * math.pi * round((z0[2] - psi_guess[0]) / (2.0 * math.pi))
-        started = time.perf_counter()
+        started, started_cpu = time.perf_counter(), time.process_time()
         y = self.sqp(guess, params, self._max_iter)
         self.solve_times.append(time.perf_counter() - started)
+        self.solve_cpu_times.append(time.process_time() - started_cpu)
         if y is None:
             # A failed solve must not steer the boat: hold the last thrust and start cold.
             self.failures += 1

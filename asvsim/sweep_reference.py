@@ -1,16 +1,18 @@
 """Reference error curves for regression tests: measure them, compare within a band, report changes.
 
-A :class:`ReferenceSet` is a small sweep (fixed worlds and seeds, short trials) plus the
-sample counts ("checkpoints") at which its curves are kept. The stored reference (JSON,
-under ``tests/reference/``) holds, per planner, the metric of each trial (world/seed) at
-each checkpoint and their geometric mean over the trials.
+A :class:`ReferenceSet` is a small sweep (fixed worlds and seeds) plus sample *windows*
+over which its curves are summarised. The stored reference (JSON, under
+``tests/reference/``) holds, per planner, each trial's geometric-mean NMSE over each
+window and the geometric mean of those over the trials.
 
-The band is on that geometric mean: at every checkpoint the new value must lie within a
-factor ``1 + tolerance`` of the stored one. The mean over the set is what is compared
-because one trial's path can change a lot from a harmless change (a near-tie in the
-planner's argmax flips), while a real regression moves the whole set; the
-tolerance is sized from the measured gaps between planners (see docs/experiments.md),
-so that swapping the informative planner for random, or shrinking the SOGP, breaks it.
+Why windows, and why the mean over a set: the curves of this loop are chaotic. Moving
+the start by 1.5 m, or a harmless change that flips one near-tie in the planner's
+argmax or shifts one hyperparameter re-estimation, changes a single trial's NMSE at a
+given sample by factors up to 7 (measured; docs/experiments.md). Averaging log NMSE
+over a window of samples and over a set of lakes brings that down to a factor of about
+1.3 for the informative planner, while a real regression (the random planner in its
+place, a 10-BV learner) moves it by 1.7 to 15. The band: every window's value within a
+factor ``1 + tolerance[planner]`` of the stored one.
 """
 
 from __future__ import annotations
@@ -20,13 +22,13 @@ import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Mapping
 
 import numpy as np
 
 from asvsim.io import atomic_write_json
 from asvsim.sweep import DEFAULT_CONFIG_CLS, DEFAULT_RUNNER, run_sweep
-from asvsim.sweep_analysis import load_curve, load_results, value_at
+from asvsim.sweep_analysis import load_curve, load_results
 from asvsim.sweep_config import SweepConfig
 
 REGENERATE = "python scripts/update_reference_curves.py"
@@ -34,53 +36,62 @@ REGENERATE = "python scripts/update_reference_curves.py"
 
 @dataclass(frozen=True)
 class ReferenceSet:
-    """A regression sweep: what runs, where its curves are read, and the band's width.
+    """A regression sweep: what runs, the windows its curves are summarised over, the band.
 
-    checkpoints: sample counts at which ``metric`` is compared.
-    tolerance: allowed relative change of the seed-geometric-mean at each checkpoint.
+    windows: (first, last) sample counts, inclusive, over which ``metric`` is averaged
+    (geometric mean). tolerance: per planner, the allowed relative change of each window's
+    value (geometric mean over the set's trials).
     """
 
     name: str
     sweep: SweepConfig
-    checkpoints: tuple[int, ...]
-    tolerance: float
+    windows: tuple[tuple[int, int], ...]
+    tolerance: Mapping[str, float]
     metric: str = "nmse"
 
 
 REFERENCE_SETS = {
     "kinematic-lake": ReferenceSet(
         name="kinematic-lake",
-        # Three lakes, not three seeds: on one lake the informative and lawnmower planners
+        # Four lakes, not four seeds: on one lake the informative and lawnmower planners
         # are deterministic on the kinematic platform, so seeds would repeat one trial.
-        sweep=SweepConfig(worlds=("lake", "lake:1", "lake:2"),
+        sweep=SweepConfig(worlds=("lake", "lake:1", "lake:2", "lake:3"),
                           planners=("informative", "lawnmower-high", "lawnmower-low", "random"),
                           platforms=("kinematic",), rho0=(0.6,), seeds=(0,),
-                          trial={"samples": 300, "duration_s": 0.0}),
-        checkpoints=(50, 100, 200, 300),
-        tolerance=0.25),
-    "mujoco-short": ReferenceSet(
-        name="mujoco-short",
-        sweep=SweepConfig(worlds=("lake",), planners=("informative",), platforms=("mujoco",),
-                          rho0=(0.6,), seeds=(0,), trial={"duration_s": 120.0}),
-        checkpoints=(30, 60, 90),
-        tolerance=0.35,
-        metric="mse"),
+                          trial={"samples": 1500, "duration_s": 0.0}),
+        windows=((1, 300), (301, 800), (801, 1500)),
+        # Sized from the measured swing under harmless perturbations (start moved 1.5 m,
+        # novelty threshold x10): informative and random up to x1.29, lawnmowers up to
+        # x2.3 (their BV sets come from few lines, so one refit moves them more).
+        tolerance={"informative": 0.5, "random": 0.5, "lawnmower-high": 1.5,
+                   "lawnmower-low": 1.5}),
 }
 
 
-def geometric_mean(values: list[float]) -> float:
-    """exp(mean(log v)) of positive values; NaN if any is missing or not positive."""
+def geometric_mean(values) -> float:
+    """exp(mean(log v)) of positive values; NaN if there are none or any is not positive/finite."""
     v = np.asarray(values, dtype=float)
     if v.size == 0 or not np.all(np.isfinite(v)) or np.any(v <= 0):
         return math.nan
     return float(np.exp(np.mean(np.log(v))))
 
 
+def window_means(curve: dict[str, np.ndarray], metric: str,
+                 windows: tuple[tuple[int, int], ...]) -> list[float]:
+    """The geometric mean of ``curve[metric]`` over the samples of each window (NaN if the
+    window holds no sample, or a diverged value)."""
+    out = []
+    for first, last in windows:
+        inside = (curve["sample"] >= first) & (curve["sample"] <= last)
+        out.append(geometric_mean(curve[metric][inside]))
+    return out
+
+
 def measure(ref: ReferenceSet, workdir: str | Path, executor, *,
             planners: tuple[str, ...] | None = None, trial: dict | None = None,
             runner: str = DEFAULT_RUNNER, config_cls: Any = DEFAULT_CONFIG_CLS) -> dict:
     """Run ``ref``'s sweep (optionally only some planners, with extra trial overrides) under
-    ``workdir`` and return its curves at the checkpoints, in the stored reference's form."""
+    ``workdir`` and return its window values, in the stored reference's form."""
     sweep = ref.sweep
     if planners is not None:
         sweep = dataclasses.replace(sweep, planners=tuple(planners))
@@ -94,57 +105,63 @@ def measure(ref: ReferenceSet, workdir: str | Path, executor, *,
         raise RuntimeError(f"reference set {ref.name}: {outcome.failed} trial(s) failed: {errors}")
     curves: dict[str, dict] = {}
     for row in load_results(workdir):
-        c = load_curve(workdir / row["trial_id"])
         entry = curves.setdefault(row["planner"], {"per_trial": {}})
-        entry["per_trial"][f"{row['world']}/seed{row['seed']}"] = [
-            value_at(c["sample"], c[ref.metric], n) for n in ref.checkpoints]
+        entry["per_trial"][f"{row['world']}/seed{row['seed']}"] = window_means(
+            load_curve(workdir / row["trial_id"]), ref.metric, ref.windows)
     for entry in curves.values():
         trials = list(entry["per_trial"].values())
         entry["geomean"] = [geometric_mean([t[i] for t in trials])
-                            for i in range(len(ref.checkpoints))]
-    return {"name": ref.name, "metric": ref.metric, "checkpoints": list(ref.checkpoints),
-            "tolerance": ref.tolerance, "worlds": list(sweep.worlds), "seeds": list(sweep.seeds),
-            "trial": dict(sweep.trial), "regenerate": REGENERATE,
+                            for i in range(len(ref.windows))]
+    return {"name": ref.name, "metric": ref.metric, "windows": [list(w) for w in ref.windows],
+            "tolerance": dict(ref.tolerance), "worlds": list(sweep.worlds),
+            "seeds": list(sweep.seeds), "trial": dict(sweep.trial), "regenerate": REGENERATE,
             "curves": dict(sorted(curves.items()))}
+
+
+def _window_name(window) -> str:
+    return f"samples {window[0]}-{window[1]}"
 
 
 def band_violations(reference: dict, measured: dict, *, planner: str,
                     as_planner: str | None = None) -> list[str]:
-    """Checkpoints at which ``measured[planner]`` leaves the band around the reference curve of
+    """Windows in which ``measured[planner]`` leaves the band around the reference of
     ``as_planner`` (default the same planner); empty if it stays inside."""
-    ref_curve = reference["curves"][as_planner or planner]["geomean"]
+    target = as_planner or planner
+    ref_curve = reference["curves"][target]["geomean"]
     new_curve = measured["curves"][planner]["geomean"]
-    factor = 1.0 + reference["tolerance"]
+    factor = 1.0 + reference["tolerance"][target]
     out = []
-    for n, old, new in zip(reference["checkpoints"], ref_curve, new_curve):
+    for window, old, new in zip(reference["windows"], ref_curve, new_curve):
         if not (math.isfinite(new) and old / factor <= new <= old * factor):
-            out.append(f"{planner} at {n} samples: {reference['metric']} {new:.4g} outside "
-                       f"[{old / factor:.4g}, {old * factor:.4g}] (reference {old:.4g})")
+            out.append(f"{planner} over {_window_name(window)}: {reference['metric']} {new:.4g} "
+                       f"outside [{old / factor:.4g}, {old * factor:.4g}] (reference {old:.4g})")
     return out
 
 
 def diff_report(old: dict | None, new: dict) -> list[str]:
     """Human-readable changes from the stored reference ``old`` to ``new`` (per planner and
-    checkpoint, relative change of the geometric mean), flagging those outside the band."""
+    window, relative change), flagging those outside the band."""
     if old is None:
         return [f"{new['name']}: new reference (no previous file)"] + [
-            f"{new['name']}/{planner} @ {n}: {v:.4g}"
+            f"{new['name']}/{planner} {_window_name(w)}: {v:.4g}"
             for planner, entry in new["curves"].items()
-            for n, v in zip(new["checkpoints"], entry["geomean"])]
+            for w, v in zip(new["windows"], entry["geomean"])]
     lines = []
-    if old.get("checkpoints") != new["checkpoints"] or old.get("trial") != new["trial"]:
-        lines.append(f"{new['name']}: set-up changed (checkpoints {old.get('checkpoints')} -> "
-                     f"{new['checkpoints']}, trial {old.get('trial')} -> {new['trial']})")
-    factor = 1.0 + new["tolerance"]
+    if old.get("windows") != new["windows"] or old.get("trial") != new["trial"] \
+            or old.get("worlds") != new["worlds"]:
+        lines.append(f"{new['name']}: set-up changed (windows {old.get('windows')} -> "
+                     f"{new['windows']}, worlds {old.get('worlds')} -> {new['worlds']}, "
+                     f"trial {old.get('trial')} -> {new['trial']})")
     for planner, entry in new["curves"].items():
         before = old.get("curves", {}).get(planner)
         if before is None:
             lines.append(f"{new['name']}/{planner}: new planner")
             continue
-        for n, a, b in zip(new["checkpoints"], before["geomean"], entry["geomean"]):
+        factor = 1.0 + new["tolerance"][planner]
+        for w, a, b in zip(new["windows"], before["geomean"], entry["geomean"]):
             change = b / a - 1.0 if a else math.inf
-            flag = "  OUTSIDE BAND" if not (a / factor <= b <= a * factor) else ""
-            lines.append(f"{new['name']}/{planner} @ {n}: {a:.4g} -> {b:.4g} "
+            flag = "" if a / factor <= b <= a * factor else "  OUTSIDE BAND"
+            lines.append(f"{new['name']}/{planner} {_window_name(w)}: {a:.4g} -> {b:.4g} "
                          f"({change:+.1%}){flag}")
     return lines
 

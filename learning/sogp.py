@@ -12,15 +12,23 @@ effect is projected onto the current set (s = C k + e). Either way
 and on joining Q grows by (1/gamma) [e; -1][e; -1]^T. Beyond capacity the entry with
 the lowest score |alpha_i| / Q_ii is removed with the paper's re-update.
 
+One rule is ours: after a join, while some entry's residual given the others,
+1/Q_ii, is below the novelty threshold, the most redundant entry (largest Q_ii)
+is removed by the same re-update. Without it a track of close pings builds a
+near-singular K(BV, BV) whose Q, and so every later gamma, is garbage; with it
+cond K(BV, BV) <= m * sf2 * m / threshold. Both kinds of removal count as
+replacements (the paper's rho).
+
 Storage and numerics (see docs/learning.md): C and Q live in preallocated
 Fortran-ordered (capacity + 1)^2 buffers of which only the upper triangle is
 read or written, by BLAS symv/syr/syr2 in place, so they are symmetric by
 construction and an update allocates only O(m) scratch. Rows and columns beyond
 the active BV count are kept exactly zero, so the BLAS calls may run on the full
-buffers with zero-padded vectors. Predicted variances are clamped at 0; novelty
-below ``GAMMA_FLOOR`` (relative) never joins, so exact duplicates cannot make Q
-singular even with ``novelty_tol=0``; and every ``recondition_every`` updates Q
-is recomputed from K(BV, BV) by Cholesky to stop drift from the deletions.
+buffers with zero-padded vectors. Predicted variances are clamped at 0; the
+threshold is max(novelty_tol, GAMMA_FLOOR) * sf2, so exact and near duplicates
+cannot make Q singular even with ``novelty_tol=0``; and every
+``recondition_every`` updates Q is recomputed from K(BV, BV) by Cholesky to stop
+drift from the rank-one updates.
 """
 
 from __future__ import annotations
@@ -34,8 +42,11 @@ from .kernels import SquaredExponentialARD
 from .loo import fit_hyperparameters
 
 #: Relative novelty below which a point never joins the BV set, whatever the
-#: tolerance: a residual this small is round-off, and 1/gamma would swamp Q.
-GAMMA_FLOOR = 1e-10
+#: tolerance. gamma = k(x,x) - k^T Q k carries a rounding error of about
+#: eps * cond(K_BV) * sf2, and cond(K_BV) grows like 1 / threshold, so the
+#: threshold must stay well above sqrt(eps * m) ~ 1e-7 for gamma (and the Q it
+#: builds) to keep any accuracy; 1e-7 passed the adversarial duplicate stress test.
+GAMMA_FLOOR = 1e-7
 
 
 def _symmetric(upper: np.ndarray) -> np.ndarray:

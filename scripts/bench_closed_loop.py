@@ -6,13 +6,15 @@ Measures, in one run on one core:
   simulated seconds, beside the physics-only factor (``VesselSim.advance``, same config);
 - the cost of one ``WaypointController.command()`` for pursuit and LOS, replayed on the
   estimates recorded during that run;
-- the NMPC's solve times at 10 Hz (median, 99th percentile, max) and the tracking figures
+- the NMPC's solve times at 10 Hz (median, 99th percentile, max; wall clock and CPU time,
+  which differ on a shared machine) and the tracking figures
   of pursuit, LOS and NMPC on the issue's course (lawnmower, 80 m legs, 20 m apart).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 import numpy as np
@@ -65,9 +67,12 @@ def _figures() -> dict:
         ctl = WaypointController(config, model)
         fig = track_figures(fly(loop, ctl, course, max_time=400.0), config.speed, config.hit_radius)
         if ctl.nmpc is not None:
-            ms = np.array(ctl.nmpc.solve_times) * 1e3
-            fig.update(solve_ms_median=float(np.median(ms)), solve_ms_p99=float(np.percentile(ms, 99)),
-                       solve_ms_max=float(ms.max()), solves=int(ms.size), solve_failures=ctl.nmpc.failures,
+            for kind, times in (("wall", ctl.nmpc.solve_times), ("cpu", ctl.nmpc.solve_cpu_times)):
+                ms = np.array(times) * 1e3
+                fig.update({f"solve_{kind}_ms_median": float(np.median(ms)),
+                            f"solve_{kind}_ms_p99": float(np.percentile(ms, 99)),
+                            f"solve_{kind}_ms_max": float(ms.max())})
+            fig.update(solves=len(ctl.nmpc.solve_times), solve_failures=ctl.nmpc.failures,
                        horizon_s=config.nmpc.horizon_s, intervals=config.nmpc.intervals)
         out[guidance] = fig
     return out
@@ -79,6 +84,7 @@ def run(argv: list[str]) -> dict:
     ap.add_argument("--skip-figures", action="store_true", help="only the real-time factors and command cost")
     args = ap.parse_args(argv)
     result, seen, model = _loop_rtf(args.duration)
+    result["load_average_1min"] = os.getloadavg()[0]
     result.update(_command_cost(seen, model))
     if not args.skip_figures:
         result["figures"] = _figures()

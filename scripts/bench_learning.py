@@ -1,13 +1,18 @@
 """Benchmark of the learning package: ``python scripts/bench.py learning [options]``.
 
-A synthetic survey like the paper's lake trial (default 1128 pings at 1 Hz along a
-lawnmower track at 1.5 m/s over a 170 m x 165 m lake, depth up to ~19 m, noise
-0.3 m; hyperparameters sf2 = e^4, l = (31, 37) m, sn2 = e^-2) is fed to the SOGP
-(capacity 100) ping by ping. Reported, each beside the exact GP on the same pings:
+A synthetic survey like the paper's lake trial (pings at 1 Hz along a lawnmower
+track, lines 20 m apart, at 1.5 m/s over a 170 m x 165 m lake, depth up to ~19 m,
+noise 0.3 m; hyperparameters sf2 = e^4, l = (31, 37) m, sn2 = e^-2) is fed to the
+SOGP (capacity 100) ping by ping. The default 2000 pings cover the lake about
+once and a half: along a track the BV set fills slowly (close pings are mostly
+projected), and it is full for the last ~1000. Reported, each beside the exact GP
+on the same pings:
 - median SOGP update time once the BV set is full (goal < 100 us) vs an exact
   refit on all pings (what one more ping costs the exact GP);
 - prediction (mean, var) on a 50 x 50 grid, and predict_cov on the 12 x 12 planning grid;
-- an L-BFGS LOO-CV fit on the 100 BV points (goal < 100 ms) vs on all pings.
+- an L-BFGS LOO-CV fit on the 100 BV points (goal < 100 ms), and one LOO-CV
+  evaluation (value and gradient) on the BV points vs on all pings (a whole fit
+  on all pings takes as many evaluations again, tens of seconds).
 BLAS runs single-threaded unless OPENBLAS_NUM_THREADS / OMP_NUM_THREADS is set
 beforehand: small matrices gain nothing from threads, and on a shared machine
 oversubscribed BLAS threads make them many times slower.
@@ -27,7 +32,8 @@ import time  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from learning import ExactGP, SparseOnlineGP, SquaredExponentialARD, fit_hyperparameters  # noqa: E402
+from learning import (ExactGP, SparseOnlineGP, SquaredExponentialARD, fit_hyperparameters,  # noqa: E402
+                      loo_log_likelihood)
 
 LAKE = (170.0, 165.0)  # east, north extent [m]
 
@@ -40,7 +46,7 @@ def _depth(X: np.ndarray) -> np.ndarray:
     return 5.0 + deep - shallows + 1.5 * np.sin(6 * x) * np.cos(5 * y)
 
 
-def _track(n: int, speed: float = 1.5, spacing: float = 12.0) -> np.ndarray:
+def _track(n: int, speed: float = 1.5, spacing: float = 20.0) -> np.ndarray:
     """n ping positions, one per second, along a lawnmower over the lake (repeated if needed)."""
     lines = np.arange(spacing / 2, LAKE[1], spacing)
     waypoints = []
@@ -65,13 +71,11 @@ def _median_time(fn, repeats: int) -> float:
 
 def run(argv: list[str]) -> dict:
     parser = argparse.ArgumentParser(prog="bench.py learning", description=__doc__.splitlines()[0])
-    parser.add_argument("--pings", type=int, default=1128, help="number of depth pings (default 1128)")
+    parser.add_argument("--pings", type=int, default=2000, help="number of depth pings (default 2000)")
     parser.add_argument("--capacity", type=int, default=100, help="SOGP BV capacity (default 100)")
     parser.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
     parser.add_argument("--repeats", type=int, default=7, help="repeats of each timed call (default 7)")
     args = parser.parse_args(argv)
-    if args.pings < args.capacity + 10:
-        parser.error(f"--pings must exceed --capacity + 10 to time full-capacity updates, got {args.pings}")
 
     rng = np.random.default_rng(args.seed)
     X = _track(args.pings)
@@ -80,13 +84,18 @@ def run(argv: list[str]) -> dict:
     noise_var = np.exp(-2.0)
 
     sogp = SparseOnlineGP(kernel, noise_var, capacity=args.capacity)
-    update_times = []
+    update_times, changed = [], []  # timed once the BV set has first filled
     for xi, yi in zip(X, y):
-        full = sogp.n_bv == args.capacity
+        full = sogp.n_bv == args.capacity or update_times
+        before = (sogp.n_bv, sogp.replacements)
         t0 = time.perf_counter()
         sogp.update(xi, yi)
         if full:
             update_times.append(time.perf_counter() - t0)
+            changed.append(before != (sogp.n_bv, sogp.replacements))
+    if len(update_times) < 10:
+        raise SystemExit(f"the BV set was full for only {len(update_times)} updates: use more --pings")
+    update_times, changed = np.array(update_times), np.array(changed)
     exact = ExactGP(kernel, noise_var)
     exact_fit = _median_time(lambda: exact.fit(X, y), args.repeats)
 
@@ -97,12 +106,8 @@ def run(argv: list[str]) -> dict:
     truth = _depth(grid)
 
     B, yB = sogp.bv_inputs, sogp.bv_targets
-    t0 = time.perf_counter()
-    _, _, info_bv = fit_hyperparameters(B, yB, kernel, noise_var)
-    loo_bv = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    _, _, info_all = fit_hyperparameters(X, y, kernel, noise_var)
-    loo_all = time.perf_counter() - t0
+    _, _, info_bv = fit_hyperparameters(B, yB, kernel, noise_var)  # also warms scipy.optimize up
+    loo_bv = _median_time(lambda: fit_hyperparameters(B, yB, kernel, noise_var), args.repeats)
 
     us, ms = 1e6, 1e3
     return {
@@ -111,12 +116,16 @@ def run(argv: list[str]) -> dict:
                    "blas_threads_env": None if _NUMPY_WAS_LOADED else os.environ["OPENBLAS_NUM_THREADS"]},
         "sogp": {
             "n_bv": sogp.n_bv, "replacements": sogp.replacements,
-            "updates_timed_at_capacity": len(update_times),
+            "updates_timed_at_capacity": int(update_times.size),
             "update_median_us": float(np.median(update_times)) * us,
             "update_p90_us": float(np.percentile(update_times, 90)) * us,
+            "update_joining_median_us": float(np.median(update_times[changed])) * us if changed.any() else None,
+            "updates_joining": int(changed.sum()),
             "predict_50x50_ms": _median_time(lambda: sogp.predict(grid), args.repeats) * ms,
             "predict_cov_12x12_ms": _median_time(lambda: sogp.predict_cov(plan), args.repeats) * ms,
             "loo_fit_on_bv_ms": loo_bv * ms, "loo_fit_on_bv_evals": info_bv["n_eval"],
+            "loo_eval_on_bv_ms": _median_time(lambda: loo_log_likelihood(B, yB, kernel, noise_var),
+                                              args.repeats) * ms,
             "map_rmse_m": float(np.sqrt(np.mean((sogp.predict(grid)[0] - truth) ** 2))),
         },
         "exact": {
@@ -124,7 +133,8 @@ def run(argv: list[str]) -> dict:
             "refit_all_pings_ms": exact_fit * ms,
             "predict_50x50_ms": _median_time(lambda: exact.predict(grid), args.repeats) * ms,
             "predict_cov_12x12_ms": _median_time(lambda: exact.predict_cov(plan), args.repeats) * ms,
-            "loo_fit_on_all_pings_ms": loo_all * ms, "loo_fit_on_all_pings_evals": info_all["n_eval"],
+            "loo_eval_on_all_pings_ms": _median_time(lambda: loo_log_likelihood(X, y, kernel, noise_var),
+                                                     max(1, args.repeats // 3)) * ms,
             "map_rmse_m": float(np.sqrt(np.mean((exact.predict(grid)[0] - truth) ** 2))),
         },
         "goals": {"update_median_us_below": 100.0, "loo_fit_on_bv_ms_below": 100.0},

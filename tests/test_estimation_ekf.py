@@ -2,6 +2,7 @@
 covariance by Monte Carlo, and accuracy/consistency on an analytic figure-eight with an outage
 and a glitch. The closed-loop figures on the simulated boat are in test_sim_loop.py."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -13,7 +14,8 @@ from asvsim.estimation import (HOFF, N_STATES, PITCH, ROLL, YAW, EkfConfig, NavE
 from asvsim.geo import Datum, LocalFrame
 from asvsim.gnss import FixType, GnssConfig, GnssReceiver
 from asvsim.rng import stream
-from asvsim.sensors import G0, HeadingConfig, HeadingSensor, Imu, ImuConfig, wrap_angle
+from asvsim.sensors import (G0, HeadingConfig, HeadingMeasurement, HeadingSensor, Imu, ImuConfig, ImuSample,
+                            wrap_angle)
 
 FRAME = LocalFrame(Datum(34.08825, -117.8092, 0.0))
 LEVER = np.array([-0.5, 0.1, 0.4])  # GNSS antenna from the IMU, body FLU [m]
@@ -130,7 +132,7 @@ def test_predicted_covariance_matches_monte_carlo_of_the_imu_errors():
     for seed in range(runs):
         imu = Imu(cfg.imu_model, stream(seed, "sensors.imu"))
         ekf = NavEkf(cfg, FRAME)
-        ekf.initialize(0.0, imu.sample(0.0, (0, 0, 0), (0, 0, G0)), _Heading(0.0, 0.0, 0.01),
+        ekf.initialize(0.0, imu.sample(0.0, (0, 0, 0), (0, 0, G0)), HeadingMeasurement(0.0, 0.0, 0.01),
                        fallback_origin_xy=(0.0, 0.0))
         # Start from the truth with only the biases unknown (their stationary prior).
         ekf.kf.x[:, 0] = 0.0
@@ -149,14 +151,6 @@ def test_predicted_covariance_matches_monte_carlo_of_the_imu_errors():
         ratio = final[:, i].var() / P[i, i]
         # Sample variance of 200 draws: 95 % within about +-20 %.
         assert 0.7 < ratio < 1.4, (i, ratio)
-
-
-class _Heading(tuple):
-    """A HeadingMeasurement stand-in built positionally (time, yaw, sigma)."""
-
-    def __new__(cls, time, yaw, sigma):
-        from asvsim.sensors import HeadingMeasurement
-        return HeadingMeasurement(time, yaw, sigma)
 
 
 @pytest.fixture(scope="module")
@@ -225,8 +219,6 @@ def test_wrong_datum_nan_and_disordered_inputs_are_rejected_and_logged(caplog):
     t = ekf.imu_time
     tr = figure_eight(t)
     good = rig.gnss.measure(t - 0.05, rig.antenna(tr))
-    import dataclasses
-    from asvsim.sensors import HeadingMeasurement, ImuSample
     bad = [
         (ekf.add_imu, ImuSample(t + 0.01, (math.nan, 0.0, 0.0), (0.0, 0.0, G0)), "imu: non-finite"),
         (ekf.add_imu, ImuSample(t + 0.01, (0.0, 0.0, 0.0), (math.inf, 0.0, G0)), "imu: non-finite"),
@@ -253,7 +245,7 @@ def test_wrong_datum_nan_and_disordered_inputs_are_rejected_and_logged(caplog):
     assert np.array_equal(ekf.kf.x, x0) and np.array_equal(ekf.kf.P, P0)
     # A stale fix (older than max_latency_s) is refused too, and the filter still works after.
     stale = NavEkf(EkfConfig(max_latency_s=0.02), FRAME, gnss_lever_arm=LEVER)
-    stale.initialize(0.0, rig.imu.sample(0.0, (0, 0, 0), (0, 0, G0)), _Heading(0.0, 0.0, 0.01),
+    stale.initialize(0.0, rig.imu.sample(0.0, (0, 0, 0), (0, 0, G0)), HeadingMeasurement(0.0, 0.0, 0.01),
                      fallback_origin_xy=(0.0, 0.0))
     stale.add_imu(rig.imu.sample(0.1, (0, 0, 0), (0, 0, G0)))
     assert stale.add_gnss(dataclasses.replace(good, time=0.05)) is False
@@ -263,7 +255,6 @@ def test_wrong_datum_nan_and_disordered_inputs_are_rejected_and_logged(caplog):
 
 
 def test_heading_updates_wrap_across_pi():
-    from asvsim.sensors import HeadingMeasurement
     rig = Rig(seed=6)
     rig.run_to(2.0)
     ekf = rig.ekf

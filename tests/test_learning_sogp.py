@@ -129,6 +129,21 @@ def test_capacity_is_never_exceeded_and_replacements_are_counted():
     assert model.replacements == 0 and model.rho == 0.0
 
 
+def test_dense_track_keeps_every_bv_residual_above_the_threshold():
+    # Pings 1.5 m apart on a line, lengthscale 30 m: each join makes its neighbours
+    # nearly redundant, so entries are removed long before the capacity is reached.
+    kern = SquaredExponentialARD(50.0, (30.0, 30.0))
+    t = np.arange(800) * 1.5
+    X = np.column_stack((t % 150.0, 10.0 * (t // 150.0)))
+    model = SparseOnlineGP(kern, 0.1, capacity=100, novelty_tol=1e-6)
+    model.update_batch(X, np.sin(X[:, 0] / 20.0) + 0.1 * X[:, 1])
+    assert model.n_bv < 100 and model.replacements > 0
+    Kb = kern(model.bv_inputs)
+    residual = 1.0 / np.diag(np.linalg.inv(Kb))  # each entry given all the others, independently
+    assert residual.min() >= 1e-6 * kern.signal_var * (1 - 1e-6)
+    np.testing.assert_allclose(model.Q @ Kb, np.eye(model.n_bv), atol=1e-7)
+
+
 # Stated bounds: RMS of (SOGP mean - exact mean) over the map, relative to the spread of the
 # exact mean, for 1500 noisy pings of a smooth field on a 120 m square (lengthscale 25 m).
 @pytest.mark.parametrize("capacity, bound", [(50, 0.10), (100, 0.01)])
@@ -232,11 +247,11 @@ def test_bad_construction_names_the_argument(kwargs, name):
 
 
 @pytest.mark.slow
-def test_100k_updates_with_duplicates_stay_finite_symmetric_and_conditioned():
+@pytest.mark.parametrize("novelty_tol, n", [(1e-6, 100_000), (0.0, 30_000)])
+def test_many_updates_with_duplicates_stay_finite_symmetric_and_conditioned(novelty_tol, n):
     rng = np.random.default_rng(2024)
     kern = SquaredExponentialARD(np.e**4, (31.0, 37.0))
-    model = SparseOnlineGP(kern, np.exp(-2), capacity=100)
-    n = 100_000
+    model = SparseOnlineGP(kern, np.exp(-2), capacity=100, novelty_tol=novelty_tol)
     fresh = rng.uniform(0, 170, (n, 2))
     kind = rng.integers(0, 3, n)  # 0 fresh point, 1 exact duplicate of a BV, 2 near duplicate
     offsets = rng.normal(0, 1, (n, 2)) * 10.0 ** rng.uniform(-7, 0, (n, 1))  # 0.1 um .. 1 m

@@ -96,7 +96,9 @@ def test_latency_datum_tag_and_scheduled_glitch():
 def test_config_errors_name_the_key():
     with pytest.raises(ConfigError, match="gnss.fixed_cep_m"):
         from_mapping(GnssConfig, {"fixed_cep_m": -1.0}, prefix="gnss")
-    with pytest.raises(ConfigError, match="scheduled_outages"):
+    with pytest.raises(ValueError, match="scheduled_outages"):
         GnssConfig(scheduled_outages=((5.0, -1.0),))
+    with pytest.raises(ConfigError, match=r"gnss: scheduled_glitches\[0\]"):
+        from_mapping(GnssConfig, {"scheduled_glitches": [[-1.0, 5.0, 0.0]]}, prefix="gnss")
     with pytest.raises(ConfigError, match="unknown key gnss.rate"):
         from_mapping(GnssConfig, {"rate": 5}, prefix="gnss")

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from asvsim.bathymetry import Bathymetry
-from asvsim.config import ConfigError
+from asvsim.config import ConfigError, from_mapping
 from asvsim.estimation import rotation_zyx
 from asvsim.nav_eval import NavScenario, navigation_figures, run_navigation
 from asvsim.sensors import ImuConfig, SensorsConfig
@@ -40,6 +40,18 @@ def test_rates_must_be_whole_numbers_of_physics_steps():
         PhysicalLoop(bad)
     with pytest.raises(ConfigError, match="control_rate_hz"):
         PhysicalLoop(PhysicalLoopConfig(control_rate_hz=7.0))
+
+
+def test_config_loads_from_nested_tables_and_names_bad_keys():
+    cfg = from_mapping(PhysicalLoopConfig, {"sensors": {"gnss": {"scheduled_outages": [[10, 5]]},
+                                                        "sounder": {"draft_offset_m": 0.3}},
+                                            "ekf": {"gate_probability": 0.999}})
+    assert cfg.sensors.gnss.scheduled_outages == ((10.0, 5.0),)
+    assert cfg.sensors.sounder.draft_offset_m == 0.3 and cfg.ekf.gate_probability == 0.999
+    with pytest.raises(ConfigError, match="unknown key sensors.gnss.latency"):
+        from_mapping(PhysicalLoopConfig, {"sensors": {"gnss": {"latency": 1}}})
+    with pytest.raises(ConfigError, match="ekf.gate_probability"):
+        from_mapping(PhysicalLoopConfig, {"ekf": {"gate_probability": 2}})
 
 
 def test_controller_is_called_at_its_rate_with_current_estimates():
