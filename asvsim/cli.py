@@ -11,20 +11,13 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import os
 import sys
-
-# A trial's linear algebra is on ~100 x 100 matrices: BLAS threads only add
-# contention (8x slower on a loaded 2-core machine). Set before numpy loads;
-# a value the user exported wins.
-for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ.setdefault(_var, "1")
 from datetime import datetime, timezone
 from pathlib import Path
 
-from .bathymetry_io import WorldError  # noqa: E402  (after the thread settings)
-from .config import ConfigError, from_mapping, load_toml, to_mapping  # noqa: E402
-from .worlds import WORLD_CHOICES  # noqa: E402
+from .bathymetry_io import WorldError
+from .config import ConfigError, from_mapping, load_toml, to_mapping
+from .worlds import WORLD_CHOICES
 
 #: Flag -> TrialConfig field, for the options that override the config file.
 OVERRIDES = {"world": "world", "planner": "planner", "platform": "platform", "samples": "samples",

@@ -435,20 +435,14 @@ class NavEkf:
         e, n, _ = self.frame.to_enu(msg.latitude_deg, msg.longitude_deg, msg.height_m)
         yaw_then = x[YAW] - self.kf.rate_body[2] * lag
         lx, ly, dax, day = rotate_xy(x[ROLL], x[PITCH], yaw_then, *self._antenna_from_imu)
-        H = np.zeros((2, N_STATES))
-        H[0, X] = H[1, Y] = 1.0
-        H[0, VX] = H[1, VY] = -lag
-        H[0, ROLL:YAW + 1] = dax
-        H[1, ROLL:YAW + 1] = day
+        H = [[1.0, 0.0, -lag, 0.0, *dax] + [0.0] * 6, [0.0, 1.0, 0.0, -lag, *day] + [0.0] * 6]
         return _Part("gnss", msg.time, (float(e), float(n)), H,
                      (x[X] + lx - x[VX] * lag, x[Y] + ly - x[VY] * lag), msg.h_acc_m ** 2, self._gate2, False)
 
     def _heading_part(self, m: HeadingMeasurement) -> _Part:
         """Measurement model of a heading reading: yaw + offset, the innovation wrapped."""
-        H = np.zeros((1, N_STATES))
-        H[0, YAW] = H[0, HOFF] = 1.0
         predicted = float(self.kf.x[YAW, 0] + self.kf.x[HOFF, 0])
-        return _Part("heading", m.time, (m.yaw,), H, (predicted,), m.sigma ** 2, self._gate1, True)
+        return _Part("heading", m.time, (m.yaw,), _HEADING_ROW, (predicted,), m.sigma ** 2, self._gate1, True)
 
     def _fuse(self, gnss: GnssFix | None = None, heading: HeadingMeasurement | None = None) -> bool:
         """Fuse a fix and/or a heading reading of the current epoch; True if the fix was used.
@@ -532,17 +526,13 @@ class NavEkf:
         """
         kf = self.kf
         x0, P0 = kf.x.copy(), kf.P.copy()
-        if len(parts) == 1:
-            p = parts[0]
-            H, R = p.H, np.eye(len(p.z)) * p.r
-        else:
-            H = np.vstack([p.H for p in parts])
-            R = np.diag([p.r for p in parts for _ in p.z])
+        H = np.array([row for p in parts for row in p.H])
+        R = np.diag([p.r for p in parts for _ in p.z])
         z = np.array([v for p in parts for v in p.z]).reshape(-1, 1)
         hx = np.array([v for p in parts for v in p.hx]).reshape(-1, 1)
         angles = [i for i, is_angle in enumerate(a for p in parts for a in [p.angle] * len(p.z)) if is_angle]
-        kf.update(z, HJacobian=lambda _x: H, Hx=lambda _x: hx, R=R,
-                  residual=lambda a, b: _residual(a, b, angles))
+        residual = (lambda a, b: _residual(a, b, angles)) if angles else np.subtract
+        kf.update(z, HJacobian=lambda _x: H, Hx=lambda _x: hx, R=R, residual=residual)
         y, S = kf.y[:, 0].tolist(), kf.S.tolist()
         chi = []
         row = 0
@@ -602,7 +592,7 @@ class NavEkf:
 
 
 class _Part(NamedTuple):
-    """One measurement block: z, its prediction hx and Jacobian H (rows, N_STATES), variance r."""
+    """One measurement block: z, its prediction hx, Jacobian rows H (lists of N_STATES), variance r."""
 
     source: str
     time: float
@@ -612,6 +602,9 @@ class _Part(NamedTuple):
     r: float
     gate: float
     angle: bool  # its residuals are wrapped to (-pi, pi]
+
+
+_HEADING_ROW = ([1.0 if i in (YAW, HOFF) else 0.0 for i in range(N_STATES)],)
 
 
 def _residual(a: np.ndarray, b: np.ndarray, angle_rows: list[int]) -> np.ndarray:

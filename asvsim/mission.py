@@ -80,15 +80,16 @@ class PlanningConfig:
 
     n_waypoints: sampling locations per plan (informative, random);
     grid_shape: (ny, nx) candidate grid of the informative planner (the paper's 12 x 12);
-    replan_charge: "wall" charges the measured wall time of re-estimation plus
-    planning as parked simulated time (MuJoCo platform); "fixed" charges
-    ``replan_fixed_s`` per re-plan instead, which keeps the run independent of
-    the machine (same seed, identical files).
+    replan_charge: how long the boat parks per re-plan (MuJoCo platform), charged
+    as simulated time. "fixed" (default) charges ``replan_fixed_s`` per re-plan,
+    which keeps the run independent of the machine (same seed and config,
+    identical files); "wall" charges the measured wall time of re-estimation plus
+    planning, which is realistic for this computer but not reproducible.
     """
 
     n_waypoints: int = field(default=10, metadata=bounds(ge=1))
     grid_shape: tuple[int, int] = field(default=(12, 12), metadata=bounds(ge=1))
-    replan_charge: str = field(default="wall", metadata=bounds(choices=("wall", "fixed")))
+    replan_charge: str = field(default="fixed", metadata=bounds(choices=("wall", "fixed")))
     replan_fixed_s: float = field(default=1.0, metadata=bounds(ge=0))
 
 

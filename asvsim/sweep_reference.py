@@ -11,7 +11,7 @@ argmax or shifts one hyperparameter re-estimation, changes a single trial's NMSE
 given sample by factors up to 7 (measured; docs/experiments.md). Averaging log NMSE
 over a window of samples and over a set of lakes brings that down to a factor of about
 1.3 for the informative planner, while a real regression (the random planner in its
-place, a 10-BV learner) moves it by 1.7 to 15. The band: every window's value within a
+place, a 10-BV learner) moves it by 2 to 11. The band: every window's value within a
 factor ``1 + tolerance[planner]`` of the stored one.
 """
 
@@ -61,10 +61,12 @@ REFERENCE_SETS = {
                           trial={"samples": 1500, "duration_s": 0.0}),
         windows=((1, 300), (301, 800), (801, 1500)),
         # Sized from the measured swing under harmless perturbations (start moved 1.5 m,
-        # novelty threshold x10): informative and random up to x1.29, lawnmowers up to
-        # x2.3 (their BV sets come from few lines, so one refit moves them more).
-        tolerance={"informative": 0.5, "random": 0.5, "lawnmower-high": 1.5,
-                   "lawnmower-low": 1.5}),
+        # novelty threshold x10): informative and random up to x1.33, lawnmowers up to
+        # x2.9 (their BV sets lie on few lines, so one refit moves them more). Regressions
+        # measured against the informative band: random in its place x2.0-2.3, capacity 10
+        # x2.3-11, capacity 30 x2.5 (last window).
+        tolerance={"informative": 0.5, "random": 0.5, "lawnmower-high": 2.0,
+                   "lawnmower-low": 2.0}),
 }
 
 

@@ -27,8 +27,9 @@ the active BV count are kept exactly zero, so the BLAS calls may run on the full
 buffers with zero-padded vectors. Predicted variances are clamped at 0; the
 threshold is max(novelty_tol, GAMMA_FLOOR) * sf2, so exact and near duplicates
 cannot make Q singular even with ``novelty_tol=0``; and every
-``recondition_every`` updates Q is recomputed from K(BV, BV) by Cholesky to stop
-drift from the rank-one updates.
+``recondition_every`` joins and removals Q is recomputed from K(BV, BV) by
+Cholesky: on a dense track its rank-one updates drift (|Q K - I| reached 7e-4
+after 300 of them), while 25 keep it near 1e-8.
 """
 
 from __future__ import annotations
@@ -60,11 +61,12 @@ class SparseOnlineGP:
     kernel: prior covariance of the latent field; noise_var: observation noise
     sn2 [target units^2]; capacity: maximum BV set size m; novelty_tol: a point
     joins the BV set when gamma >= novelty_tol * k(x, x) (relative to the prior
-    variance); recondition_every: updates between recomputations of Q.
+    variance); recondition_every: changes to Q (joins and removals) between its
+    recomputations from K(BV, BV).
     """
 
     def __init__(self, kernel: SquaredExponentialARD, noise_var: float, capacity: int = 100,
-                 novelty_tol: float = 1e-6, recondition_every: int = 500):
+                 novelty_tol: float = 1e-6, recondition_every: int = 25):
         self._noise_var = check_hyperparameters(kernel, noise_var)
         self._kernel = kernel
         self._capacity = _checks.integer(capacity, "capacity", 1)
@@ -89,6 +91,7 @@ class SparseOnlineGP:
         self._m = 0
         self._n_updates = 0
         self._replacements = 0
+        self._q_changes = 0  # since Q was last recomputed
 
     # ------------------------------------------------------------------ state
     @property
@@ -199,14 +202,15 @@ class SparseOnlineGP:
             self._syr(self._C, r, Ck)
             e[m] = -1.0
             self._syr(self._Q, 1.0 / gamma, e)
+            self._q_changes += 1
             self._m = m + 1
             if self._m > self._capacity:
                 self._delete(int(np.argmin(self.scores())))
                 self._replacements += 1
             self._restore_conditioning()
+            if self._q_changes >= self._recondition_every:
+                self._recondition()
         self._n_updates += 1
-        if self._n_updates % self._recondition_every == 0:
-            self._recondition()
 
     def _restore_conditioning(self) -> None:
         """Delete the most redundant BV entries until every 1/Q_ii >= the novelty threshold.
@@ -254,6 +258,7 @@ class SparseOnlineGP:
         out = blas.dsyr2(1.0, u, v, a=self._C, overwrite_a=1)
         assert out is self._C, "BLAS copied the buffer: it must stay Fortran-contiguous"
         self._syr(self._Q, -1.0 / q_j, Qj)
+        self._q_changes += 1
         self._move_last_into(j)
 
     def _move_last_into(self, j: int) -> None:
@@ -275,8 +280,7 @@ class SparseOnlineGP:
     def _recondition(self) -> None:
         """Recompute Q = K(BV, BV)^-1 from scratch; keep the propagated Q if K will not factor."""
         m = self._m
-        if m == 0:
-            return
+        self._q_changes = 0
         X = self._X[:m]
         try:
             self._Q[:m, :m] = cho_solve(cho_factor(self._kernel.matrix(X, X), lower=True), np.eye(m))

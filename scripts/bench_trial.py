@@ -3,7 +3,7 @@
 ``python scripts/bench.py trial [--duration S] [--samples N] [--seed S]``
 
 * the default 1200 s trial on the MuJoCo boat (informative planner, lake,
-  re-planning wall time charged as simulated time), and
+  a fixed re-planning time charged as simulated time), and
 * a 2000-sample trial on the kinematic platform.
 
 For each: the mission loop's wall time and real-time factor (sim time / wall,
@@ -14,18 +14,13 @@ Goal (issue 7): the MuJoCo trial at >= 100x real time, aim 200x.
 
 from __future__ import annotations
 
+import argparse
 import os
+import tempfile
+import time
+from pathlib import Path
 
-# As the asvsim command does: small-matrix work, one BLAS thread (set before numpy loads).
-for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ.setdefault(_var, "1")
-
-import argparse  # noqa: E402
-import tempfile  # noqa: E402
-import time  # noqa: E402
-from pathlib import Path  # noqa: E402
-
-from asvsim.mission import TrialConfig, run_trial  # noqa: E402
+from asvsim.mission import TrialConfig, run_trial  # importing asvsim pins BLAS to one thread
 
 
 def _measure(cfg: TrialConfig, folder: Path) -> dict:

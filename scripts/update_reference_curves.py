@@ -5,7 +5,7 @@
     python scripts/update_reference_curves.py --set kinematic-lake --workers 2
 
 For each reference set (``asvsim.sweep_reference.REFERENCE_SETS``) this runs its trials,
-prints per planner and checkpoint the old and new seed-geometric-mean (flagging changes
+prints per planner and sample window the old and new geometric mean (flagging changes
 outside the band the tests use), and writes ``tests/reference/<set>.json``. Commit the
 new files together with the change that moved the curves, and say why in the message.
 """

@@ -97,3 +97,11 @@ def test_bathymetry_interpolates_bilinearly_and_fences_land():
         Bathymetry(x, y, depth.T)
     with pytest.raises(ValueError, match="all NaN"):
         Bathymetry(x, y, np.full((2, 3), np.nan))
+
+
+def test_atomic_write_gives_usual_permissions(tmp_path):
+    import os
+    umask = os.umask(0)
+    os.umask(umask)
+    target = atomic_write_text(tmp_path / "b.txt", "x")
+    assert target.stat().st_mode & 0o777 == 0o666 & ~umask

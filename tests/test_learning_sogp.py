@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from learning import ExactGP, SparseOnlineGP, SquaredExponentialARD, fit_hyperparameters
+from learning import GAMMA_FLOOR, ExactGP, SparseOnlineGP, SquaredExponentialARD, fit_hyperparameters
 
-KERNEL = SquaredExponentialARD(1.0, (0.3, 0.4))
+KERNEL = SquaredExponentialARD(1.0, (0.15, 0.2))
 NOISE = 0.01
 
 
@@ -43,6 +43,9 @@ def test_equals_exact_gp_whatever_the_order(perm_seed):
     X = rng.uniform(0, 1, (40, 2))
     y = _field(X) + rng.normal(0, 0.1, 40)
     Xs = np.vstack((rng.uniform(0, 1, (30, 2)), X[:5]))
+    # Precondition: every point keeps a residual given the others far above the novelty
+    # floor, so with tolerance 0 all of them join (no projection, no removal).
+    assert np.min(1.0 / np.diag(np.linalg.inv(KERNEL(X)))) > 1e3 * GAMMA_FLOOR
     order = np.random.default_rng(perm_seed).permutation(40)
     sogp = SparseOnlineGP(KERNEL, NOISE, capacity=100, novelty_tol=0.0)
     sogp.update_batch(X[order], y[order])

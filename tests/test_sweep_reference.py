@@ -1,4 +1,4 @@
-"""Reference-curve machinery on fake trials: measurement, the band, the change report."""
+"""Reference-curve machinery on fake trials: window means, the band, the change report."""
 
 import math
 
@@ -9,11 +9,12 @@ from test_sweep_run import RUNNER, FakeTrialConfig, fake_curve
 from asvsim.executors import LocalExecutor
 from asvsim.sweep_config import SweepConfig
 from asvsim.sweep_reference import (ReferenceSet, band_violations, diff_report, geometric_mean,
-                                    load_reference, measure, save_reference)
+                                    load_reference, measure, save_reference, window_means)
 
 REF = ReferenceSet(name="fake", sweep=SweepConfig(planners=("informative", "random"),
                                                   seeds=(0, 1, 2), trial={"samples": 60}),
-                   checkpoints=(10, 30, 60), tolerance=0.2)
+                   windows=((1, 10), (11, 30), (31, 60)),
+                   tolerance={"informative": 0.2, "random": 0.2})
 
 
 def _measure(tmp_path, sub, **kw):
@@ -21,22 +22,27 @@ def _measure(tmp_path, sub, **kw):
                    config_cls=FakeTrialConfig, **kw)
 
 
-def test_geometric_mean():
+def test_geometric_mean_and_window_means():
     assert geometric_mean([1.0, 4.0]) == pytest.approx(2.0)
     assert math.isnan(geometric_mean([1.0, math.nan]))
     assert math.isnan(geometric_mean([]))
+    curve = {"sample": np.arange(1.0, 7.0), "nmse": np.array([1, 2, 4, 8, 16, np.inf])}
+    got = window_means(curve, "nmse", ((1, 3), (4, 5), (5, 6), (7, 9)))
+    assert got[0] == pytest.approx(2.0) and got[1] == pytest.approx(math.sqrt(128))
+    assert math.isnan(got[2]) and math.isnan(got[3])  # a diverged value; an empty window
 
 
-def test_measure_reads_curves_at_checkpoints(tmp_path):
+def test_measure_summarises_each_trial_per_window(tmp_path):
     got = _measure(tmp_path, "a")
     for planner in ("informative", "random"):
         curves = [fake_curve(FakeTrialConfig(planner=planner, seed=s, samples=60))
                   for s in (0, 1, 2)]
-        for i, n in enumerate(REF.checkpoints):
-            vals = [c[n - 1] for c in curves]
-            assert got["curves"][planner]["per_trial"]["lake/seed1"][i] == vals[1]
+        for i, (a, b) in enumerate(REF.windows):
+            per_trial = [np.exp(np.mean(np.log(c[a - 1:b]))) for c in curves]
+            assert got["curves"][planner]["per_trial"]["lake/seed1"][i] == \
+                pytest.approx(per_trial[1])
             assert got["curves"][planner]["geomean"][i] == pytest.approx(
-                np.exp(np.mean(np.log(vals))))
+                np.exp(np.mean(np.log(per_trial))))
 
 
 def test_band_passes_itself_and_catches_weaker_runs(tmp_path):
@@ -55,8 +61,8 @@ def test_diff_report_and_storage(tmp_path):
     new = _measure(tmp_path, "a")
     first = diff_report(None, new)
     assert first[0] == "fake: new reference (no previous file)"
-    assert first[1] == f"fake/informative @ 10: {new['curves']['informative']['geomean'][0]:.4g}"
-    assert len(first) == 1 + 2 * len(REF.checkpoints)
+    assert first[1] == f"fake/informative samples 1-10: {new['curves']['informative']['geomean'][0]:.4g}"
+    assert len(first) == 1 + 2 * len(REF.windows)
     path = save_reference(tmp_path / "ref" / "fake.json", new)
     assert load_reference(path) == new
     assert load_reference(tmp_path / "missing.json") is None
@@ -64,5 +70,5 @@ def test_diff_report_and_storage(tmp_path):
     old["curves"]["random"]["geomean"][0] *= 2.0
     lines = diff_report(old, new)
     flagged = [line for line in lines if "OUTSIDE BAND" in line]
-    assert len(flagged) == 1 and flagged[0].startswith("fake/random @ 10:")
+    assert len(flagged) == 1 and flagged[0].startswith("fake/random samples 1-10:")
     assert "-50.0%" in flagged[0]
