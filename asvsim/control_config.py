@@ -31,18 +31,19 @@ class HeadingGains:
     """Heading autopilot: PID placed on the yaw model m66 r' + d66 r = N, plus a reference model.
 
     omega_n [rad/s] and zeta set the closed-loop poles (figures.md: 1.5-2.5 rad/s, zeta 1
-    for the Otter; ours defaults lower because the lever arm of our thrusters is short).
+    for the Otter). The defaults of this file are scripts/tune_controller.py's result for
+    LOS from hand-tuned gains, rounded (docs/notes/issue-4.md).
     ki_ratio: integral pole as a fraction of omega_n (Fossen's omega_n/10 rule).
     rate_limit_deg_s / accel_limit_deg_s2: the reference model's yaw-rate and -acceleration limits.
     reference_omega [rad/s]: bandwidth of the critically damped reference model.
     """
 
-    omega_n: float = field(default=1.2, metadata=bounds(gt=0, le=20))
+    omega_n: float = field(default=2.6, metadata=bounds(gt=0, le=20))
     zeta: float = field(default=1.0, metadata=bounds(gt=0, le=5))
     ki_ratio: float = field(default=0.1, metadata=bounds(ge=0, le=1))
     rate_limit_deg_s: float = field(default=25.0, metadata=bounds(gt=0, le=180))
     accel_limit_deg_s2: float = field(default=20.0, metadata=bounds(gt=0, le=720))
-    reference_omega: float = field(default=1.5, metadata=bounds(gt=0, le=20))
+    reference_omega: float = field(default=1.9, metadata=bounds(gt=0, le=20))
 
     def __post_init__(self) -> None:
         _validate(self, "heading.")
@@ -65,7 +66,7 @@ class SpeedGains:
     accel_limit [m/s^2]: the speed reference ramps at most this fast.
     """
 
-    bandwidth: float = field(default=2.0, metadata=bounds(gt=0, le=20))
+    bandwidth: float = field(default=1.4, metadata=bounds(gt=0, le=20))
     ki_ratio: float = field(default=0.3, metadata=bounds(ge=0, le=5))
     accel_limit: float = field(default=0.3, metadata=bounds(gt=0, le=10))
 
@@ -84,8 +85,8 @@ class LosGains:
     crab_filter_s [s]: time constant of the low-pass on that crab angle.
     """
 
-    lookahead: float = field(default=6.0, metadata=bounds(gt=0, le=200))
-    integral_gain: float = field(default=0.05, metadata=bounds(ge=0, le=10))
+    lookahead: float = field(default=4.0, metadata=bounds(gt=0, le=200))
+    integral_gain: float = field(default=0.03, metadata=bounds(ge=0, le=10))
     crab_compensation: bool = True
     crab_filter_s: float = field(default=10.0, metadata=bounds(gt=0, le=100))
 

@@ -9,14 +9,9 @@ themselves, so they need the sweep's output directory on a shared filesystem.
 from __future__ import annotations
 
 import concurrent.futures as cf
-import contextlib
 import multiprocessing
 import os
 from typing import Any, Callable, Iterable, Iterator
-
-#: Thread-pool variables pinned to 1 in worker processes: a pool of N single-threaded
-#: trials uses N cores, whereas N multi-threaded BLAS pools would oversubscribe them.
-_THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 
 
 class ExecutorError(RuntimeError):
@@ -28,29 +23,13 @@ def default_workers() -> int:
     return max(1, min(2, os.cpu_count() or 1))
 
 
-@contextlib.contextmanager
-def _single_threaded_children() -> Iterator[None]:
-    """Set the BLAS/OpenMP thread variables (unless the user did) while children are spawned."""
-    saved = {k: os.environ.get(k) for k in _THREAD_VARS}
-    for k in _THREAD_VARS:
-        os.environ.setdefault(k, "1")
-    try:
-        yield
-    finally:
-        for k, v in saved.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
-
-
 class LocalExecutor:
     """``workers`` worker processes on this machine.
 
-    Trials always run in spawned worker processes, also with one worker: only there can
-    the BLAS thread count be pinned before numpy loads (a multi-threaded OpenBLAS on a
-    loaded 2-core machine made one SOGP trial 50x slower), and a crashing trial cannot
-    take the sweep down. ``in_process=True`` runs the items here, one after the other
+    Trials always run in spawned worker processes, also with one worker, so that a trial
+    that crashes its process (a native-code fault) cannot take the sweep down, and one
+    worker behaves as N do. The workers inherit the single-threaded BLAS setting that
+    importing asvsim makes. ``in_process=True`` runs the items here, one after the other
     (for tests and debugging; ``workers`` is then ignored).
     """
 
@@ -73,16 +52,14 @@ class LocalExecutor:
             return
         # spawn, not fork: MuJoCo, OpenBLAS and tqdm threads do not survive a fork safely.
         ctx = multiprocessing.get_context("spawn")
-        with _single_threaded_children():
-            pool = cf.ProcessPoolExecutor(max_workers=min(self.workers, len(items)),
-                                          mp_context=ctx)
-            futures = [pool.submit(fn, item) for item in items]
-            try:
-                for fut in cf.as_completed(futures):
-                    yield fut.result()
-            finally:
-                # On an interrupt or an error, do not start the queued trials.
-                pool.shutdown(wait=True, cancel_futures=True)
+        pool = cf.ProcessPoolExecutor(max_workers=min(self.workers, len(items)), mp_context=ctx)
+        futures = [pool.submit(fn, item) for item in items]
+        try:
+            for fut in cf.as_completed(futures):
+                yield fut.result()
+        finally:
+            # On an interrupt or an error, do not start the queued trials.
+            pool.shutdown(wait=True, cancel_futures=True)
 
     def close(self) -> None:
         """Nothing to release: the pool lives only inside ``map_unordered``."""

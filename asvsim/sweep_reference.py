@@ -168,6 +168,48 @@ def diff_report(old: dict | None, new: dict) -> list[str]:
     return lines
 
 
+#: Changes that should not count as regressions (trial overrides): the swing they cause is
+#: the noise floor the band must tolerate. The lakes' default start is their centre (0, 0).
+PERTURBATIONS = {"start moved 1.5 m": {"start_xy": [1.5, 1.5]},
+                 "novelty threshold x10": {"gp": {"novelty_tol": 1e-5}}}
+#: Deliberately weakened learners the band must catch (informative planner only).
+REGRESSIONS = {"capacity 10": {"capacity": 10}, "capacity 30": {"capacity": 30}}
+
+
+def calibrate(ref: ReferenceSet, workdir: str | Path, executor, *,
+              perturbations: Mapping[str, dict] = PERTURBATIONS,
+              regressions: Mapping[str, dict] = REGRESSIONS, **kw) -> list[str]:
+    """Measure how far harmless perturbations and deliberate regressions move each window
+    (as a factor of the unperturbed value), and say whether the band tolerates them.
+
+    A good band tolerates every perturbation and catches every regression; these lines
+    are what to look at before changing ``ref.tolerance``. ``kw`` goes to :func:`measure`.
+    """
+    workdir = Path(workdir)
+    base = measure(ref, workdir / "base", executor, **kw)
+    lines = []
+
+    def compare(label: str, new: dict, planner: str, as_planner: str | None = None) -> None:
+        target = as_planner or planner
+        factors = [b / a for a, b in zip(base["curves"][target]["geomean"],
+                                         new["curves"][planner]["geomean"])]
+        caught = bool(band_violations(base, new, planner=planner, as_planner=as_planner))
+        lines.append(f"{label:<28} {planner:<15} x " + " ".join(f"{f:6.3f}" for f in factors)
+                     + f"  band x{1 + ref.tolerance[target]:.2f}: "
+                     + ("caught" if caught else "tolerated"))
+
+    for i, (label, trial) in enumerate(perturbations.items()):
+        new = measure(ref, workdir / f"perturbation{i}", executor, trial=trial, **kw)
+        for planner in new["curves"]:
+            compare(f"perturbation: {label}", new, planner)
+    compare("regression: random planner", base, "random", as_planner="informative")
+    for i, (label, trial) in enumerate(regressions.items()):
+        new = measure(ref, workdir / f"regression{i}", executor, planners=("informative",),
+                      trial=trial, **kw)
+        compare(f"regression: {label}", new, "informative")
+    return lines
+
+
 def load_reference(path: str | Path) -> dict | None:
     """The stored reference at ``path``, or None if there is none yet."""
     path = Path(path)

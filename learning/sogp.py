@@ -28,8 +28,10 @@ buffers with zero-padded vectors. Predicted variances are clamped at 0; the
 threshold is max(novelty_tol, GAMMA_FLOOR) * sf2, so exact and near duplicates
 cannot make Q singular even with ``novelty_tol=0``; and every
 ``recondition_every`` joins and removals Q is recomputed from K(BV, BV) by
-Cholesky: on a dense track its rank-one updates drift (|Q K - I| reached 7e-4
-after 300 of them), while 25 keep it near 1e-8.
+Cholesky. The join update keeps Q the exact inverse of a kernel matrix perturbed
+by round-off (backward error ~1e-8 relative on a dense track, where cond K(BV, BV)
+~ 1e8 makes |Q K - I| as large as 1e-3); removals subtract large terms, and the
+recomputation wipes what they add.
 """
 
 from __future__ import annotations
@@ -189,6 +191,9 @@ class SparseOnlineGP:
         denom = var + self._noise_var
         q = (y - self._alpha @ k) / denom
         r = -1.0 / denom
+        # With Q = (K + E)^-1 for a small round-off E, this gamma and the Q update
+        # below give exactly (K' + E')^-1 for the grown K': errors stay backward
+        # (a slightly perturbed kernel matrix) instead of being amplified by 1/gamma.
         gamma = sf2 - k @ e
         if gamma < self._threshold:
             s = np.add(Ck, e, out=self._u)
@@ -273,8 +278,8 @@ class SparseOnlineGP:
                 mat[j, j] = mat[last, last]
                 mat[j, j + 1 : last] = mat[j + 1 : last, last]
         self._alpha[last] = 0.0
-        self._C[: last + 1, last] = 0.0
-        self._Q[: last + 1, last] = 0.0
+        for mat in (self._C, self._Q):
+            mat[: last + 1, last] = 0.0
         self._m = last
 
     def _recondition(self) -> None:

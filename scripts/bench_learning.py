@@ -8,7 +8,9 @@ once and a half: along a track the BV set fills slowly (close pings are mostly
 projected), and it is full for the last ~1000. Reported, each beside the exact GP
 on the same pings:
 - median SOGP update time once the BV set is full (goal < 100 us) vs an exact
-  refit on all pings (what one more ping costs the exact GP);
+  refit on all pings (what one more ping costs the exact GP); on the track most
+  pings are projected, so the same is also timed on a stream of pings at random
+  places on the lake, where most pings join and force a deletion (the worst case);
 - prediction (mean, var) on a 50 x 50 grid, and predict_cov on the 12 x 12 planning grid;
 - an L-BFGS LOO-CV fit on the 100 BV points (goal < 100 ms), and one LOO-CV
   evaluation (value and gradient) on the BV points vs on all pings (a whole fit
@@ -69,6 +71,22 @@ def _median_time(fn, repeats: int) -> float:
     return float(np.median(times))
 
 
+def _time_random_stream(kernel, noise_var, capacity, n, rng) -> tuple[np.ndarray, float]:
+    """Update times [s] at capacity for n pings at uniform random places, and the fraction that joined."""
+    X = rng.uniform((0.0, 0.0), LAKE, (n + 3 * capacity, 2))
+    y = _depth(X) + rng.normal(0.0, 0.3, len(X))
+    sogp = SparseOnlineGP(kernel, noise_var, capacity=capacity)
+    sogp.update_batch(X[: 3 * capacity], y[: 3 * capacity])
+    times, joined = [], 0
+    for xi, yi in zip(X[3 * capacity :], y[3 * capacity :]):
+        before = (sogp.n_bv, sogp.replacements)
+        t0 = time.perf_counter()
+        sogp.update(xi, yi)
+        times.append(time.perf_counter() - t0)
+        joined += before != (sogp.n_bv, sogp.replacements)
+    return np.array(times), joined / n
+
+
 def run(argv: list[str]) -> dict:
     parser = argparse.ArgumentParser(prog="bench.py learning", description=__doc__.splitlines()[0])
     parser.add_argument("--pings", type=int, default=2000, help="number of depth pings (default 2000)")
@@ -96,6 +114,7 @@ def run(argv: list[str]) -> dict:
     if len(update_times) < 10:
         raise SystemExit(f"the BV set was full for only {len(update_times)} updates: use more --pings")
     update_times, changed = np.array(update_times), np.array(changed)
+    random_times, random_joins = _time_random_stream(kernel, noise_var, args.capacity, args.pings, rng)
     exact = ExactGP(kernel, noise_var)
     exact_fit = _median_time(lambda: exact.fit(X, y), args.repeats)
 
@@ -121,6 +140,9 @@ def run(argv: list[str]) -> dict:
             "update_p90_us": float(np.percentile(update_times, 90)) * us,
             "update_joining_median_us": float(np.median(update_times[changed])) * us if changed.any() else None,
             "updates_joining": int(changed.sum()),
+            "update_random_stream_median_us": float(np.median(random_times)) * us,
+            "update_random_stream_p90_us": float(np.percentile(random_times, 90)) * us,
+            "update_random_stream_joining_fraction": random_joins,
             "predict_50x50_ms": _median_time(lambda: sogp.predict(grid), args.repeats) * ms,
             "predict_cov_12x12_ms": _median_time(lambda: sogp.predict_cov(plan), args.repeats) * ms,
             "loo_fit_on_bv_ms": loo_bv * ms, "loo_fit_on_bv_evals": info_bv["n_eval"],

@@ -1,14 +1,12 @@
-"""The README's table of the paper's comparisons, from finished sweep directories.
+"""The README's table of the paper's comparisons: run the sweeps of experiments/, tabulate.
 
-    python scripts/paper_comparisons.py --static runs/paper_static \\
-        --static-long runs/paper_informative_long --variants runs/paper_static_variants \\
-        --variants-long runs/paper_informative_long_variants --rho runs/paper_rho0 \\
-        --dynamic runs/paper_dynamic --mujoco runs/paper_mujoco \\
-        --mujoco-kinematic runs/paper_mujoco_kinematic --out runs/paper_table.md
+    python scripts/paper_comparisons.py --run --runs runs/paper --out runs/paper/table.md
 
-Each option is optional; the table has a row for each sweep given. The sweeps are the
-TOML files under experiments/ (see docs/experiments.md for the commands). The figures are
-computed by asvsim.sweep_compare; this script only lays them out as Markdown.
+runs (or resumes: finished trials are kept) every sweep of ``experiments/paper_*.toml``
+into ``runs/paper/<name>/`` and prints the Markdown table; without ``--run`` it only
+tabulates the sweep folders already there (a row per sweep found). The figures are
+computed by asvsim.sweep_compare; this script only runs the sweeps and lays them out.
+See docs/experiments.md for what each sweep is for and what it costs.
 """
 
 from __future__ import annotations
@@ -17,9 +15,20 @@ import argparse
 import sys
 from pathlib import Path
 
+from asvsim.config import load_toml
+from asvsim.executors import LocalExecutor, default_workers
 from asvsim.io import atomic_write_text
+from asvsim.sweep import run_sweep
 from asvsim.sweep_compare import (final_by, fmt, nmse_at_lawnmower_low_end, platform_cost,
                                   samples_ratio_vs_lawnmower_high, samples_to_reach_by_planner)
+from asvsim.sweep_config import SweepConfig
+
+EXPERIMENTS = Path(__file__).resolve().parent.parent / "experiments"
+#: The sweeps the table reads, by the stem of their experiments/ file (run in this order).
+ALL_EXPERIMENTS = ("paper_static", "paper_informative_long", "paper_static_variants",
+                   "paper_informative_long_variants", "paper_rho0", "paper_dynamic",
+                   "paper_mujoco", "paper_mujoco_kinematic", "paper_mujoco_ideal_sounder",
+                   "paper_mujoco_ideal_position")
 
 PLANNERS = ("informative", "lawnmower-high", "lawnmower-low", "random")
 TARGETS = (0.5, 0.1, 0.05, 0.02)
@@ -66,52 +75,70 @@ def dynamic_rows(sweepdir: Path) -> list[str]:
             "converges (about 0.1 above its static error), random does not | " + cells + " |"]
 
 
-def mujoco_rows(sweepdir: Path, kinematic: Path | None) -> list[str]:
+def mujoco_rows(sweepdir: Path, kinematic: Path | None, variants: dict[str, Path]) -> list[str]:
     stats = final_by(sweepdir, "planner", metric="final_mse", platform="mujoco")
     cells = "; ".join(f"{p} {fmt(stats[p]['final_mse'])} m² after "
                       f"{fmt(stats[p]['samples'], 4)} samples"
                       for p in ("informative", "random") if p in stats)
     rows = ["| 5a | mujoco platform, 1200 s, final MSE | informative field run: 1.40 m² "
             "after about 1128 samples | " + cells + " |"]
-    if kinematic is not None:
-        cost = platform_cost(sweepdir, kinematic)
-        cells = "; ".join(f"{p}: mujoco {fmt(c['physical'])} vs kinematic {fmt(c['kinematic'])} m²,"
-                          f" ratio {fmt(c['ratio'])}" for p, c in cost.items())
-        rows.append("| 5b | cost of the physical boat (dynamics, EKF error, sounder footprint) "
-                    "against the ideal kinematic platform: MSE at the same sample count, same "
-                    "world and seed | not reported | " + cells + " |")
+    if kinematic is None:
+        return rows
+    for label, boat in {"full boat": sweepdir, **variants}.items():
+        cost = platform_cost(boat, kinematic)
+        cells = "; ".join(f"{p}: {fmt(c['physical'])} vs kinematic {fmt(c['kinematic'])} m², "
+                          f"ratio {fmt(c['ratio'])}" for p, c in cost.items())
+        rows.append(f"| 5b ({label}) | MSE of the boat against the ideal kinematic platform at "
+                    "the same sample count (same world, seed, planner) | not reported | "
+                    + cells + " |")
     return rows
+
+
+def run_experiments(runs: Path, workers: int, names: list[str]) -> None:
+    """Run (or resume: finished trials are kept) the sweeps of experiments/<name>.toml."""
+    for name in names:
+        sweep = load_toml(SweepConfig, EXPERIMENTS / f"{name}.toml")
+        print(f"== {name}: {sweep.n_trials} trials", file=sys.stderr)
+        outcome = run_sweep(sweep, runs / name, LocalExecutor(workers))
+        if outcome.failed:
+            raise SystemExit(f"{name}: {outcome.failed} trial(s) failed; see {runs / name}")
 
 
 def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--static", type=Path, help="sweep of the four planners (kinematic)")
-    parser.add_argument("--static-long", type=Path,
-                        help="longer informative trials of the --static worlds and seeds")
-    parser.add_argument("--variants", type=Path,
-                        help="sweep of the four planners on seeded lake variants")
-    parser.add_argument("--variants-long", type=Path,
-                        help="longer informative trials of the --variants worlds")
-    parser.add_argument("--rho", type=Path, help="sweep of rho0 for the informative planner")
-    parser.add_argument("--dynamic", type=Path, help="sweep on the dynamic world")
-    parser.add_argument("--mujoco", type=Path, help="sweep on the mujoco platform")
-    parser.add_argument("--mujoco-kinematic", type=Path,
-                        help="kinematic sweep of the --mujoco worlds, seeds and planners "
-                             "(at least as many samples)")
+    parser.add_argument("--runs", type=Path, default=Path("runs/paper"),
+                        help="folder holding one sweep folder per experiments/<name>.toml "
+                             "(default runs/paper)")
+    parser.add_argument("--run", action="store_true",
+                        help="run (or resume) the sweeps first; otherwise only tabulate")
+    parser.add_argument("--only", action="append", choices=sorted(ALL_EXPERIMENTS),
+                        help="with --run: only these experiments")
+    parser.add_argument("--workers", type=int, default=default_workers())
     parser.add_argument("--out", type=Path, help="also write the table here (Markdown)")
     args = parser.parse_args(argv)
-    lines = ["| # | comparison | paper | measured here: mean ± s.d. (n = seeds) |",
+    if args.run:
+        run_experiments(args.runs, args.workers, args.only or list(ALL_EXPERIMENTS))
+
+    def have(name: str) -> Path | None:
+        path = args.runs / name
+        return path if (path / "results.csv").is_file() else None
+
+    lines = ["| # | comparison | paper | measured here: mean ± s.d. (n = trials) |",
              "|---|---|---|---|"]
-    if args.static:
-        lines += static_rows("default lake", args.static, args.static_long)
-    if args.variants:
-        lines += static_rows("lake variants", args.variants, args.variants_long)
-    if args.rho:
-        lines += rho_rows(args.rho)
-    if args.dynamic:
-        lines += dynamic_rows(args.dynamic)
-    if args.mujoco:
-        lines += mujoco_rows(args.mujoco, args.mujoco_kinematic)
+    if have("paper_static"):
+        lines += static_rows("default lake", have("paper_static"), have("paper_informative_long"))
+    if have("paper_static_variants"):
+        lines += static_rows("lake variants", have("paper_static_variants"),
+                             have("paper_informative_long_variants"))
+    if have("paper_rho0"):
+        lines += rho_rows(have("paper_rho0"))
+    if have("paper_dynamic"):
+        lines += dynamic_rows(have("paper_dynamic"))
+    if have("paper_mujoco"):
+        variants = {label: have(name) for label, name in
+                    (("ideal sounder", "paper_mujoco_ideal_sounder"),
+                     ("ideal position", "paper_mujoco_ideal_position")) if have(name)}
+        lines += mujoco_rows(have("paper_mujoco"), have("paper_mujoco_kinematic"), variants)
     text = "\n".join(lines) + "\n"
     print(text, end="")
     if args.out:

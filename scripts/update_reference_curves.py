@@ -3,11 +3,14 @@
     python scripts/update_reference_curves.py                # all sets, store them
     python scripts/update_reference_curves.py --dry-run      # only report the changes
     python scripts/update_reference_curves.py --set kinematic-lake --workers 2
+    python scripts/update_reference_curves.py --calibrate    # is the band still right?
 
 For each reference set (``asvsim.sweep_reference.REFERENCE_SETS``) this runs its trials,
 prints per planner and sample window the old and new geometric mean (flagging changes
 outside the band the tests use), and writes ``tests/reference/<set>.json``. Commit the
 new files together with the change that moved the curves, and say why in the message.
+``--calibrate`` instead measures how far harmless perturbations and deliberately weakened
+learners move the curves, and whether the band tolerates or catches each (writes nothing).
 """
 
 from __future__ import annotations
@@ -18,8 +21,8 @@ import tempfile
 from pathlib import Path
 
 from asvsim.executors import LocalExecutor, default_workers
-from asvsim.sweep_reference import (REFERENCE_SETS, diff_report, load_reference, measure,
-                                    save_reference)
+from asvsim.sweep_reference import (REFERENCE_SETS, calibrate, diff_report, load_reference,
+                                    measure, save_reference)
 
 REFERENCE_DIR = Path(__file__).resolve().parent.parent / "tests" / "reference"
 
@@ -30,8 +33,15 @@ def main(argv: list[str]) -> int:
                         help="reference set(s) to regenerate (default: all)")
     parser.add_argument("--workers", type=int, default=default_workers())
     parser.add_argument("--dry-run", action="store_true", help="report, do not write")
+    parser.add_argument("--calibrate", action="store_true",
+                        help="measure the band's margins instead (writes nothing)")
     args = parser.parse_args(argv)
     for name in args.set or sorted(REFERENCE_SETS):
+        if args.calibrate:
+            with tempfile.TemporaryDirectory(prefix=f"cal_{name}_") as tmp:
+                for line in calibrate(REFERENCE_SETS[name], tmp, LocalExecutor(args.workers)):
+                    print(f"{name}: {line}")
+            continue
         path = REFERENCE_DIR / f"{name}.json"
         with tempfile.TemporaryDirectory(prefix=f"ref_{name}_") as tmp:
             new = measure(REFERENCE_SETS[name], tmp, LocalExecutor(args.workers))

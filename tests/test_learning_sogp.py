@@ -110,6 +110,19 @@ def test_projected_update_is_the_bayes_update_of_the_bv_values():
     np.testing.assert_allclose(K + K @ model.C @ K, Sigma - np.outer(Sa, Sa) / denom, rtol=1e-8, atol=1e-12)
 
 
+def test_empty_model_predicts_the_prior_and_one_ping_matches_the_scalar_posterior():
+    model = SparseOnlineGP(SquaredExponentialARD(2.0, (1.0, 1.0)), 0.1)
+    mean, var = model.predict(np.zeros((3, 2)))
+    assert np.array_equal(mean, np.zeros(3)) and np.array_equal(var, np.full(3, 2.0))
+    model.update([0.0, 0.0], 1.0)
+    mean, var = model.predict(np.zeros((1, 2)))
+    # One observation of f(0) ~ N(0, 2) with noise 0.1: mean 2/2.1, variance 2 * 0.1 / 2.1.
+    assert mean[0] == pytest.approx(2.0 / 2.1, rel=1e-12)
+    assert var[0] == pytest.approx(0.2 / 2.1, rel=1e-12)
+    with pytest.raises(ValueError, match="BV"):
+        SparseOnlineGP(KERNEL, NOISE).refit_hyperparameters()
+
+
 def test_capacity_is_never_exceeded_and_replacements_are_counted():
     rng = np.random.default_rng(3)
     X = rng.uniform(0, 1, (600, 2))
@@ -144,7 +157,9 @@ def test_dense_track_keeps_every_bv_residual_above_the_threshold():
     Kb = kern(model.bv_inputs)
     residual = 1.0 / np.diag(np.linalg.inv(Kb))  # each entry given all the others, independently
     assert residual.min() >= 1e-6 * kern.signal_var * (1 - 1e-6)
-    np.testing.assert_allclose(model.Q @ Kb, np.eye(model.n_bv), atol=1e-7)
+    # cond K(BV, BV) ~ 1e8 here, so Q is judged by its backward error: it must be the
+    # inverse of a kernel matrix within 1e-6 relative of the true one.
+    assert np.abs(np.linalg.inv(model.Q) - Kb).max() < 1e-6 * kern.signal_var
 
 
 # Stated bounds: RMS of (SOGP mean - exact mean) over the map, relative to the spread of the
@@ -271,7 +286,7 @@ def test_many_updates_with_duplicates_stay_finite_symmetric_and_conditioned(nove
     assert np.all(np.isfinite(alpha)) and np.all(np.isfinite(C)) and np.all(np.isfinite(Q))
     assert np.array_equal(C, C.T) and np.array_equal(Q, Q.T)
     Kb = kern(B)
-    np.testing.assert_allclose(Q @ Kb, np.eye(len(B)), atol=1e-6)  # Q has not drifted from K^-1
+    assert np.abs(np.linalg.inv(Q) - Kb).max() < 1e-6 * kern.signal_var  # Q: inverse of a nearby K
     # The implied posterior covariance of the BV values is positive semi-definite, and the
     # variance over the map, computed without the clamp, is non-negative and below the prior.
     assert np.linalg.eigvalsh(Kb + Kb @ C @ Kb).min() > -1e-8 * kern.signal_var

@@ -83,7 +83,7 @@ def test_bias_is_stationary_with_its_sigma_and_correlation_time():
 
 def test_turn_on_bias_is_drawn_from_the_stationary_law():
     sigma = 3.0
-    first = np.array([ErrorProcess(stream(s, "test.bias"), 0.01, 0.0, sigma, 100.0).next()[0]
+    first = np.array([ErrorProcess(stream(s, "test.bias"), 0.01, 0.0, sigma, 100.0, block=1).next()[0]
                       for s in range(2000)])
     assert first.std() == pytest.approx(sigma, rel=0.06)
     assert abs(first.mean()) < 4 * sigma / math.sqrt(2000)

@@ -125,6 +125,7 @@ def test_bad_arguments_are_refused_clearly():
 
 
 # --------------------------------------------------------------------------- the figures
+# One 600 s run (about 3 s of wall time on an idle core) serves all three tests.
 @pytest.fixture(scope="module")
 def ten_minutes():
     scenario = NavScenario()
@@ -132,7 +133,6 @@ def ten_minutes():
     return loop, controller, navigation_figures(recorder.arrays(), scenario)
 
 
-@pytest.mark.slow
 def test_rtk_fixed_accuracy_heading_and_consistency(ten_minutes):
     loop, controller, fig = ten_minutes
     assert controller.reached >= 8  # the boat really drove the course
@@ -142,7 +142,6 @@ def test_rtk_fixed_accuracy_heading_and_consistency(ten_minutes):
     assert lo <= fig["anees"] <= hi
 
 
-@pytest.mark.slow
 def test_outage_covariance_grows_honestly_and_recovers_within_5_s(ten_minutes):
     _, _, fig = ten_minutes
     assert fig["outage_trace_monotonic"]
@@ -151,7 +150,6 @@ def test_outage_covariance_grows_honestly_and_recovers_within_5_s(ten_minutes):
     assert fig["recovery_after_fixed_s"] <= 5.0
 
 
-@pytest.mark.slow
 def test_single_5_m_glitch_moves_the_estimate_less_than_20_cm(ten_minutes):
     loop, _, fig = ten_minutes
     assert fig["glitch_shift_m"] < 0.2

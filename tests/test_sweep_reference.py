@@ -8,8 +8,9 @@ from test_sweep_run import RUNNER, FakeTrialConfig, fake_curve
 
 from asvsim.executors import LocalExecutor
 from asvsim.sweep_config import SweepConfig
-from asvsim.sweep_reference import (ReferenceSet, band_violations, diff_report, geometric_mean,
-                                    load_reference, measure, save_reference, window_means)
+from asvsim.sweep_reference import (ReferenceSet, band_violations, calibrate, diff_report,
+                                    geometric_mean, load_reference, measure, save_reference,
+                                    window_means)
 
 REF = ReferenceSet(name="fake", sweep=SweepConfig(planners=("informative", "random"),
                                                   seeds=(0, 1, 2), trial={"samples": 60}),
@@ -72,3 +73,14 @@ def test_diff_report_and_storage(tmp_path):
     flagged = [line for line in lines if "OUTSIDE BAND" in line]
     assert len(flagged) == 1 and flagged[0].startswith("fake/random samples 1-10:")
     assert "-50.0%" in flagged[0]
+
+
+def test_calibration_tolerates_a_harmless_change_and_catches_regressions(tmp_path):
+    lines = calibrate(REF, tmp_path, LocalExecutor(in_process=True), runner=RUNNER,
+                      config_cls=FakeTrialConfig,
+                      perturbations={"ignored start": {"start_xy": [1.0, 1.0]}},
+                      regressions={"capacity 10": {"capacity": 10}})
+    assert len(lines) == 2 + 1 + 1  # both planners perturbed; random-as-informative; capacity
+    perturbed = [line for line in lines if line.startswith("perturbation")]
+    assert all(line.endswith("tolerated") and "1.000  " in line for line in perturbed)
+    assert all(line.endswith("caught") for line in lines if line.startswith("regression"))

@@ -34,6 +34,7 @@ class FakeTrialConfig:
     seed: int = field(default=0, metadata=bounds(ge=0))
     samples: int = field(default=40, metadata=bounds(ge=1))
     capacity: int = 100
+    start_xy: tuple[float, float] | None = None  # accepted and ignored, as a harmless change
 
 
 #: Per planner: (initial NMSE, decay samples, floor, fraction of `samples` the path lasts).
