@@ -128,7 +128,10 @@ class PhysicalLoop:
         self.command = (0.0, 0.0)
         self._initialize_ekf()
         # The t = 0 samples of the IMU, heading and GNSS went into the initialisation.
-        self._next = {name: (0 if name in ("sounder", "control") else n) for name, n in self._every.items()}
+        self._next_imu = self._every["imu"]
+        self._next = {name: (0 if name in ("sounder", "control") else self._every[name])
+                      for name in ("heading", "gnss", "sounder", "control")}
+        self._next_event = 0
 
     # ----------------------------------------------------------------- set-up
     def _lever_arm(self, site: str) -> np.ndarray:
@@ -174,18 +177,27 @@ class PhysicalLoop:
             raise ValueError(f"duration_s must be a finite number >= 0 s, got {duration_s!r}")
         if not callable(getattr(controller, "command", None)):
             raise TypeError(f"controller must have a command(estimate, t) method, got {controller!r}")
-        n = round(duration_s / self.sim.dt)
-        for _ in range(n):
-            self._tick(controller)
-
-    def _tick(self, controller: Controller) -> None:
+        sim = self.sim
+        # The 100 Hz path is inlined with local names; everything slower happens in _events.
+        step, imu_truth, sample, add_imu = sim.step, sim.imu_truth, self.imu.sample, self.ekf.add_imu
+        dt, imu_every = sim.dt, self._every["imu"]
         k = self._k
+        end = k + round(duration_s / dt)
+        while k < end:
+            t = k * dt
+            if k == self._next_imu:
+                self._next_imu = k + imu_every
+                omega, force = imu_truth()
+                add_imu(sample(t, omega, force))
+            if k >= self._next_event:
+                self._events(k, t, controller)
+            step(*self.command)
+            k += 1
+            self._k = k
+
+    def _events(self, k: int, t: float, controller: Controller) -> None:
+        """Heading, GNSS (sampling and delivery), sounder and controller due at step k (time t)."""
         nxt, every, sim, ekf = self._next, self._every, self.sim, self.ekf
-        t = k * sim.dt
-        if k == nxt["imu"]:
-            nxt["imu"] = k + every["imu"]
-            omega, force = sim.imu_truth()
-            ekf.add_imu(self.imu.sample(t, omega, force))
         if k == nxt["gnss"] or k == nxt["heading"]:
             antenna, R = sim.site_pose("gnss")
             if k == nxt["heading"]:
@@ -205,8 +217,9 @@ class PhysicalLoop:
             nxt["control"] = k + every["control"]
             left, right = controller.command(ekf.estimate(), t)
             self.command = (left, right)
-        sim.step(*self.command)
-        self._k = k + 1
+        # The next step at which anything here is due (a queued fix: its receive time).
+        delivery = math.ceil((pending[0].receive_time - 1e-9) / sim.dt) if pending else math.inf
+        self._next_event = min(min(nxt.values()), delivery)
 
     def _ping(self, t: float) -> None:
         position, R = self.sim.site_pose("sounder")

@@ -56,7 +56,8 @@ class ExactGP:
         self._weights = cho_solve(chol, y)
         return self
 
-    def _cross(self, X) -> np.ndarray:
+    def _cross(self, X) -> tuple[np.ndarray, np.ndarray]:
+        """Checked ``X`` and K(X, training inputs)."""
         if self._X is None:
             raise RuntimeError("ExactGP.predict called before fit")
         X = _checks.inputs(X, "X", self._kernel.input_dim)

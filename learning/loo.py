@@ -102,27 +102,28 @@ def fit_hyperparameters(X, y, kernel: SquaredExponentialARD, noise_var: float, m
     tol: stop when the largest log-parameter step (gradient ascent) or the
         projected gradient of the mean LOO log-likelihood (L-BFGS) falls below it.
     Returns (kernel, noise_var, info); info has the LOO value before and after,
-    iterations, evaluations, convergence flag and message.
+    iterations, evaluations, convergence flag and message. Raises
+    ``numpy.linalg.LinAlgError`` if K + sn2 I does not factor at the start.
     """
+    if method not in ("lbfgs", "gradient_ascent"):
+        raise ValueError(f"method must be 'lbfgs' or 'gradient_ascent', got {method!r}")
     X, y, theta0 = _check_data(X, y, kernel, noise_var)
     box = _check_bounds(bounds, theta0)
     max_iter = _checks.integer(max_iter, "max_iter", 1)
     tol = _checks.scalar(tol, "tol", positive=True)
+    eta = _checks.scalar(learning_rate, "learning_rate", positive=True)
     theta0 = np.clip(theta0, box[:, 0], box[:, 1])
     value0, _ = _loo_checked(X, y, theta0)
     if method == "lbfgs":
-        theta, info = _fit_lbfgs(X, y, theta0, box, max_iter, tol)
-    elif method == "gradient_ascent":
-        eta = _checks.scalar(learning_rate, "learning_rate", positive=True)
-        theta, info = _fit_gradient_ascent(X, y, theta0, box, max_iter, tol, eta)
+        theta, info = _fit_lbfgs(X, y, theta0, value0, box, max_iter, tol)
     else:
-        raise ValueError(f"method must be 'lbfgs' or 'gradient_ascent', got {method!r}")
+        theta, info = _fit_gradient_ascent(X, y, theta0, box, max_iter, tol, eta)
     info.update(method=method, loo_initial=value0, loo=_loo_checked(X, y, theta)[0],
                 log_params=theta.tolist())
     return SquaredExponentialARD.from_log_params(theta[:-1]), float(np.exp(theta[-1])), info
 
 
-def _fit_lbfgs(X, y, theta0, box, max_iter, tol) -> tuple[np.ndarray, dict]:
+def _fit_lbfgs(X, y, theta0, value0, box, max_iter, tol) -> tuple[np.ndarray, dict]:
     n = X.shape[0]
 
     def objective(theta):
@@ -136,12 +137,13 @@ def _fit_lbfgs(X, y, theta0, box, max_iter, tol) -> tuple[np.ndarray, dict]:
 
     res = minimize(objective, theta0, jac=True, method="L-BFGS-B", bounds=box,
                    options={"maxiter": max_iter, "gtol": tol})
-    theta = res.x if res.fun < objective(theta0)[0] else theta0  # never return worse than the start
+    theta = res.x if -res.fun * n > value0 else theta0  # never return worse than the start
     return theta, {"n_iter": int(res.nit), "n_eval": int(res.nfev), "converged": bool(res.success),
                    "message": str(res.message)}
 
 
 def _fit_gradient_ascent(X, y, theta0, box, max_iter, tol, eta) -> tuple[np.ndarray, dict]:
+    """Projected fixed-step ascent; returns the last point whose LOO was evaluated."""
     n = X.shape[0]
     theta, good = theta0.copy(), theta0.copy()
     message = f"reached max_iter={max_iter}"
@@ -150,13 +152,12 @@ def _fit_gradient_ascent(X, y, theta0, box, max_iter, tol, eta) -> tuple[np.ndar
         try:
             _, grad = _loo_checked(X, y, theta)
         except LinAlgError:
-            theta = good
-            message = "K + sn2 I lost positive definiteness; kept the last good step"
+            message = "K + sn2 I lost positive definiteness; kept the last good point"
             break
         good = theta
         step = np.clip(theta + eta * grad / n, box[:, 0], box[:, 1]) - theta
-        theta = theta + step
         if np.max(np.abs(step)) < tol:
             converged, message = True, "step below tol"
             break
-    return theta, {"n_iter": it, "n_eval": it, "converged": converged, "message": message}
+        theta = theta + step
+    return good, {"n_iter": it, "n_eval": it, "converged": converged, "message": message}

@@ -290,7 +290,7 @@ class SparseOnlineGP:
         try:
             self._Q[:m, :m] = cho_solve(cho_factor(self._kernel.matrix(X, X), lower=True), np.eye(m))
         except LinAlgError:
-            return
+            pass  # K(BV, BV) numerically singular: the propagated Q is the better inverse
 
     # ------------------------------------------------------------- prediction
     def _cross(self, X) -> tuple[np.ndarray, np.ndarray]:
