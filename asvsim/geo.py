@@ -54,13 +54,20 @@ class LocalFrame:
         object.__setattr__(self, "_transformer", Transformer.from_pipeline(pipeline))
 
     def to_enu(self, lat, lon, h=0.0):
-        """WGS84 (lat, lon in degrees, h in m) -> (east, north, up) in metres."""
-        e, n, u = self._transformer.transform(np.asarray(lat, float), np.asarray(lon, float),
-                                              np.asarray(h, float))
-        return e, n, u
+        """WGS84 (lat, lon in degrees, h in m) -> (east, north, up) in metres.
+
+        Scalars in give floats out (the GNSS hot path); arrays in give arrays out.
+        """
+        return self._transformer.transform(*_as_floats_or_arrays(lat, lon, h))
 
     def to_geodetic(self, east, north, up=0.0):
         """(east, north, up) in metres -> WGS84 (lat, lon in degrees, h in m)."""
-        lat, lon, h = self._transformer.transform(np.asarray(east, float), np.asarray(north, float),
-                                                  np.asarray(up, float), direction="INVERSE")
-        return lat, lon, h
+        return self._transformer.transform(*_as_floats_or_arrays(east, north, up),
+                                           direction="INVERSE")
+
+
+def _as_floats_or_arrays(*values):
+    """Plain floats when every value is a scalar (pyproj is ~7x faster on them), else float arrays."""
+    if all(isinstance(v, (int, float, np.floating, np.integer)) for v in values):
+        return tuple(float(v) for v in values)
+    return tuple(np.asarray(v, dtype=float) for v in values)
