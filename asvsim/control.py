@@ -22,6 +22,7 @@ list, a waypoint outside the geofence, a non-positive hit radius.
 from __future__ import annotations
 
 import math
+import numbers
 from typing import Callable
 
 import numpy as np
@@ -86,7 +87,8 @@ class WaypointController:
             i = int(np.argmin(np.all(np.isfinite(pts), axis=1)))
             raise ValueError(f"waypoint {i} is not finite: {pts[i].tolist()}")
         if hit_radius is not None:
-            if not (isinstance(hit_radius, (int, float)) and math.isfinite(hit_radius) and hit_radius > 0):
+            if isinstance(hit_radius, bool) or not (isinstance(hit_radius, numbers.Real)
+                                                    and math.isfinite(hit_radius) and hit_radius > 0):
                 raise ValueError(f"hit_radius must be a finite number > 0 [m], got {hit_radius!r}")
             self.hit_radius = float(hit_radius)
         if self.geofence is not None:

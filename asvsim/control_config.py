@@ -125,16 +125,17 @@ class NmpcGains:
     horizon_s [s] over intervals shooting intervals (multiple shooting, RK4 with
     rk4_substeps per interval); weights on position error [1/m^2], surge-speed error,
     yaw rate and thrust rate (normalised thrust units); max_iter SQP iterations per solve
-    (warm-started, so 1-2 is a real-time iteration).
+    (warm-started, so 1-2 is a real-time iteration). The weights are scripts/tune_controller.py's
+    result for the NMPC (16 evaluations, 3 + 3 scenarios), rounded.
     """
 
     horizon_s: float = field(default=4.0, metadata=bounds(gt=0, le=60))
     intervals: int = field(default=8, metadata=bounds(ge=2, le=100))
     rk4_substeps: int = field(default=1, metadata=bounds(ge=1, le=20))
     weight_position: float = field(default=1.0, metadata=bounds(ge=0))
-    weight_speed: float = field(default=2.0, metadata=bounds(ge=0))
-    weight_yaw_rate: float = field(default=0.5, metadata=bounds(ge=0))
-    weight_thrust_rate: float = field(default=0.5, metadata=bounds(ge=0))
+    weight_speed: float = field(default=2.2, metadata=bounds(ge=0))
+    weight_yaw_rate: float = field(default=0.45, metadata=bounds(ge=0))
+    weight_thrust_rate: float = field(default=0.01, metadata=bounds(ge=0))
     max_iter: int = field(default=2, metadata=bounds(ge=1, le=100))
 
     def __post_init__(self) -> None:

@@ -16,8 +16,12 @@ and n_k the path's unit tangent and normal there, U the commanded speed and c th
 current estimate.
 The states z_1..z_N are decision variables (multiple shooting: the problem stays well
 conditioned for a long horizon at few intervals). Small N (8 by default for 4 s) keeps the
-QP tiny; ``sqpmethod`` with the active-set QP solver ``qrqp`` and a warm start from the
-previous solution shifted by one step converges in one or two iterations.
+QP tiny. The cost is a sum of squares, so a Gauss-Newton SQP (Hessian J'J, positive
+semi-definite: every QP is convex) over casadi's active-set QP solver ``qrqp`` needs no
+globalisation; warm-started from the previous solution shifted by one interval, one or two
+iterations per control step suffice (real-time iteration). casadi's ``sqpmethod`` with the
+exact Hessian diverged on this problem: the constraints' Hessian is indefinite away from
+the solution.
 
 Offset-free tracking: the model knows neither the wind nor the current. We measure only
 the ground velocity v_g = R(psi) nu_r + c, so ``CurrentObserver`` runs the model's water-

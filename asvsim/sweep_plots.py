@@ -170,12 +170,12 @@ def plot_sweep(sweepdir: str | Path, out: str | Path | None = None,
     if not rows:
         raise SweepError(f"{sweepdir}: no finished trials to plot")
     known = {r["trial_id"] for r in rows}
+    unknown = [tid for tid in maps if tid not in known]
+    if unknown:
+        raise SweepError(f"--maps: {unknown[0]!r} is not a finished trial of {sweepdir}")
     if pool_worlds:
         label = f"{len({r['world'] for r in rows})} worlds pooled"
         rows = [dict(r, world=label) for r in rows]
     paths = plot_curves(sweepdir, rows, out) + plot_rho0(rows, out)
-    for tid in maps:
-        if tid not in known:
-            raise SweepError(f"--maps: {tid!r} is not a finished trial of {sweepdir}")
-        paths.append(plot_map(sweepdir / tid, out))
+    paths += [plot_map(sweepdir / tid, out) for tid in maps]
     return paths

@@ -22,8 +22,8 @@ from asvsim.sweep_config import SweepConfig
 
 def run(argv: list[str]) -> dict:
     parser = argparse.ArgumentParser(prog="bench.py sweep")
-    parser.add_argument("--trials", type=int, default=6, help="trials per measurement")
-    parser.add_argument("--samples", type=int, default=300, help="samples per trial")
+    parser.add_argument("--trials", type=int, default=12, help="trials per measurement")
+    parser.add_argument("--samples", type=int, default=3000, help="samples per trial")
     parser.add_argument("--planner", default="informative")
     parser.add_argument("--workers", default="1,2", help="comma-separated worker counts")
     args = parser.parse_args(argv)
@@ -43,6 +43,7 @@ def run(argv: list[str]) -> dict:
         rates[workers] = 60.0 * args.trials / wall
         result[f"wall_s_{workers}_workers"] = round(wall, 2)
         result[f"trials_per_min_{workers}_workers"] = round(rates[workers], 3)
+    result["load_average_1min_after"] = os.getloadavg()[0]
     if 1 in rates and 2 in rates:
         result["scaling_2_over_1"] = round(rates[2] / rates[1], 3)
     return result

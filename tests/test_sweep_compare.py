@@ -123,11 +123,11 @@ def test_first_pass_samples_is_transit_plus_sweep_length_over_step(tmp_path):
 
     # Through a one-worker pool: its process runs single-threaded BLAS (see asvsim.executors).
     sweep = SweepConfig(planners=("lawnmower-low",), platforms=("kinematic",),
-                        trial={"samples": 1300, "duration_s": 0.0})
+                        trial={"samples": 1100, "duration_s": 0.0})
     run_sweep(sweep, tmp_path / "long", LocalExecutor(1), progress=False)
     run_sweep(dataclasses.replace(sweep, trial={"samples": 100, "duration_s": 0.0}),
               tmp_path / "short", LocalExecutor(1), progress=False)
-    cfg = TrialConfig(planner="lawnmower-low", platform="kinematic", samples=1300, duration_s=0.0)
+    cfg = TrialConfig(planner="lawnmower-low", platform="kinematic", samples=1100, duration_s=0.0)
     world = load_trial_world(cfg)
     start = world.default_start
     wps = build_planner(cfg, world, Geofence(world.bathymetry, start)).plan(None, start)
@@ -136,6 +136,6 @@ def test_first_pass_samples_is_transit_plus_sweep_length_over_step(tmp_path):
     trial = "lake__lawnmower-low__kinematic__rho0.6__seed0"
     got = first_pass_samples(tmp_path / "long" / trial)
     assert abs(got - expected) <= 1.0
-    assert got < 1300  # the trial went on into a second sweep
+    assert got < 1100  # the trial went on into a second sweep
     with pytest.raises(ValueError, match="raise its sample budget"):
         first_pass_samples(tmp_path / "short" / trial)

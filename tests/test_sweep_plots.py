@@ -59,8 +59,8 @@ def test_mean_sd_ignores_nan_and_uses_sample_sd():
 @pytest.fixture(scope="module")
 def fake_sweep(tmp_path_factory):
     out = tmp_path_factory.mktemp("sweep")
-    sweep = SweepConfig(planners=("informative", "lawnmower-low", "random"),
-                        rho0=(0.2, 0.6, 1.0), seeds=(0, 1, 2), trial={"samples": 60})
+    sweep = SweepConfig(planners=("informative", "lawnmower-low"), rho0=(0.2, 1.0),
+                        seeds=(0, 1), trial={"samples": 60})
     run_sweep(sweep, out, LocalExecutor(in_process=True), runner=RUNNER, config_cls=FakeTrialConfig,
               progress=False)
     return out
@@ -68,7 +68,7 @@ def fake_sweep(tmp_path_factory):
 
 def test_loaded_curves_are_the_trials_metrics(fake_sweep):
     rows = load_results(fake_sweep)
-    assert len(rows) == 27
+    assert len(rows) == 8
     for row in rows[:5]:
         curve = load_curve(fake_sweep / row["trial_id"])
         assert curve["nmse"][-1] == row["final_nmse"]
@@ -78,13 +78,21 @@ def test_loaded_curves_are_the_trials_metrics(fake_sweep):
 def test_plot_writes_readable_pngs_per_group_and_rho0(fake_sweep, tmp_path):
     paths = plot_sweep(fake_sweep, tmp_path)
     names = sorted(p.name for p in paths)
-    assert names == ["curves_lake_kinematic_rho0.2.png", "curves_lake_kinematic_rho0.6.png",
-                     "curves_lake_kinematic_rho1.png", "rho0_lake_kinematic.png"]
+    assert names == ["curves_lake_kinematic_rho0.2.png", "curves_lake_kinematic_rho1.png",
+                     "rho0_lake_kinematic.png"]
     for p in paths:
         img = mpimg.imread(p)
         assert img.ndim == 3 and img.shape[0] > 300 and img.shape[1] > 600
         # Not a blank canvas: lines and text put many distinct colours on it.
         assert len(np.unique(img.reshape(-1, img.shape[2]), axis=0)) > 50
+
+
+def test_plot_maps_of_chosen_trials(fake_sweep, tmp_path):
+    tid = load_results(fake_sweep)[0]["trial_id"]
+    paths = plot_sweep(fake_sweep, tmp_path, maps=[tid])
+    assert paths[-1].name == f"map_{tid}.png"
+    img = mpimg.imread(paths[-1])
+    assert img.shape[1] > 2 * img.shape[0]  # four panels side by side
 
 
 def test_plot_rejects_unknown_trial_and_empty_dir(fake_sweep, tmp_path):

@@ -16,7 +16,7 @@ import pytest
 
 from asvsim.config import bounds, dumps_toml, to_mapping
 from asvsim.executors import DaskExecutor, ExecutorError, LocalExecutor
-from asvsim.io import atomic_write_csv, atomic_write_json, atomic_write_text
+from asvsim.io import atomic_write_csv, atomic_write_json, atomic_write_npz, atomic_write_text
 from asvsim.rng import stream
 from asvsim.sweep import SweepError, run_sweep
 from asvsim.sweep_config import SweepConfig
@@ -54,7 +54,8 @@ def fake_curve(cfg) -> np.ndarray:
 
 
 def fake_trial(cfg, out_dir, progress=False, figures=False):
-    """Writes what run_trial writes (config first, summary last); fails on world 'broken'."""
+    """Writes what run_trial writes (config first, summary last; model.npz with the keys
+    asvsim plot reads); fails on world 'broken'."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     with open(out.parent / "runs.log", "a") as fh:
@@ -69,6 +70,11 @@ def fake_trial(cfg, out_dir, progress=False, figures=False):
                       "reestimated"],
                      zip(n, n * 1.0, n * 1.5, nmse * TRUTH_VAR, nmse, nmse, np.minimum(n, 100),
                          (n % 17 == 0).astype(int)))
+    x, y = np.linspace(-20, 20, 9), np.linspace(-10, 10, 5)
+    truth = 5 + np.add.outer(y / 10, x / 20)
+    atomic_write_npz(out / "model.npz", x=x, y=y, truth=truth, mean=truth + nmse[-1],
+                     var=np.full_like(truth, nmse[-1]), bv_inputs=np.array([[0.0, 0.0], [5, 5]]),
+                     path_true=np.column_stack([n * 0.1, n * 0.05]))
     summary = {"world": cfg.world, "planner": cfg.planner, "platform": cfg.platform,
                "seed": cfg.seed, "samples": int(n[-1]), "final_mse": float(nmse[-1] * TRUTH_VAR),
                "final_nmse": float(nmse[-1]), "distance_m": float(n[-1] * 1.5),
