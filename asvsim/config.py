@@ -54,6 +54,19 @@ def _check_bounds(key: str, value: Any, spec: Mapping[str, Any]) -> None:
                 raise ConfigError(f"{key}: {v!r} must be {op} {limit}")
 
 
+def check_bounds(obj: Any, prefix: str = "") -> None:
+    """Apply each field's declared :func:`bounds` to a config built directly in Python.
+
+    ``from_mapping`` checks values read from TOML; a dataclass's ``__post_init__``
+    calls this so that a NaN or out-of-range value given in code is caught the
+    same way. Raises ConfigError naming ``prefix + field``.
+    """
+    for f in dataclasses.fields(obj):
+        spec = f.metadata.get("bounds")
+        if spec:
+            _check_bounds(prefix + f.name, getattr(obj, f.name), spec)
+
+
 def _coerce(key: str, value: Any, annotation: Any) -> Any:
     """Convert a TOML value to the field's annotated type, or raise ConfigError."""
     origin = typing.get_origin(annotation)

@@ -9,21 +9,11 @@ constructing directly in Python, so a NaN or negative gain never reaches the loo
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Literal
 
-from asvsim.config import ConfigError, _check_bounds, bounds
-
-
-def _validate(obj, prefix: str) -> None:
-    """Apply each field's declared bounds to a directly-constructed config (ConfigError names the key)."""
-    for f in dataclasses.fields(obj):
-        spec = f.metadata.get("bounds")
-        value = getattr(obj, f.name)
-        if spec:
-            _check_bounds(prefix + f.name, value, spec)
+from asvsim.config import ConfigError, bounds, check_bounds
 
 
 @dataclass(frozen=True)
@@ -46,7 +36,7 @@ class HeadingGains:
     reference_omega: float = field(default=1.9, metadata=bounds(gt=0, le=20))
 
     def __post_init__(self) -> None:
-        _validate(self, "heading.")
+        check_bounds(self, "heading.")
 
     @property
     def rate_limit_rad_s(self) -> float:
@@ -71,7 +61,7 @@ class SpeedGains:
     accel_limit: float = field(default=0.3, metadata=bounds(gt=0, le=10))
 
     def __post_init__(self) -> None:
-        _validate(self, "speed_loop.")
+        check_bounds(self, "speed_loop.")
 
 
 @dataclass(frozen=True)
@@ -91,7 +81,7 @@ class LosGains:
     crab_filter_s: float = field(default=10.0, metadata=bounds(gt=0, le=100))
 
     def __post_init__(self) -> None:
-        _validate(self, "los.")
+        check_bounds(self, "los.")
 
 
 @dataclass(frozen=True)
@@ -112,7 +102,7 @@ class ParkGains:
     reaim_radius: float = field(default=1.5, metadata=bounds(gt=0, le=100))
 
     def __post_init__(self) -> None:
-        _validate(self, "park.")
+        check_bounds(self, "park.")
         if not self.reaim_radius > self.aim_radius:
             raise ConfigError(f"park.reaim_radius: {self.reaim_radius!r} must be > park.aim_radius "
                               f"({self.aim_radius!r})")
@@ -139,7 +129,7 @@ class NmpcGains:
     max_iter: int = field(default=2, metadata=bounds(ge=1, le=100))
 
     def __post_init__(self) -> None:
-        _validate(self, "nmpc.")
+        check_bounds(self, "nmpc.")
 
 
 @dataclass(frozen=True)
@@ -165,4 +155,4 @@ class ControllerConfig:
     def __post_init__(self) -> None:
         if self.guidance not in ("pursuit", "los", "nmpc"):
             raise ConfigError(f"guidance: {self.guidance!r} is not one of ['pursuit', 'los', 'nmpc']")
-        _validate(self, "")
+        check_bounds(self, "")

@@ -237,6 +237,8 @@ def run_mission(cfg: TrialConfig, world: World, recorder, progress=None) -> Spar
             for ping in platform.travel(route):
                 if not math.isfinite(ping.measured):
                     recorder.ping(ping, None)
+                    if budget.spent(samples, platform.time):
+                        break  # a run of dropouts must not outlast the time budget
                     continue
                 recorder.ping(ping, samples)
                 model.update((ping.est_x, ping.est_y), ping.measured)

@@ -15,6 +15,7 @@ it. Both expose the same small interface:
 
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass, field, replace
 from typing import Iterator
@@ -28,6 +29,8 @@ from .control_config import ControllerConfig
 from .control_model import ManeuveringModel
 from .sim import PhysicalLoop, PhysicalLoopConfig
 from .worlds import World
+
+log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -116,12 +119,17 @@ class MujocoConfig:
     ``loop.sensors.sounder.rate_hz``, and the start replaces
     ``loop.vessel.initial_xy``, so each figure has one source. step_s: how often
     [s] pings are collected and the route's progress checked (also the
-    odometer's chord length in time).
+    odometer's chord length in time). leg_timeout_factor, leg_timeout_margin_s:
+    a waypoint not hit within factor x (straight-line time at the commanded
+    speed) + margin seconds is skipped with a warning, so an unreachable
+    waypoint (a current too strong, a hit radius too small) cannot stall a trial.
     """
 
     loop: PhysicalLoopConfig = field(default_factory=PhysicalLoopConfig)
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     step_s: float = field(default=0.1, metadata=bounds(gt=0, le=1))
+    leg_timeout_factor: float = field(default=3.0, metadata=bounds(ge=1))
+    leg_timeout_margin_s: float = field(default=60.0, metadata=bounds(ge=0))
 
 
 class MujocoPlatform:
@@ -147,6 +155,9 @@ class MujocoPlatform:
         self.controller = WaypointController(replace(mujoco.controller, speed=float(speed_mps)),
                                              ManeuveringModel.from_vessel_params(self.loop.sim.params))
         self.step_s = mujoco.step_s
+        self._timeout_factor = mujoco.leg_timeout_factor
+        self._timeout_margin_s = mujoco.leg_timeout_margin_s
+        self.skipped_waypoints = 0
         self.distance_m = 0.0
         self._last_xy = np.array(self.loop.truth.position[:2], dtype=float)
 
@@ -168,11 +179,28 @@ class MujocoPlatform:
         route = np.asarray(route, dtype=float).reshape(-1, 2)
         if len(route) == 0:
             return
-        self.controller.set_waypoints(route)
-        while not self.controller.finished:
-            self._run(self.step_s)
-            for p in self.loop.pop_pings():
-                yield Ping(p.time, p.x_est, p.y_est, p.x_true, p.y_true, p.depth, p.true_depth)
+        while len(route):
+            self.controller.set_waypoints(route)
+            leg_index, deadline = 0, self._leg_deadline(route[0])
+            while not self.controller.finished and self.loop.time <= deadline:
+                self._run(self.step_s)
+                for p in self.loop.pop_pings():
+                    yield Ping(p.time, p.x_est, p.y_est, p.x_true, p.y_true, p.depth, p.true_depth)
+                if self.controller.current_index != leg_index and not self.controller.finished:
+                    leg_index = self.controller.current_index
+                    deadline = self._leg_deadline(route[leg_index])
+            if self.controller.finished:
+                return
+            log.warning("t=%.1f s: waypoint (%.1f, %.1f) not reached in time; skipped",
+                        self.loop.time, *route[leg_index])
+            self.skipped_waypoints += 1
+            route = route[leg_index + 1:]
+
+    def _leg_deadline(self, target: np.ndarray) -> float:
+        """Simulated time [s] by which ``target`` must be hit from the current estimate."""
+        dist = float(np.hypot(*(target - self.position)))
+        speed = self.controller.config.speed
+        return self.loop.time + self._timeout_factor * dist / speed + self._timeout_margin_s
 
     def hold(self, seconds: float) -> float:
         """Park for ``seconds`` of simulated time; pings meanwhile are not samples."""

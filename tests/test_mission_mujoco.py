@@ -48,3 +48,23 @@ def test_boat_runs_are_reproducible_with_a_fixed_replanning_charge(tmp_path):
     s = _table(tmp_path / "a" / "samples.csv")
     assert s[0, 2] >= 2.0
     assert json.loads((tmp_path / "a" / "summary.json").read_text())["sim_time_s"] == b["sim_time_s"]
+
+
+def test_an_unreachable_waypoint_is_skipped_not_waited_for():
+    from dataclasses import replace
+
+    from asvsim.platforms import MujocoConfig, MujocoPlatform
+    from asvsim.worlds import load_world
+
+    world = load_world("lake")
+    cfg = MujocoConfig(leg_timeout_factor=1.0, leg_timeout_margin_s=5.0)
+    # A hit radius far below the boat's tracking accuracy: the first waypoint is never "hit".
+    cfg = replace(cfg, controller=replace(cfg.controller, hit_radius=1e-4))
+    start = np.asarray(world.default_start, dtype=float)
+    platform = MujocoPlatform(cfg, world, start, seed=0, speed_mps=1.5, ping_hz=1.0)
+    target = start + np.array([10.0, 0.0])
+    list(platform.travel(target.reshape(1, 2)))
+    assert platform.skipped_waypoints == 1
+    # Deadline: 1 x (10 m / 1.5 m/s) + 5 s after the start, then one control chunk at most.
+    assert platform.time <= 10.0 / 1.5 + 5.0 + platform.step_s + 1e-9
+    assert np.hypot(*(platform.position - target)) < 3.0  # it did go there
