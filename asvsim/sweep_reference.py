@@ -9,9 +9,9 @@ Why windows, and why the mean over a set: the curves of this loop are chaotic. M
 the start by 1.5 m, or a harmless change that flips one near-tie in the planner's
 argmax or shifts one hyperparameter re-estimation, changes a single trial's NMSE at a
 given sample by factors up to 7 (measured; docs/experiments.md). Averaging log NMSE
-over a window of samples and over a set of lakes brings that down to a factor of about
-1.3 for the informative planner, while a real regression (the random planner in its
-place, a 10-BV learner) moves it by 2 to 11. The band: every window's value within a
+over a window of samples and over a set of lakes brings that down to a factor of at
+most about 1.5 for the informative planner, while a real regression (the random planner
+in its place, a 10-BV learner) moves it by 2.7 to 17. The band: every window's value within a
 factor ``1 + tolerance[planner]`` of the stored one.
 """
 
@@ -60,13 +60,24 @@ REFERENCE_SETS = {
                           platforms=("kinematic",), rho0=(0.6,), seeds=(0,),
                           trial={"samples": 1500, "duration_s": 0.0}),
         windows=((1, 300), (301, 800), (801, 1500)),
-        # Sized from the measured swing under harmless perturbations (start moved 1.5 m,
-        # novelty threshold x10): informative and random up to x1.33, lawnmowers up to
-        # x2.9 (their BV sets lie on few lines, so one refit moves them more). Regressions
-        # measured against the informative band: random in its place x2.0-2.3, capacity 10
-        # x2.3-11, capacity 30 x2.5 (last window).
-        tolerance={"informative": 0.5, "random": 0.5, "lawnmower-high": 2.0,
+        # Sized from ``update_reference_curves.py --calibrate`` (docs/experiments.md): the
+        # swing under harmless perturbations (start moved 1.5 m, novelty threshold x10) is
+        # up to x1.52 for informative and random and x2.04 for the lawnmowers (their BV sets
+        # lie on few lines, so one refit moves them more); the regressions move the
+        # informative windows by x2.7-3.8 (random in its place), x3.2-17 (capacity 10) and
+        # x3.7 (capacity 30, last window).
+        tolerance={"informative": 1.0, "random": 1.0, "lawnmower-high": 2.0,
                    "lawnmower-low": 2.0}),
+    "mujoco-short": ReferenceSet(
+        name="mujoco-short",
+        # The full boat for 200 s (about 190 samples), two seeds (sensor noise, gusts and
+        # the random planner differ). MSE, since that is what the field trial reports.
+        sweep=SweepConfig(worlds=("lake",), planners=("informative", "random"),
+                          platforms=("mujoco",), rho0=(0.6,), seeds=(0, 1),
+                          trial={"duration_s": 200.0}),
+        windows=((1, 80), (81, 180)),
+        tolerance={"informative": 1.0, "random": 1.0},
+        metric="mse"),
 }
 
 
