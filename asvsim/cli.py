@@ -11,9 +11,12 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import logging
 import sys
 from datetime import datetime, timezone
 from pathlib import Path
+
+from tqdm.contrib.logging import logging_redirect_tqdm
 
 from .bathymetry_io import WorldError
 from .config import ConfigError, from_mapping, load_toml, to_mapping
@@ -110,6 +113,8 @@ def _register_optional(subparsers) -> None:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="asvsim", description="Closed-loop bathymetry mapping with a simulated twin-thruster ASV.")
+    parser.add_argument("-v", "--verbose", action="store_true",
+                        help="also log routine events (e.g. EKF outlier gating) at INFO level")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     _add_trial(subparsers)
     _register_optional(subparsers)
@@ -122,8 +127,12 @@ def main(argv: list[str] | None = None) -> int:
     if getattr(args, "func", None) is None:
         parser.print_help()
         return 2
+    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
+                        format="%(levelname)s %(name)s: %(message)s")
     try:
-        return int(args.func(args))
+        # Log lines go above the progress bar instead of breaking it.
+        with logging_redirect_tqdm():
+            return int(args.func(args))
     except (ConfigError, WorldError, FileExistsError, ValueError) as exc:
         print(f"asvsim {args.command}: error: {exc}", file=sys.stderr)
         return 2

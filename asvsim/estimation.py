@@ -417,7 +417,8 @@ class NavEkf:
         now = self.imu_time if now is None else now
         problem = self._gnss_problem(msg, now)
         if problem is not None:
-            return self._reject("gnss", problem[0], problem[1], msg.time, quiet=problem[0] == "no fix")
+            return self._reject("gnss", problem[0], problem[1], msg.time,
+                                level=logging.DEBUG if problem[0] == "no fix" else logging.WARNING)
         self._last_gnss_time = msg.time
         # Update the last propagated state, not a freshly flushed one: with the fix's epoch on a
         # propagation epoch (10 Hz GNSS and heading share their epochs) the fix arrives a few
@@ -464,7 +465,8 @@ class NavEkf:
             for part, c in zip(parts, chi):
                 if c > part.gate and part.source == "heading":
                     innovation = math.degrees(wrap_angle(part.z[0] - part.hx[0]))
-                    self._reject("heading", "gated", f"innovation {innovation:.2f} deg (chi2 {c:.1f})", part.time)
+                    self._reject("heading", "gated", f"innovation {innovation:.2f} deg (chi2 {c:.1f})", part.time,
+                                 level=logging.INFO)
         accepted = {p.source for p, c in zip(parts, chi or [0.0] * len(parts)) if c <= p.gate}
         if "heading" in accepted:
             self.accepted["heading"] += 1
@@ -482,7 +484,7 @@ class NavEkf:
         y = np.subtract(part.z, part.hx)
         if self._gnss_rejected_in_row < self.cfg.gate_reset_after:
             return self._reject("gnss", "gated", f"innovation {math.hypot(*y):.3f} m (chi2 {chi_square:.1f})",
-                                part.time)
+                                part.time, level=logging.INFO)
         log.warning("t=%.2f: %d GNSS fixes gated in a row; inflating the position covariance",
                     part.time, self._gnss_rejected_in_row)
         self.kf.P[X:Y + 1, X:Y + 1] += np.outer(y, y) + np.eye(2) * part.r
@@ -556,9 +558,14 @@ class NavEkf:
         kf.x[YAW, 0] = wrap_angle(float(kf.x[YAW, 0]))
         return None
 
-    def _reject(self, source: str, key: str, detail: str, t: float, quiet: bool = False) -> bool:
-        """Count and log a rejected input (``quiet``: routine, e.g. no fix during an outage)."""
-        (log.debug if quiet else log.warning)("t=%s: %s rejected (%s): %s", t, source, key, detail)
+    def _reject(self, source: str, key: str, detail: str, t: float, level: int = logging.WARNING) -> bool:
+        """Count and log a rejected input.
+
+        ``level``: WARNING for bad data (NaN, out of order, wrong datum); INFO for an
+        innovation-gated outlier, which a healthy filter sees now and then; DEBUG for
+        routine rejections such as "no fix" through an outage.
+        """
+        log.log(level, "t=%s: %s rejected (%s): %s", t, source, key, detail)
         self.rejections[f"{source}: {key}"] += 1
         return False
 

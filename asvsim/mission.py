@@ -289,7 +289,8 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, progress: bool = True, figu
         with tqdm(total=total, disable=not progress, unit="sample" if by_samples else "sim s",
                   desc=f"trial {cfg.planner}/{cfg.platform}", leave=False) as bar:
             def advance(samples: int, sim_time: float) -> None:
-                bar.update((samples if by_samples else min(sim_time, total)) - bar.n)
+                # Whole simulated seconds keep the bar's counter readable.
+                bar.update((samples if by_samples else int(min(sim_time, total))) - bar.n)
 
             model = run_mission(cfg, world, recorder, progress=advance)
         wall = time.perf_counter() - wall0

@@ -48,7 +48,9 @@ def register(subparsers) -> None:
         "sweep", help="run worlds x planners x platforms x rho0 x seeds, resumably",
         description="Run the product of worlds, planners, platforms, rho0 values and seeds. "
                     "Flags replace the corresponding lists of --config. Rerunning with the "
-                    "same --out skips finished trials and reruns interrupted ones.")
+                    "same --out skips finished trials and reruns interrupted ones. Trial "
+                    "settings not given keep the trial defaults; note that duration_s "
+                    "(1200 s) also ends kinematic trials: pass --duration 0 with --samples.")
     p.add_argument("--config", type=Path, help="sweep TOML file (see experiments/)")
     p.add_argument("--out", type=Path,
                    help="sweep directory (default runs/sweep-<UTC timestamp>); if it holds "

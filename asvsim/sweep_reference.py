@@ -76,7 +76,9 @@ REFERENCE_SETS = {
                           platforms=("mujoco",), rho0=(0.6,), seeds=(0, 1),
                           trial={"duration_s": 200.0}),
         windows=((1, 80), (81, 180)),
-        tolerance={"informative": 1.0, "random": 1.0},
+        # Calibrated as above: harmless perturbations move it by at most x1.10, the
+        # regressions by x2.1-2.5 (samples 81-180).
+        tolerance={"informative": 0.6, "random": 0.6},
         metric="mse"),
 }
 

@@ -60,3 +60,22 @@ def test_unreachable_scheduler_fails_before_any_trial(tmp_path, capsys):
 def test_plot_of_a_non_sweep_directory_is_an_error(tmp_path, capsys):
     assert main(["plot", str(tmp_path)]) == 2
     assert "no results.csv" in capsys.readouterr().err
+
+
+def test_real_sweep_runs_resumes_and_plots(tmp_path, capsys):
+    """End to end through the command line with the real trials (kinematic, short)."""
+    out = tmp_path / "sweep"
+    args = ["sweep", "--planner", "informative,random", "--platform", "kinematic",
+            "--seeds", "0", "--samples", "40", "--duration", "0", "--workers", "1",
+            "--out", str(out), "--no-progress"]
+    assert main(args) == 0
+    assert "2 ran, 0 already finished, 0 failed" in capsys.readouterr().out
+    rows = (out / "results.csv").read_text().splitlines()
+    assert len(rows) == 3 and all(",done,40," in r for r in rows[1:])
+    assert main(["sweep", "--out", str(out), "--no-progress"]) == 0  # resumes sweep.toml
+    assert "0 ran, 2 already finished" in capsys.readouterr().out
+    tid = "lake__informative__kinematic__rho0.6__seed0"
+    assert main(["plot", str(out), "--maps", tid]) == 0
+    printed = capsys.readouterr().out.split()
+    assert [p.rsplit("/", 1)[-1] for p in printed] == ["curves_lake_kinematic_rho0.6.png",
+                                                       f"map_{tid}.png"]
