@@ -55,16 +55,26 @@ def _check_bounds(key: str, value: Any, spec: Mapping[str, Any]) -> None:
 
 
 def check_bounds(obj: Any, prefix: str = "") -> None:
-    """Apply each field's declared :func:`bounds` to a config built directly in Python.
+    """Check a config built directly in Python: every number finite, each field within its :func:`bounds`.
 
     ``from_mapping`` checks values read from TOML; a dataclass's ``__post_init__``
     calls this so that a NaN or out-of-range value given in code is caught the
     same way. Raises ConfigError naming ``prefix + field``.
     """
     for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        _check_finite(prefix + f.name, value)
         spec = f.metadata.get("bounds")
         if spec:
-            _check_bounds(prefix + f.name, getattr(obj, f.name), spec)
+            _check_bounds(prefix + f.name, value, spec)
+
+
+def _check_finite(key: str, value: Any) -> None:
+    """No config number is meaningful as NaN or infinity: reject them wherever they appear."""
+    values = value if isinstance(value, tuple) else (value,)
+    for v in values:
+        if isinstance(v, float) and not math.isfinite(v):
+            raise ConfigError(f"{key}: {v!r} is not finite")
 
 
 def _coerce(key: str, value: Any, annotation: Any) -> Any:
@@ -104,6 +114,7 @@ def _coerce(key: str, value: Any, annotation: Any) -> Any:
     if annotation is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ConfigError(f"{key}: expected a number, got {value!r}")
+        _check_finite(key, float(value))
         return float(value)
     if annotation is int:
         if isinstance(value, bool) or not isinstance(value, int):

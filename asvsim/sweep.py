@@ -9,7 +9,8 @@ Layout of a sweep directory::
 A trial counts as finished when its folder holds a complete ``summary.json``
 (the trial writes it atomically, after its metrics) and a ``metrics.csv``; a
 finished trial is not rerun. Any other trial folder is the remains of an
-interrupted or failed run and is deleted and rerun from scratch. A finished
+interrupted or failed run and is deleted (with the hidden ``.<trial>.partial-*`` folder a
+killed trial was being assembled in) and rerun from scratch. A finished
 trial whose ``config.toml`` differs from what the sweep now asks for is an
 error, not a silent rerun: its results would otherwise be lost or mixed.
 """
@@ -138,6 +139,10 @@ def run_task(task: TrialTask) -> tuple[str, dict | None, str]:
     folder = Path(task.folder)
     if folder.exists():
         shutil.rmtree(folder)
+    # A killed trial also leaves the hidden sibling it was being assembled in
+    # (asvsim.trial.RunFolder: ".<name>.partial-*"); it is garbage now.
+    for partial in folder.parent.glob(f".{folder.name}.partial-*"):
+        shutil.rmtree(partial, ignore_errors=True)
     try:
         runner: Callable = resolve(task.runner)
         summary = runner(task.config, folder, progress=False, figures=task.figures)

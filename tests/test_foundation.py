@@ -105,3 +105,13 @@ def test_atomic_write_gives_usual_permissions(tmp_path):
     os.umask(umask)
     target = atomic_write_text(tmp_path / "b.txt", "x")
     assert target.stat().st_mode & 0o777 == 0o666 & ~umask
+
+
+def test_non_finite_numbers_are_rejected_even_without_declared_bounds():
+    from asvsim.config import check_bounds
+
+    with pytest.raises(ConfigError, match=r"pair\[1\].*finite"):
+        from_mapping(Outer, {"pair": [0.0, float("inf")]})
+    with pytest.raises(ConfigError, match=r"pair.*finite"):
+        check_bounds(Outer(pair=(float("nan"), 1.0)))
+    check_bounds(Outer())  # the defaults are valid

@@ -126,15 +126,22 @@ def test_finished_trials_are_not_rerun_and_interrupted_ones_are(tmp_path):
     victim = tmp_path / first[0]
     (victim / "summary.json").unlink()
     (victim / "partial.npz").write_text("half")
+    # ...and another was killed while its folder was still being assembled.
+    killed = tmp_path / f".{first[1]}.partial-x1y2"
+    killed.mkdir()
+    (killed / "metrics.csv").write_text("sample\n")
+    (tmp_path / first[1] / "summary.json").unlink()
     outcome = run_sweep(sweep, tmp_path, LocalExecutor(in_process=True), runner=RUNNER,
                         config_cls=FakeTrialConfig, progress=False)
-    assert (outcome.ran, outcome.reused) == (1, 3)
-    assert sorted(runs_logged(tmp_path)) == sorted(first + [first[0]])
+    assert (outcome.ran, outcome.reused) == (2, 2)
+    assert sorted(runs_logged(tmp_path)) == sorted(first + first[:2])
     assert (victim / "summary.json").is_file() and not (victim / "partial.npz").exists()
+    assert not killed.exists()
     # Extending the sweep by a seed runs only the new trials.
     outcome = run_sweep(sweep_of(seeds=(0, 1, 2)), tmp_path, LocalExecutor(in_process=True), runner=RUNNER,
                         config_cls=FakeTrialConfig, progress=False)
     assert (outcome.ran, outcome.reused) == (2, 4)
+    assert outcome.rows[-1]["seed"] == 2
 
 
 def test_finished_trial_of_another_configuration_is_an_error_before_any_run(tmp_path):
