@@ -4,7 +4,8 @@
 boat for 1200 s and writes runs/<UTC timestamp>/. Options override the
 ``--config`` file's values, which override TrialConfig's defaults; the
 resolved configuration is validated as a whole, so a typo names its key.
-Exit status: 0 on success, 2 on bad input (nothing that looks complete is written).
+Exit status: 0 on success, 2 on bad input (nothing that looks complete is written),
+1 when the simulation diverges (the message says when and what).
 """
 
 from __future__ import annotations
@@ -20,6 +21,8 @@ from tqdm.contrib.logging import logging_redirect_tqdm
 
 from .bathymetry_io import WorldError
 from .config import ConfigError, from_mapping, load_toml, to_mapping
+from .vessel import SimulationDiverged
+from .vessel_params import ModelError
 from .worlds import WORLD_CHOICES
 
 #: Flag -> TrialConfig field, for the options that override the config file.
@@ -110,6 +113,11 @@ def _register_optional(subparsers) -> None:
     module.register(subparsers)
 
 
+#: Errors that mean the user's input is wrong (exit status 2, a one-line message).
+#: Anything else is a bug of ours and keeps its traceback.
+USER_ERRORS = (ConfigError, WorldError, ModelError, FileExistsError, FileNotFoundError)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="asvsim", description="Closed-loop bathymetry mapping with a simulated twin-thruster ASV.")
@@ -133,9 +141,12 @@ def main(argv: list[str] | None = None) -> int:
         # Log lines go above the progress bar instead of breaking it.
         with logging_redirect_tqdm():
             return int(args.func(args))
-    except (ConfigError, WorldError, FileExistsError, ValueError) as exc:
+    except USER_ERRORS as exc:
         print(f"asvsim {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except SimulationDiverged as exc:
+        print(f"asvsim {args.command}: the simulation diverged: {exc}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

@@ -9,8 +9,15 @@ from __future__ import annotations
 
 import importlib
 import json
+import os
 import sys
 from pathlib import Path
+
+# Every benchmark measures the single-threaded design (small matrices; sweeps run
+# one trial per core): pin BLAS to one thread before numpy is imported, as the
+# asvsim command does. A value the user exported wins, and is reported.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
 HERE = Path(__file__).resolve().parent
 

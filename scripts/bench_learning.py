@@ -15,27 +15,20 @@ on the same pings:
 - an L-BFGS LOO-CV fit on the 100 BV points (goal < 100 ms), and one LOO-CV
   evaluation (value and gradient) on the BV points vs on all pings (a whole fit
   on all pings takes as many evaluations again, tens of seconds).
-BLAS runs single-threaded unless OPENBLAS_NUM_THREADS / OMP_NUM_THREADS is set
-beforehand: small matrices gain nothing from threads, and on a shared machine
-oversubscribed BLAS threads make them many times slower.
+BLAS runs single-threaded (scripts/bench.py pins it) unless OPENBLAS_NUM_THREADS
+is set beforehand: small matrices gain nothing from threads, and on a shared
+machine oversubscribed BLAS threads make them many times slower.
 """
 
 from __future__ import annotations
 
+import argparse
 import os
-import sys
+import time
 
-_NUMPY_WAS_LOADED = "numpy" in sys.modules
-for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ.setdefault(_var, "1")
+import numpy as np
 
-import argparse  # noqa: E402
-import time  # noqa: E402
-
-import numpy as np  # noqa: E402
-
-from learning import (ExactGP, SparseOnlineGP, SquaredExponentialARD, fit_hyperparameters,  # noqa: E402
-                      loo_log_likelihood)
+from learning import ExactGP, SparseOnlineGP, SquaredExponentialARD, fit_hyperparameters, loo_log_likelihood
 
 LAKE = (170.0, 165.0)  # east, north extent [m]
 
@@ -132,7 +125,7 @@ def run(argv: list[str]) -> dict:
     return {
         "config": {"pings": args.pings, "capacity": args.capacity, "seed": args.seed,
                    "repeats": args.repeats, "kernel": repr(kernel), "noise_var": noise_var,
-                   "blas_threads_env": None if _NUMPY_WAS_LOADED else os.environ["OPENBLAS_NUM_THREADS"]},
+                   "blas_threads_env": os.environ.get("OPENBLAS_NUM_THREADS", "default")},
         "sogp": {
             "n_bv": sogp.n_bv, "replacements": sogp.replacements,
             "updates_timed_at_capacity": int(update_times.size),

@@ -34,63 +34,76 @@ PLANNERS = ("informative", "lawnmower-high", "lawnmower-low", "random")
 TARGETS = (0.5, 0.1, 0.05, 0.02)
 
 
+def _ms(stat: tuple[float, float, int], digits: int = 3) -> str:
+    """mean ± s.d. without the count (the table's n column has it)."""
+    return fmt(stat, digits).rsplit(" (n=", 1)[0]
+
+
+def _n(stats: dict, key: str) -> str:
+    """The trial counts behind ``stats[planner][key]`` (one number if all planners agree)."""
+    return "/".join(str(c) for c in sorted({v[key][2] for v in stats.values()}))
+
+
+def _row(number: str, what: str, paper: str, measured: str, n: str) -> str:
+    return f"| {number} | {what} | {paper} | {measured} | {n} |"
+
+
 def static_rows(label: str, sweepdir: Path, long_dir: Path | None) -> list[str]:
     r1 = samples_ratio_vs_lawnmower_high(sweepdir, informative_dir=long_dir)
     r2 = nmse_at_lawnmower_low_end(sweepdir)
     reach = samples_to_reach_by_planner(sweepdir, TARGETS)
-    reach_cells = "; ".join(
-        f"{p}: " + ", ".join(f"{t:g} → {fmt(stat, 4) if k else 'never'}"
-                             + (f" [{k}/{n}]" if 0 < k < n else "")
-                             for t, (stat, k, n) in reach[p].items())
-        for p in PLANNERS if p in reach)
+    n = str(r1["trials"])
+
+    def reached(planner: str) -> str:
+        return " / ".join((_ms(stat, 4) if k else "never") + (f" [{k}/{m}]" if 0 < k < m else "")
+                          for stat, k, m in reach[planner].values())
+
     return [
-        f"| 1 ({label}) | samples informative needs to reach the NMSE at which lawnmower-high "
-        "ends its sweep, as a ratio to lawnmower-high's samples | about 1000 / 1700 = 0.59 | "
-        f"{fmt(r1['ratio'])}: informative {fmt(r1['informative_samples'], 4)} vs "
-        f"lawnmower-high {fmt(r1['lh_samples'], 4)} samples (target NMSE "
-        f"{fmt(r1['lh_final_nmse'])}); reached in {r1['reached']} of {r1['trials']} trials "
-        f"within {fmt(r1['informative_budget'], 4)} samples |",
-        f"| 1b ({label}) | samples to reach NMSE 0.5 / 0.1 / 0.05 / 0.02 (mean over the trials "
-        "that do [how many of all, if not all]) | — | " + reach_cells + " |",
-        f"| 2 ({label}) | NMSE at the sample count where lawnmower-low finishes "
-        f"({fmt(r2['samples'], 4)} samples) | informative lowest; lawnmower-low about twice "
-        "informative's error (MSE 0.4 vs 0.2 in the paper's units) | "
-        + "; ".join(f"{p} {fmt(r2[p])}" for p in PLANNERS if p in r2) + " |",
+        _row(f"1 ({label})", "samples informative needs to reach the NMSE at which "
+             "lawnmower-high ends its sweep / lawnmower-high's samples", "≈ 1000 / 1700 = 0.59",
+             f"**{_ms(r1['ratio'])}** = {_ms(r1['informative_samples'], 4)} / "
+             f"{_ms(r1['lh_samples'], 4)} (target NMSE {_ms(r1['lh_final_nmse'])}; reached in "
+             f"{r1['reached']}/{r1['trials']} within {_ms(r1['informative_budget'], 4)})", n),
+        _row(f"1b ({label})", "samples to reach NMSE " + " / ".join(f"{t:g}" for t in TARGETS),
+             "—", "; ".join(f"{p}: {reached(p)}" for p in PLANNERS if p in reach), n),
+        _row(f"2 ({label})", f"NMSE where lawnmower-low ends its sweep "
+             f"({_ms(r2['samples'], 4)} samples)", "informative lowest; lawnmower-low ≈ 2x",
+             "; ".join(f"{p} {_ms(r2[p])}" for p in PLANNERS if p in r2), n),
     ]
 
 
 def rho_rows(sweepdir: Path) -> list[str]:
     stats = final_by(sweepdir, "rho0", planner="informative", platform="kinematic")
-    cells = "; ".join(f"{rho:g}: {fmt(s['final_nmse'])}, {s['reestimations'][0]:.3g} re-est."
+    cells = "; ".join(f"{rho:g}: {_ms(s['final_nmse'])} ({s['reestimations'][0]:.3g})"
                       for rho, s in stats.items())
-    return ["| 3 | informative, final NMSE (and mean re-estimations) per rho0 | "
-            "rho0 = 0.6 used; no sweep reported | " + cells + " |"]
+    return [_row("3", "informative, final NMSE (mean re-estimations) per rho0",
+                 "rho0 = 0.6; no sweep", cells, _n(stats, "final_nmse"))]
 
 
 def dynamic_rows(sweepdir: Path) -> list[str]:
-    stats = final_by(sweepdir, "planner", world=None)
-    cells = "; ".join(f"{p} {fmt(stats[p]['final_nmse'])}" for p in ("informative", "random")
+    stats = final_by(sweepdir, "planner")
+    cells = "; ".join(f"{p} {_ms(stats[p]['final_nmse'])}" for p in ("informative", "random")
                       if p in stats)
-    return ["| 4 | dynamic field (new frame every 200 samples), final NMSE | informative "
-            "converges (about 0.1 above its static error), random does not | " + cells + " |"]
+    return [_row("4", "dynamic field (new frame every 200 samples), final NMSE after 2000",
+                 "informative converges (≈ 0.1 above static); random does not", cells,
+                 _n(stats, "final_nmse"))]
 
 
 def mujoco_rows(sweepdir: Path, kinematic: Path | None, variants: dict[str, Path]) -> list[str]:
     stats = final_by(sweepdir, "planner", metric="final_mse", platform="mujoco")
-    cells = "; ".join(f"{p} {fmt(stats[p]['final_mse'])} m² after "
-                      f"{fmt(stats[p]['samples'], 4)} samples"
-                      for p in ("informative", "random") if p in stats)
-    rows = ["| 5a | mujoco platform, 1200 s, final MSE | informative field run: 1.40 m² "
-            "after about 1128 samples | " + cells + " |"]
+    cells = "; ".join(f"{p} {_ms(stats[p]['final_mse'])} m² ({_ms(stats[p]['samples'], 4)} "
+                      "samples)" for p in ("informative", "random") if p in stats)
+    rows = [_row("5a", "mujoco boat, 1200 s, final MSE", "informative 1.40 m² (≈ 1128 samples)",
+                 cells, _n(stats, "final_mse"))]
     if kinematic is None:
         return rows
     for label, boat in {"full boat": sweepdir, **variants}.items():
         cost = platform_cost(boat, kinematic)
-        cells = "; ".join(f"{p}: {fmt(c['physical'])} vs kinematic {fmt(c['kinematic'])} m², "
-                          f"ratio {fmt(c['ratio'])}" for p, c in cost.items())
-        rows.append(f"| 5b ({label}) | MSE of the boat against the ideal kinematic platform at "
-                    "the same sample count (same world, seed, planner) | not reported | "
-                    + cells + " |")
+        cells = "; ".join(f"{p}: {_ms(c['physical'])} vs {_ms(c['kinematic'])} m², ratio "
+                          f"{_ms(c['ratio'])}" for p, c in cost.items())
+        rows.append(_row(f"5b ({label})", "boat MSE vs kinematic MSE at the boat's sample "
+                         "count (same world, seed, planner)", "—", cells,
+                         _n(cost, "ratio")))
     return rows
 
 
@@ -123,8 +136,8 @@ def main(argv: list[str]) -> int:
         path = args.runs / name
         return path if (path / "results.csv").is_file() else None
 
-    lines = ["| # | comparison | paper | measured here: mean ± s.d. (n = trials) |",
-             "|---|---|---|---|"]
+    lines = ["| # | comparison | paper | measured here (mean ± s.d. over trials) | n |",
+             "|---|---|---|---|---|"]
     if have("paper_static"):
         lines += static_rows("default lake", have("paper_static"), have("paper_informative_long"))
     if have("paper_static_variants"):
