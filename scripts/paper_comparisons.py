@@ -12,6 +12,7 @@ See docs/experiments.md for what each sweep is for and what it costs.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from pathlib import Path
 
@@ -39,6 +40,14 @@ def _ms(stat: tuple[float, float, int], digits: int = 3) -> str:
     return fmt(stat, digits).rsplit(" (n=", 1)[0]
 
 
+def _samples(stat: tuple[float, float, int]) -> str:
+    """A sample count's mean ± s.d., rounded to whole samples."""
+    mean, sd, n = stat
+    if n == 0:
+        return "n/a"
+    return f"{mean:.0f}" + (f" ± {sd:.0f}" if math.isfinite(sd) else "")
+
+
 def _n(stats: dict, key: str) -> str:
     """The trial counts behind ``stats[planner][key]`` (one number if all planners agree)."""
     return "/".join(str(c) for c in sorted({v[key][2] for v in stats.values()}))
@@ -55,19 +64,19 @@ def static_rows(label: str, sweepdir: Path, long_dir: Path | None) -> list[str]:
     n = str(r1["trials"])
 
     def reached(planner: str) -> str:
-        return " / ".join((_ms(stat, 4) if k else "never") + (f" [{k}/{m}]" if 0 < k < m else "")
+        return " / ".join((_samples(stat) if k else "never") + (f" [{k}/{m}]" if 0 < k < m else "")
                           for stat, k, m in reach[planner].values())
 
     return [
         _row(f"1 ({label})", "samples informative needs to reach the NMSE at which "
              "lawnmower-high ends its sweep / lawnmower-high's samples", "≈ 1000 / 1700 = 0.59",
-             f"**{_ms(r1['ratio'])}** = {_ms(r1['informative_samples'], 4)} / "
-             f"{_ms(r1['lh_samples'], 4)} (target NMSE {_ms(r1['lh_final_nmse'])}; reached in "
-             f"{r1['reached']}/{r1['trials']} within {_ms(r1['informative_budget'], 4)})", n),
+             f"**{_ms(r1['ratio'])}** = {_samples(r1['informative_samples'])} / "
+             f"{_samples(r1['lh_samples'])} (target NMSE {_ms(r1['lh_final_nmse'])}; reached in "
+             f"{r1['reached']}/{r1['trials']} within {_samples(r1['informative_budget'])})", n),
         _row(f"1b ({label})", "samples to reach NMSE " + " / ".join(f"{t:g}" for t in TARGETS),
              "—", "; ".join(f"{p}: {reached(p)}" for p in PLANNERS if p in reach), n),
         _row(f"2 ({label})", f"NMSE where lawnmower-low ends its sweep "
-             f"({_ms(r2['samples'], 4)} samples)", "informative lowest; lawnmower-low ≈ 2x",
+             f"({_samples(r2['samples'])} samples)", "informative lowest; lawnmower-low ≈ 2x",
              "; ".join(f"{p} {_ms(r2[p])}" for p in PLANNERS if p in r2), n),
     ]
 
@@ -91,7 +100,7 @@ def dynamic_rows(sweepdir: Path) -> list[str]:
 
 def mujoco_rows(sweepdir: Path, kinematic: Path | None, variants: dict[str, Path]) -> list[str]:
     stats = final_by(sweepdir, "planner", metric="final_mse", platform="mujoco")
-    cells = "; ".join(f"{p} {_ms(stats[p]['final_mse'])} m² ({_ms(stats[p]['samples'], 4)} "
+    cells = "; ".join(f"{p} {_ms(stats[p]['final_mse'])} m² ({_samples(stats[p]['samples'])} "
                       "samples)" for p in ("informative", "random") if p in stats)
     rows = [_row("5a", "mujoco boat, 1200 s, final MSE", "informative 1.40 m² (≈ 1128 samples)",
                  cells, _n(stats, "final_mse"))]
