@@ -28,13 +28,13 @@ from pathlib import Path
 
 import numpy as np
 
-from .config import ConfigError, bounds
+from .config import ConfigError, bounds, check_bounds
 from .rng import stream
 
 
 @dataclass(frozen=True)
 class WindConfig:
-    """Wind at the boat: mean + Ornstein-Uhlenbeck gusts."""
+    """Wind at the boat: mean + Ornstein-Uhlenbeck gusts (TOML table ``[vessel.wind]``)."""
 
     mean_speed: float = field(default=0.0, metadata=bounds(ge=0, le=40))      # [m/s]
     toward_deg: float = 0.0                                                   # ENU, toward
@@ -44,10 +44,13 @@ class WindConfig:
     direction_time_constant_s: float = field(default=30.0, metadata=bounds(gt=0))
     update_period_s: float = field(default=0.1, metadata=bounds(gt=0, le=10))  # gust sampling [s]
 
+    def __post_init__(self) -> None:
+        check_bounds(self, "vessel.wind.")
+
 
 @dataclass(frozen=True)
 class CurrentConfig:
-    """Water current: uniform + gyre + optional grid, slowly modulated in time."""
+    """Water current: uniform + gyre + optional grid, slowly modulated in time (TOML ``[vessel.current]``)."""
 
     speed: float = field(default=0.0, metadata=bounds(ge=0, le=5))            # [m/s]
     toward_deg: float = 0.0                                                   # ENU, toward
@@ -58,6 +61,9 @@ class CurrentConfig:
     variation_amplitude: float = field(default=0.0, metadata=bounds(ge=0, le=1))
     variation_period_s: float = field(default=600.0, metadata=bounds(gt=0))
     update_period_s: float = field(default=0.1, metadata=bounds(gt=0, le=10))  # lookup rate [s]
+
+    def __post_init__(self) -> None:
+        check_bounds(self, "vessel.current.")
 
 
 class Wind:
@@ -151,7 +157,7 @@ class _Grid:
 
 def _load_grid(path: str) -> _Grid:
     p = Path(path)
-    key = "current.grid_file"
+    key = "vessel.current.grid_file"
     if not p.is_file():
         raise ConfigError(f"{key}: file {p} not found")
     try:

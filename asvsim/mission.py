@@ -2,7 +2,7 @@
 
 ::
 
-    SOGP with the initial hyperparameters
+    SOGP with the initial hyperparameters (prior mean: the first sounding's depth)
     while the budget lasts:
         rho = 0                                     (replacements since the last plan)
         waypoints = planner.plan(SOGP, position)    (informative: MI + DP + open TSP)
@@ -10,7 +10,8 @@
         park for the re-planning time (MuJoCo platform; charged as simulated time)
         for each ping along the route:
             SOGP.update(estimated position, measured depth)   (dropouts skipped)
-            if rho > rho0: re-estimate the hyperparameters by LOO-CV on the BV set
+            if rho > rho0: re-centre the prior mean and re-estimate the hyperparameters
+                           by LOO-CV on the BV set, inside physical bounds (refit_bounds),
                            and break to re-plan (unless the planner is a fixed sweep)
         (a finished route also re-plans; an exhausted sweep is started again)
 
@@ -24,6 +25,7 @@ the physical core, ``learning`` and ``planning`` together.
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from dataclasses import dataclass, field
@@ -43,6 +45,8 @@ from .platforms import KinematicPlatform, MujocoConfig, MujocoPlatform
 from .trial import Recorder, RunFolder, write_outputs
 from .worlds import World, load_world
 
+log = logging.getLogger(__name__)
+
 PLANNER_NAMES = ("informative", "lawnmower-high", "lawnmower-low", "random")
 PLATFORM_NAMES = ("kinematic", "mujoco")
 
@@ -57,11 +61,15 @@ class GPConfig:
     ``lengthscales_m`` (east, north) replaces the conversion when given.
     novelty_tol: a ping joins the BV set when its novelty exceeds this fraction
     of sf2. refit_method: the LOO-CV optimiser ("lbfgs" or the paper's
-    "gradient_ascent"). refit_log_range: every re-estimate keeps each log
-    hyperparameter within this of its *initial* value (3: a factor of 20 either
-    way), so repeated fits on a few BV points cannot drift without bound.
-    min_refit_bv: no re-estimation on a BV set smaller than this (LOO-CV on a
-    handful of points is noise); rho then keeps growing until it is allowed.
+    "gradient_ascent"). min_refit_bv: no re-estimation on a BV set smaller than
+    this (LOO-CV on a handful of points is noise); rho then keeps growing until
+    it is allowed.
+
+    Re-estimation box (see :func:`refit_bounds`), with v the variance [m^2] of
+    the depths sampled so far, floored at ``refit_min_var`` [m^2]:
+    sf2 in ``refit_signal_var_factors`` x v; each lengthscale between
+    ``refit_min_lengthscale_m`` [m] and the world's larger side; sn2 between
+    ``refit_min_noise_var`` [m^2] and v.
     """
 
     signal_var: float = field(default=math.exp(4.0), metadata=bounds(gt=0))
@@ -70,8 +78,19 @@ class GPConfig:
     lengthscales_m: tuple[float, float] | None = field(default=None, metadata=bounds(gt=0))
     novelty_tol: float = field(default=1e-6, metadata=bounds(ge=0, lt=1))
     refit_method: str = field(default="lbfgs", metadata=bounds(choices=("lbfgs", "gradient_ascent")))
-    refit_log_range: float = field(default=3.0, metadata=bounds(gt=0))
     min_refit_bv: int = field(default=10, metadata=bounds(ge=2))
+    refit_signal_var_factors: tuple[float, float] = field(default=(0.1, 4.0), metadata=bounds(gt=0))
+    refit_min_var: float = field(default=1.0, metadata=bounds(gt=0))
+    refit_min_lengthscale_m: float = field(default=5.0, metadata=bounds(gt=0))
+    refit_min_noise_var: float = field(default=1e-4, metadata=bounds(gt=0))
+
+    def __post_init__(self) -> None:
+        low, high = self.refit_signal_var_factors
+        if low >= high:
+            raise ConfigError(f"gp.refit_signal_var_factors: need low < high, got {self.refit_signal_var_factors}")
+        if self.refit_min_noise_var >= self.refit_min_var:
+            raise ConfigError(f"gp.refit_min_noise_var ({self.refit_min_noise_var:g}) must be below "
+                              f"gp.refit_min_var ({self.refit_min_var:g})")
 
 
 @dataclass(frozen=True)
@@ -85,12 +104,17 @@ class PlanningConfig:
     which keeps the run independent of the machine (same seed and config,
     identical files); "wall" charges the measured wall time of re-estimation plus
     planning, which is realistic for this computer but not reproducible.
+    lawnmower_margin_m: the lawnmower's lines stop this far [m] short of the
+    shore (or the world's edge) at both ends. The boat overshoots its turns by
+    a metre or two and its sounder, which reports the shallowest return in its
+    cone, then echoes off the edge: pings several metres too shallow.
     """
 
     n_waypoints: int = field(default=10, metadata=bounds(ge=1))
     grid_shape: tuple[int, int] = field(default=(12, 12), metadata=bounds(ge=1))
     replan_charge: str = field(default="fixed", metadata=bounds(choices=("wall", "fixed")))
     replan_fixed_s: float = field(default=1.0, metadata=bounds(ge=0))
+    lawnmower_margin_m: float = field(default=5.0, metadata=bounds(ge=0))
 
 
 @dataclass(frozen=True)
@@ -150,22 +174,47 @@ def lengthscales_m(gp: GPConfig, datum: Datum) -> np.ndarray:
     return np.array([float(e[0]), float(n[1])])
 
 
-def initial_model(cfg: TrialConfig, world: World) -> SparseOnlineGP:
-    """The SOGP with the configured initial hyperparameters (inputs: ENU metres)."""
+def initial_model(cfg: TrialConfig, world: World, prior_mean: float = 0.0) -> SparseOnlineGP:
+    """The SOGP with the configured initial hyperparameters and ``prior_mean`` [m] (inputs: ENU metres)."""
     kernel = SquaredExponentialARD(cfg.gp.signal_var, lengthscales_m(cfg.gp, world.datum))
-    return SparseOnlineGP(kernel, cfg.gp.noise_var, capacity=cfg.capacity, novelty_tol=cfg.gp.novelty_tol)
+    return SparseOnlineGP(kernel, cfg.gp.noise_var, capacity=cfg.capacity, novelty_tol=cfg.gp.novelty_tol,
+                          prior_mean=prior_mean)
 
 
-def refit_bounds(cfg: TrialConfig, world: World) -> np.ndarray:
-    """(4, 2) box for [log sf2, log l_east, log l_north, log sn2]: initial value +/- refit_log_range."""
-    theta0 = np.concatenate(([math.log(cfg.gp.signal_var)], np.log(lengthscales_m(cfg.gp, world.datum)),
-                             [math.log(cfg.gp.noise_var)]))
-    r = cfg.gp.refit_log_range
-    return np.column_stack([theta0 - r, theta0 + r])
+def refit_bounds(cfg: TrialConfig, world: World, depths) -> np.ndarray:
+    """(4, 2) box of [log sf2, log l_east, log l_north, log sn2] for a re-estimation after ``depths`` [m].
+
+    With v = max(var(depths), gp.refit_min_var) [m^2]: sf2 in
+    gp.refit_signal_var_factors x v (the map's prior spread is about the
+    spread of the soundings); each lengthscale [m] between
+    gp.refit_min_lengthscale_m and the world's larger side (shorter cannot be
+    resolved by the sampling, longer than the world is a plane); sn2 [m^2]
+    between gp.refit_min_noise_var and v (the noise cannot exceed the spread).
+    """
+    v = max(float(np.var(depths)), cfg.gp.refit_min_var)
+    low_f, high_f = cfg.gp.refit_signal_var_factors
+    xmin, xmax, ymin, ymax = world.bathymetry.bounds
+    extent = max(xmax - xmin, ymax - ymin)
+    l_min = min(cfg.gp.refit_min_lengthscale_m, extent)
+    rows = [(low_f * v, high_f * v), (l_min, extent), (l_min, extent), (cfg.gp.refit_min_noise_var, v)]
+    return np.log(np.array(rows))
+
+
+def kinematic_step(cfg: TrialConfig, world: World) -> float:
+    """Distance [m] between the kinematic platform's samples: ``kinematic.step_m`` or one grid cell."""
+    if cfg.kinematic.step_m is not None:
+        return cfg.kinematic.step_m
+    return min(world.bathymetry.dx, world.bathymetry.dy)
 
 
 def build_planner(cfg: TrialConfig, world: World, fence: Geofence):
-    """The named planner over the world's bounds, restricted to water reachable from the start."""
+    """The named planner over the world's bounds, restricted to water reachable from the start.
+
+    The lawnmower's lines end planning.lawnmower_margin_m [m] short of the shore.
+    Its presets are sized in samples: a sweep of length L [m] takes
+    L ping_hz / speed_mps pings on the boat and L / step on the kinematic
+    platform (passed as speed = step [m] at 1 Hz: one sample per step).
+    """
     common = dict(bounds=world.bathymetry.bounds, mask=fence.contains)
     if cfg.planner == "informative":
         return make_planner("informative", n_waypoints=cfg.planning.n_waypoints,
@@ -173,17 +222,40 @@ def build_planner(cfg: TrialConfig, world: World, fence: Geofence):
     if cfg.planner == "random":
         return make_planner("random", n_waypoints=cfg.planning.n_waypoints,
                             rng=rng.stream(cfg.seed, "planning.random"), **common)
-    return make_planner(cfg.planner, speed=cfg.speed_mps, ping_rate=cfg.ping_hz, **common)
+    if cfg.platform == "kinematic":
+        speed, ping_rate = kinematic_step(cfg, world), 1.0
+    else:
+        speed, ping_rate = cfg.speed_mps, cfg.ping_hz
+    return make_planner(cfg.planner, speed=speed, ping_rate=ping_rate,
+                        margin=cfg.planning.lawnmower_margin_m, **common)
 
 
 def make_platform(cfg: TrialConfig, world: World, start: np.ndarray):
     """The configured platform at ``start``."""
     if cfg.platform == "kinematic":
-        step = cfg.kinematic.step_m
-        if step is None:
-            step = min(world.bathymetry.dx, world.bathymetry.dy)
-        return KinematicPlatform(world, start, step, cfg.speed_mps)
+        return KinematicPlatform(world, start, kinematic_step(cfg, world), cfg.speed_mps)
     return MujocoPlatform(cfg.mujoco, world, start, cfg.seed, cfg.speed_mps, cfg.ping_hz)
+
+
+def planning_start(fence: Geofence, world: World, position) -> tuple[np.ndarray, bool]:
+    """Where to plan from: ``position`` [m] if it is reachable water, else the nearest reachable node.
+
+    The boat's estimated position can leave the water (pushed out of the world by
+    a current, or onto a shore): then the plan starts from the nearest grid node
+    of reachable water (logged as a warning) and the route goes there first.
+    Returns (start (2,) [m], snapped).
+    """
+    p = np.asarray(position, dtype=float)
+    if bool(fence.contains(p[0], p[1])):
+        return p, False
+    b = world.bathymetry
+    gx, gy = np.meshgrid(b.x, b.y)
+    d2 = np.where(fence.contains(gx, gy), (gx - p[0]) ** 2 + (gy - p[1]) ** 2, np.inf)
+    j, i = np.unravel_index(int(np.argmin(d2)), d2.shape)
+    start = np.array([gx[j, i], gy[j, i]])
+    log.warning("position (%.1f, %.1f) m is outside the reachable water of %s: planning from (%.1f, %.1f) m",
+                p[0], p[1], world.name, start[0], start[1])
+    return start, True
 
 
 class Budget:
@@ -217,17 +289,20 @@ def run_mission(cfg: TrialConfig, world: World, recorder, progress=None) -> Spar
     planner = build_planner(cfg, world, fence)
     budget = Budget(cfg)
     platform = make_platform(cfg, world, start)
-    box = refit_bounds(cfg, world)
+    depths: list[float] = []  # every sample's measured depth [m], for the re-estimation bounds
     samples, idle, compute_s = 0, 0, 0.0
     try:
         while not budget.spent(samples, platform.time):
             model.reset_replacements()  # rho = 0 (Algorithm 2, line 3)
             t0 = time.perf_counter()
-            waypoints = planner.plan(model, platform.position)
+            here, snapped = planning_start(fence, world, platform.position)
+            waypoints = planner.plan(model, here)
             if len(waypoints) == 0 and planner.exhausted:
                 planner.reset()  # a finished sweep starts over while the budget lasts
-                waypoints = planner.plan(model, platform.position)
-            route = fence.route(platform.position, waypoints)
+                waypoints = planner.plan(model, here)
+            route = fence.route(here, waypoints)
+            if snapped:
+                route = np.vstack([here, route])  # back to water first
             compute_s += time.perf_counter() - t0
             charge = compute_s if cfg.planning.replan_charge == "wall" else cfg.planning.replan_fixed_s
             charge = min(charge, budget.time_left(platform.time))
@@ -241,12 +316,17 @@ def run_mission(cfg: TrialConfig, world: World, recorder, progress=None) -> Spar
                         break  # a run of dropouts must not outlast the time budget
                     continue
                 recorder.ping(ping, samples)
+                if samples == 0:
+                    # The map starts from the first sounding's depth, not 0 m (the model is still empty).
+                    model = initial_model(cfg, world, prior_mean=ping.measured)
                 model.update((ping.est_x, ping.est_y), ping.measured)
+                depths.append(ping.measured)
                 samples += 1
                 # rho = BV replacements since the reset / capacity (learning.SparseOnlineGP.rho)
                 reestimated = model.rho > cfg.rho0 and model.n_bv >= cfg.gp.min_refit_bv
                 if reestimated:
                     t0 = time.perf_counter()
+                    box = refit_bounds(cfg, world, depths)
                     recorder.refit(model.refit_hyperparameters(method=cfg.gp.refit_method, bounds=box))
                     model.reset_replacements()  # "since the last re-estimation", also if the path goes on
                     compute_s += time.perf_counter() - t0

@@ -19,6 +19,8 @@ import math
 
 import numpy as np
 
+from .vessel_params import skew
+
 RHO = 1025.0           # sea water [kg/m^3]
 G = 9.81
 HULL_MASS = 55.0       # [kg]
@@ -60,10 +62,6 @@ def ned_to_flu_matrix(a: np.ndarray) -> np.ndarray:
     return t @ a @ t.T
 
 
-def _skew(a: np.ndarray) -> np.ndarray:
-    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
-
-
 def published() -> dict:
     """The Otter's quantities, NED/FRD at the CO, computed as Fossen's model does.
 
@@ -76,8 +74,8 @@ def published() -> dict:
     m = HULL_MASS + PAYLOAD_MASS
     rg = (HULL_MASS * HULL_CG + PAYLOAD_MASS * PAYLOAD_POS) / m
     ig_cg = HULL_MASS * np.diag([(0.4 * B) ** 2, (0.25 * L) ** 2, (0.25 * L) ** 2])
-    ig = ig_cg - HULL_MASS * _skew(rg) @ _skew(rg) - PAYLOAD_MASS * _skew(PAYLOAD_POS) @ _skew(PAYLOAD_POS)
-    S = _skew(rg)
+    ig = ig_cg - HULL_MASS * skew(rg) @ skew(rg) - PAYLOAD_MASS * skew(PAYLOAD_POS) @ skew(PAYLOAD_POS)
+    S = skew(rg)
     m_rb = np.block([[m * np.eye(3), -m * S], [m * S, ig - m * S @ S]])
     added = np.array([0.1 * HULL_MASS, 1.5 * HULL_MASS, 1.0 * HULL_MASS,
                       0.2 * ig[0, 0], 0.8 * ig[1, 1], 1.7 * ig[2, 2]])
@@ -99,7 +97,7 @@ def published() -> dict:
     D = np.diag([24.4 * G / U_MAX, M[1, 1] / T_SWAY, 2 * ZETA[0] * w[0] * M[2, 2],
                  2 * ZETA[1] * w[1] * M[3, 3], 2 * ZETA[2] * w[2] * M[4, 4], M[5, 5] / T_YAW])
     H = np.eye(6)
-    H[:3, 3:] = _skew(np.array([LCF, 0.0, 0.0])).T
+    H[:3, 3:] = skew(np.array([LCF, 0.0, 0.0])).T
     g_co = H.T @ g_cf @ H
     return {"mass": m, "rg": rg, "Ig": ig, "M_RB": m_rb, "added_mass": added, "M": M, "D": D,
             "G_CF": g_cf, "G": g_co, "volume": volume, "draft": draft, "aw": 2 * aw_pont,

@@ -1,10 +1,10 @@
 """Per-sample map scores of an SOGP without predicting the whole map each time.
 
 Over N evaluation nodes with truth t (N,), let K (N, m) be the kernel between
-the nodes and the m BV inputs. The SOGP's mean is K alpha and its latent
-variance sf2 + diag(K C K^T), so
+the nodes and the m BV inputs. The SOGP's mean is b + K alpha (b: its constant
+prior mean) and its latent variance sf2 + diag(K C K^T), so
 
-    MSE      = mean_i ((K alpha)_i - t_i)^2                 O(N m), as predict does
+    MSE      = mean_i (b + (K alpha)_i - t_i)^2             O(N m), as predict does
     mean var = sf2 + sum_ab C_ab G_ab / N,   G = K^T K     O(m^2) instead of O(N m^2)
 
 K and G change only when a BV input changes (an addition/deletion moves one
@@ -70,7 +70,7 @@ class MapScorer:
         self._sync(model)
         n = self.points.shape[0]
         alpha, C = model.alpha, model.C
-        mse = float(np.mean((self._K @ alpha - self._t) ** 2))
+        mse = float(np.mean((model.prior_mean + self._K @ alpha - self._t) ** 2))
         mean_var = model.kernel.signal_var + float(np.sum(C * self._G)) / n
         nmse = mse / self._truth_var if self._truth_var > 0 else np.nan
         return float(mse), float(nmse), float(mean_var)

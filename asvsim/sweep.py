@@ -39,9 +39,11 @@ DEFAULT_CONFIG_CLS = "asvsim.mission:TrialConfig"
 #: Summary keys a finished trial's summary.json must hold.
 REQUIRED_SUMMARY_KEYS = ("samples", "final_mse", "final_nmse")
 
+#: results.csv columns. The trials' wall time is left out (it is in each summary.json) so that
+#: the same sweep gives the same results.csv on any machine.
 RESULT_COLUMNS = ("trial_id", "world", "planner", "platform", "rho0", "seed", "status",
                   "samples", "final_mse", "final_nmse", "distance_m", "sim_time_s",
-                  "wall_time_s", "reestimations", "error")
+                  "reestimations", "error")
 
 
 class SweepError(RuntimeError):
@@ -81,13 +83,22 @@ def read_summary(folder: Path) -> dict | None:
     return summary
 
 
+def _first_difference(a: dict, b: dict, prefix: str = "") -> str | None:
+    """The first dotted key (depth first, sorted) at which two nested mappings differ."""
+    for key in sorted(set(a) | set(b)):
+        x, y = a.get(key), b.get(key)
+        if isinstance(x, dict) and isinstance(y, dict):
+            found = _first_difference(x, y, f"{prefix}{key}.")
+            if found:
+                return found
+        elif x != y:
+            return f"{prefix}{key}: expected {x!r}, found {y!r}"
+    return None
+
+
 def _config_difference(expected: Any, found: Any) -> str | None:
     """The first field (dotted) in which two trial configurations differ, or None."""
-    a, b = to_mapping(expected), to_mapping(found)
-    for key in sorted(set(a) | set(b)):
-        if a.get(key) != b.get(key):
-            return f"{key}: expected {a.get(key)!r}, found {b.get(key)!r}"
-    return None
+    return _first_difference(to_mapping(expected), to_mapping(found))
 
 
 def check_finished_config(spec: TrialSpec, folder: Path) -> None:
@@ -123,7 +134,6 @@ def result_row(spec: TrialSpec, status: str, summary: dict | None = None,
         "final_nmse": _number(summary.get("final_nmse")),
         "distance_m": _number(summary.get("distance_m")),
         "sim_time_s": _number(summary.get("sim_time_s")),
-        "wall_time_s": _number(summary.get("wall_time_s")),
         # A trial may report its re-estimation events as a list or as a count.
         "reestimations": len(reest) if isinstance(reest, (list, tuple)) else _number(reest),
         "error": error,

@@ -20,8 +20,7 @@ import numpy as np
 from asvsim.sweep import SweepError
 
 #: results.csv columns read as numbers; the rest stay strings.
-_NUMERIC = {"rho0", "final_mse", "final_nmse", "distance_m", "sim_time_s", "wall_time_s",
-            "reestimations"}
+_NUMERIC = {"rho0", "final_mse", "final_nmse", "distance_m", "sim_time_s", "reestimations"}
 _INTEGER = {"seed", "samples"}
 
 

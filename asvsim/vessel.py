@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from .config import bounds, from_mapping, to_mapping
+from .config import bounds, check_bounds
 from .environment import Current, CurrentConfig, Wind, WindConfig
 from .hydrodynamics import crossflow, wind_constants, wind_loads
 from .hydrostatics import build_table, trilinear
@@ -44,15 +44,23 @@ AIR_DENSITY = 1.224          # [kg/m^3], standard sea-level air (Blendermann, Is
 ADDED_MASS_FILTER = 0.5
 # Speeds [m/s, rad/s] beyond which the state is declared diverged (a 2 m boat never gets near).
 DIVERGED_SPEED = 100.0
+# MuJoCo's own instability warnings (NaN, Inf or |value| > 1e10 in qpos, qvel, qacc): indices
+# into MjData.warning, and names for messages
+_BADQPOS, _BADQVEL, _BADQACC = (int(w) for w in (mujoco.mjtWarning.mjWARN_BADQPOS,
+                                                  mujoco.mjtWarning.mjWARN_BADQVEL,
+                                                  mujoco.mjtWarning.mjWARN_BADQACC))
+_BAD_STATE_NAMES = {_BADQPOS: "qpos", _BADQVEL: "qvel", _BADQACC: "qacc"}
 
 
 class SimulationDiverged(RuntimeError):
-    """The simulation left the physical range (NaN state, capsize, pitch-pole); the message says when and what."""
+    """The simulation left the physical range (NaN/Inf state, capsize, pitch-pole, MuJoCo's own
+    bad-qpos/qvel/qacc flags); the message says when [s, simulated] and what."""
 
 
 @dataclass(frozen=True)
 class VesselConfig:
-    """Simulator configuration (TOML table ``[vessel]``)."""
+    """Simulator configuration (TOML table ``[vessel]``); checked when built, also in Python
+    (non-finite or out-of-range values raise ConfigError naming ``vessel.<key>``)."""
 
     model: str = "asv"                                                     # "asv", "otter" or an MJCF path
     timestep: float = field(default=0.01, metadata=bounds(gt=0, le=0.05))  # physics step [s]
@@ -61,6 +69,9 @@ class VesselConfig:
     initial_xy: tuple[float, float] = (0.0, 0.0)                           # body origin, ENU [m]
     initial_yaw: float = 0.0                                               # [rad], 0 = east, CCW
     capsize_tilt_deg: float = field(default=75.0, metadata=bounds(gt=0, le=85))
+
+    def __post_init__(self) -> None:
+        check_bounds(self, "vessel.")
 
 
 @dataclass(frozen=True, eq=False)
@@ -99,8 +110,6 @@ class VesselSim:
     def __init__(self, cfg: VesselConfig = VesselConfig(), seed: int = 0) -> None:
         if not isinstance(cfg, VesselConfig):
             raise TypeError(f"cfg must be a VesselConfig, got {type(cfg).__name__}")
-        # configs built in code skip the loader's checks: validate them the same way
-        from_mapping(VesselConfig, to_mapping(cfg))
         self.cfg = cfg
         self.model, self.hull = load_model(cfg.model)
         m = self.model
@@ -109,9 +118,13 @@ class VesselSim:
         m.opt.gravity[:] = (0.0, 0.0, -GRAVITY)
         m.opt.density = 0.0      # water and air loads are ours, not MuJoCo's fluid model
         m.opt.viscosity = 0.0
+        # a NaN, Inf or huge value must stop the run (SimulationDiverged), not silently reset it
+        m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
         residual, point_mass = _fold_added_mass(m, self.hull)
         self.data = mujoco.MjData(m)
         mujoco.mj_setConst(m, self.data)     # derived constants after the mass change
+        # MuJoCo's warning counts, live (a memoryview indexes faster than the numpy view)
+        self._warnings = memoryview(self.data.warning.number)
         self._table = build_table(self.hull.geometry)
         self._params = vessel_params(self.hull)
         self._wind = Wind(cfg.wind, seed)
@@ -301,7 +314,7 @@ class VesselSim:
         model, data = self.model, self.data
         qpos, qvel, qfrc = data.qpos, data.qvel, data.qfrc_applied
         mj_step = mujoco.mj_step
-        atan2, asin, rotation_rows = math.atan2, math.asin, _rotation_rows
+        atan2, asin, isfinite, rotation_rows = math.atan2, math.asin, math.isfinite, _rotation_rows
         nl, nr = self._shaft
         fu, fv, fw = self._acc
         pvx, pvy, pvz, pp, pq, pr = self._prev
@@ -320,12 +333,14 @@ class VesselSim:
             wx, wy, cx, cy = env
             px, py, pz, qw, qx, qy, qz = qpos.tolist()
             vx, vy, vz, p, q, r = qvel.tolist()
+            # NaN fails every comparison; the sum is not finite if any of x, y, quaternion is not
             if not (abs(vx) + abs(vy) + abs(vz) + abs(p) + abs(q) + abs(r) < DIVERGED_SPEED
-                    and abs(pz) < 100.0):
+                    and abs(pz) < 100.0 and isfinite(px + py + qw + qx + qy + qz)):
                 self._steps = step
                 raise SimulationDiverged(
                     f"state diverged at t = {step * dt:.3f} s: position ({px}, {py}, {pz}) m, "
-                    f"velocity ({vx}, {vy}, {vz}) m/s, rates ({p}, {q}, {r}) rad/s")
+                    f"quaternion ({qw}, {qx}, {qy}, {qz}), velocity ({vx}, {vy}, {vz}) m/s, "
+                    f"rates ({p}, {q}, {r}) rad/s{self._mujoco_flags()}")
             (r11, r12, r13), (r21, r22, r23), (r31, r32, r33) = rotation_rows(qw, qx, qy, qz)
             if r33 < cos_capsize:
                 self._steps = step
@@ -389,6 +404,21 @@ class VesselSim:
         self._shaft = [nl, nr]
         self._acc = [fu, fv, fw]
         self._prev = [pvx, pvy, pvz, pp, pq, pr]
+        # MuJoCo's flags, once per call (autoreset is off, so nothing was reset): a bad qacc
+        # leaves a bad qvel that the next step's check above catches; this catches the last
+        # step, and finite values MuJoCo alone calls bad (|qpos| > 1e10)
+        warnings = self._warnings
+        if warnings[_BADQPOS] or warnings[_BADQVEL] or warnings[_BADQACC]:
+            raise SimulationDiverged(
+                f"MuJoCo found the state unstable in the steps from t = {(step - n_steps) * dt:.3f} s "
+                f"to t = {step * dt:.3f} s{self._mujoco_flags()}")
+
+    def _mujoco_flags(self) -> str:
+        """MuJoCo's instability warnings so far, for an error message ('' when there are none)."""
+        counts, info = self._warnings, self.data.warning.lastinfo
+        flags = [f"bad {name} at index {info[i]} ({counts[i]} times)"
+                 for i, name in _BAD_STATE_NAMES.items() if counts[i]]
+        return "; MuJoCo flagged " + ", ".join(flags) if flags else ""
 
 
 def _fold_added_mass(model: mujoco.MjModel, hull: HullData) -> tuple[np.ndarray, float]:

@@ -1,7 +1,8 @@
-"""Exact zero-mean GP regression by Cholesky factorisation (paper eq. 1).
+"""Exact GP regression with a constant prior mean, by Cholesky factorisation (paper eq. 1).
 
-With Ky = K(X, X) + sn2 I = L L^T:
-    mean(X*) = K(X*, X) Ky^-1 y
+The prior is f ~ GP(b, k) with a constant b (``prior_mean``, target units). With
+Ky = K(X, X) + sn2 I = L L^T:
+    mean(X*) = b + K(X*, X) Ky^-1 (y - b)
     cov(X*)  = K(X*, X*) - K(X*, X) Ky^-1 K(X, X*)
 Predictions are of the latent field f (no noise added). This is the reference
 the sparse model is tested against, and the benchmark's baseline.
@@ -24,10 +25,12 @@ def check_hyperparameters(kernel, noise_var) -> float:
 
 
 class ExactGP:
-    """Exact GP with SE-ARD ``kernel`` and Gaussian noise variance ``noise_var`` [target units^2]."""
+    """Exact GP with SE-ARD ``kernel``, Gaussian noise variance ``noise_var`` [target units^2]
+    and constant prior mean ``prior_mean`` [target units] (what it predicts far from the data)."""
 
-    def __init__(self, kernel: SquaredExponentialARD, noise_var: float):
+    def __init__(self, kernel: SquaredExponentialARD, noise_var: float, prior_mean: float = 0.0):
         self._noise_var = check_hyperparameters(kernel, noise_var)
+        self._prior_mean = _checks.scalar(prior_mean, "prior_mean")
         self._kernel = kernel
         self._X: np.ndarray | None = None
         self._chol = None
@@ -42,6 +45,11 @@ class ExactGP:
         return self._noise_var
 
     @property
+    def prior_mean(self) -> float:
+        """Constant prior mean b [target units]."""
+        return self._prior_mean
+
+    @property
     def n_train(self) -> int:
         return 0 if self._X is None else self._X.shape[0]
 
@@ -53,7 +61,7 @@ class ExactGP:
         Ky[np.diag_indices_from(Ky)] += self._noise_var
         chol = cho_factor(Ky, lower=True)
         self._X, self._chol = X, chol
-        self._weights = cho_solve(chol, y)
+        self._weights = cho_solve(chol, y - self._prior_mean)
         return self
 
     def _cross(self, X) -> tuple[np.ndarray, np.ndarray]:
@@ -68,7 +76,7 @@ class ExactGP:
         X, Ks = self._cross(X)
         V = solve_triangular(self._chol[0], Ks.T, lower=True)
         var = self._kernel.signal_var - np.einsum("ij,ij->j", V, V)
-        return Ks @ self._weights, np.maximum(var, 0.0)
+        return self._prior_mean + Ks @ self._weights, np.maximum(var, 0.0)
 
     def predict_cov(self, X) -> np.ndarray:
         """Latent posterior covariance at ``X`` (n, d), shape (n, n)."""

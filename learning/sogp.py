@@ -1,10 +1,11 @@
 """Sparse online GP (Csato & Opper 2002; paper section 4.1-4.2).
 
-The posterior over the latent field is carried by a basis-vector (BV) set of at
-most ``capacity`` inputs and three arrays over it:
-    mean(x*) = alpha^T k*,            var(x*) = k(x*, x*) + k*^T C k*,
+The prior is f ~ GP(b, k) with a constant mean b (``prior_mean``): the model
+learns f - b. The posterior is carried by a basis-vector (BV) set of at most
+``capacity`` inputs and three arrays over it:
+    mean(x*) = b + alpha^T k*,        var(x*) = k(x*, x*) + k*^T C k*,
     Q = K(BV, BV)^-1,                 k* = [k(x_i, x*)]_i.
-A ping (x, y) with Gaussian noise sn2 gives, with m = alpha^T k, v = k(x,x) + k^T C k:
+A ping (x, y) with Gaussian noise sn2 gives, with m = b + alpha^T k, v = k(x,x) + k^T C k:
     q = (y - m) / (v + sn2),  r = -1 / (v + sn2),  e = Q k,  gamma = k(x,x) - k^T e.
 If gamma >= tol * k(x,x) the point joins the BV set (s = [C k; 1]); otherwise its
 effect is projected onto the current set (s = C k + e). Either way
@@ -64,12 +65,14 @@ class SparseOnlineGP:
     sn2 [target units^2]; capacity: maximum BV set size m; novelty_tol: a point
     joins the BV set when gamma >= novelty_tol * k(x, x) (relative to the prior
     variance); recondition_every: changes to Q (joins and removals) between its
-    recomputations from K(BV, BV).
+    recomputations from K(BV, BV); prior_mean: constant prior mean b [target
+    units], what the model predicts far from every BV input.
     """
 
     def __init__(self, kernel: SquaredExponentialARD, noise_var: float, capacity: int = 100,
-                 novelty_tol: float = 1e-6, recondition_every: int = 25):
+                 novelty_tol: float = 1e-6, recondition_every: int = 25, prior_mean: float = 0.0):
         self._noise_var = check_hyperparameters(kernel, noise_var)
+        self._prior_mean = _checks.scalar(prior_mean, "prior_mean")
         self._kernel = kernel
         self._capacity = _checks.integer(capacity, "capacity", 1)
         tol = _checks.scalar(novelty_tol, "novelty_tol")
@@ -105,6 +108,11 @@ class SparseOnlineGP:
         return self._noise_var
 
     @property
+    def prior_mean(self) -> float:
+        """Constant prior mean b [target units]."""
+        return self._prior_mean
+
+    @property
     def capacity(self) -> int:
         return self._capacity
 
@@ -134,7 +142,7 @@ class SparseOnlineGP:
 
     @property
     def alpha(self) -> np.ndarray:
-        """Mean weights (n_bv,), a copy."""
+        """Mean weights (n_bv,) of f - prior_mean, a copy."""
         return self._alpha[: self._m].copy()
 
     @property
@@ -189,7 +197,7 @@ class SparseOnlineGP:
         e = blas.dsymv(1.0, self._Q, k, y=self._e, overwrite_y=1)
         var = max(sf2 + k @ Ck, 0.0)
         denom = var + self._noise_var
-        q = (y - self._alpha @ k) / denom
+        q = (y - self._prior_mean - self._alpha @ k) / denom
         r = -1.0 / denom
         # With Q = (K + E)^-1 for a small round-off E, this gamma and the Q update
         # below give exactly (K' + E')^-1 for the grown K': errors stay backward
@@ -301,7 +309,7 @@ class SparseOnlineGP:
         """Latent posterior mean and variance at ``X`` (n, d); each (n,), variance >= 0."""
         X, Ks = self._cross(X)
         var = self._kernel.signal_var + np.einsum("ij,ij->i", Ks @ self.C, Ks)
-        return Ks @ self._alpha[: self._m], np.maximum(var, 0.0)
+        return self._prior_mean + Ks @ self._alpha[: self._m], np.maximum(var, 0.0)
 
     def predict_cov(self, X) -> np.ndarray:
         """Latent posterior covariance at ``X`` (n, d), shape (n, n), symmetric."""
@@ -310,31 +318,41 @@ class SparseOnlineGP:
         return 0.5 * (cov + cov.T)
 
     # -------------------------------------------------------- hyperparameters
-    def with_hyperparameters(self, kernel: SquaredExponentialARD, noise_var: float) -> "SparseOnlineGP":
+    def with_hyperparameters(self, kernel: SquaredExponentialARD, noise_var: float,
+                             prior_mean: float | None = None) -> "SparseOnlineGP":
         """A new model with these hyperparameters, rebuilt from this BV set (self unchanged).
 
-        The BV inputs and their targets are replayed through the online update, so a
-        point that the new kernel finds redundant is projected rather than kept.
+        ``prior_mean`` [target units]: None keeps this model's. The BV inputs and
+        their targets are replayed through the online update, so a point that the
+        new kernel finds redundant is projected rather than kept.
         """
         check_hyperparameters(kernel, noise_var)
         if kernel.input_dim != self._kernel.input_dim:
             raise ValueError(f"kernel must have input_dim {self._kernel.input_dim}, got {kernel.input_dim}")
-        model = SparseOnlineGP(kernel, noise_var, self._capacity, self._novelty_tol, self._recondition_every)
+        if prior_mean is None:
+            prior_mean = self._prior_mean
+        model = SparseOnlineGP(kernel, noise_var, self._capacity, self._novelty_tol, self._recondition_every,
+                               prior_mean)
         m = self._m
         for i in range(m):
             model._absorb(self._X[i].copy(), float(self._y[i]))
         return model
 
     def refit_hyperparameters(self, method: str = "lbfgs", bounds=None, **options) -> dict:
-        """Re-estimate (kernel, noise_var) by LOO-CV on the BV set, rebuild in place, reset rho.
+        """Re-centre, re-estimate (kernel, noise_var) by LOO-CV on the BV set, rebuild in place, reset rho.
 
-        Arguments go to ``fit_hyperparameters``; returns its info dict.
+        The new prior mean is the mean of the BV targets; the LOO-CV fit runs on the
+        BV targets minus it. Arguments go to ``fit_hyperparameters``; returns its
+        info dict, with the new ``prior_mean`` added.
         """
         if self._m < 2:
             raise ValueError(f"refit_hyperparameters needs at least 2 BV entries, have {self._m}")
-        kernel, noise_var, info = fit_hyperparameters(self.bv_inputs, self.bv_targets, self._kernel,
+        targets = self.bv_targets
+        prior_mean = float(np.mean(targets))
+        kernel, noise_var, info = fit_hyperparameters(self.bv_inputs, targets - prior_mean, self._kernel,
                                                       self._noise_var, method=method, bounds=bounds, **options)
-        rebuilt = self.with_hyperparameters(kernel, noise_var)
+        info["prior_mean"] = prior_mean
+        rebuilt = self.with_hyperparameters(kernel, noise_var, prior_mean)
         rebuilt.reset_replacements()  # rho counts from this re-estimation on
         self.__dict__.update(rebuilt.__dict__)
         return info

@@ -89,10 +89,15 @@ def rho_rows(sweepdir: Path) -> list[str]:
                  "rho0 = 0.6; no sweep", cells, _n(stats, "final_nmse"))]
 
 
-def dynamic_rows(sweepdir: Path) -> list[str]:
+def dynamic_rows(sweepdir: Path, static: Path | None) -> list[str]:
     stats = final_by(sweepdir, "planner")
     cells = "; ".join(f"{p} {_ms(stats[p]['final_nmse'])}" for p in ("informative", "random")
                       if p in stats)
+    if static is not None:  # the same planners on the static lake variants, for the offset
+        still = final_by(static, "planner")
+        cells += " (static lake variants: " + "; ".join(
+            f"{p} {_ms(still[p]['final_nmse'])}" for p in ("informative", "random")
+            if p in still) + ")"
     return [_row("4", "dynamic field (new frame every 200 samples), final NMSE after 2000",
                  "informative converges (≈ 0.1 above static); random does not", cells,
                  _n(stats, "final_nmse"))]
@@ -155,7 +160,7 @@ def main(argv: list[str]) -> int:
     if have("paper_rho0"):
         lines += rho_rows(have("paper_rho0"))
     if have("paper_dynamic"):
-        lines += dynamic_rows(have("paper_dynamic"))
+        lines += dynamic_rows(have("paper_dynamic"), have("paper_static_variants"))
     if have("paper_mujoco"):
         variants = {label: have(name) for label, name in
                     (("ideal sounder", "paper_mujoco_ideal_sounder"),

@@ -27,6 +27,21 @@ def test_predictions_equal_explicit_inverse_formulas():
     np.testing.assert_allclose(var, np.diag(cov), rtol=1e-9, atol=1e-12)
 
 
+def test_prior_mean_is_added_back_and_predicted_far_from_the_data():
+    X, y, Xs = _data(1)
+    kern = SquaredExponentialARD(4.0, (25.0, 35.0))
+    b = 8.0
+    gp = ExactGP(kern, 0.1, prior_mean=b).fit(X, y)
+    assert gp.prior_mean == b
+    Kinv = np.linalg.inv(kern(X) + 0.1 * np.eye(len(X)))
+    np.testing.assert_allclose(gp.predict(Xs)[0], b + kern(Xs, X) @ Kinv @ (y - b), rtol=1e-9)
+    # Covariance does not depend on the prior mean.
+    np.testing.assert_allclose(gp.predict_cov(Xs), ExactGP(kern, 0.1).fit(X, y).predict_cov(Xs), rtol=1e-12)
+    # 1 km (30+ lengthscales) from the data: the prior.
+    mean, var = gp.predict(np.array([[1000.0, -1000.0]]))
+    assert mean[0] == pytest.approx(b, abs=1e-12) and var[0] == pytest.approx(4.0, rel=1e-12)
+
+
 def test_variance_shrinks_to_noise_level_at_repeated_points():
     # n copies of one point with noise sn2: the latent variance is sf2*sn2/(sn2 + n sf2).
     kern = SquaredExponentialARD(4.0, (10.0, 10.0))
@@ -42,6 +57,8 @@ def test_bad_input_names_the_argument():
         ExactGP(kern, 0.0)
     with pytest.raises(ValueError, match="kernel"):
         ExactGP("rbf", 0.1)
+    with pytest.raises(ValueError, match="prior_mean"):
+        ExactGP(kern, 0.1, prior_mean=np.nan)
     gp = ExactGP(kern, 0.1)
     with pytest.raises(RuntimeError):
         gp.predict(np.zeros((1, 2)))

@@ -37,8 +37,9 @@ def _state(model):
             model.replacements)
 
 
+@pytest.mark.parametrize("prior_mean", [0.0, 3.7])
 @pytest.mark.parametrize("perm_seed", [0, 1, 2, 3])
-def test_equals_exact_gp_whatever_the_order(perm_seed):
+def test_equals_exact_gp_whatever_the_order(perm_seed, prior_mean):
     rng = np.random.default_rng(42)
     X = rng.uniform(0, 1, (40, 2))
     y = _field(X) + rng.normal(0, 0.1, 40)
@@ -47,9 +48,10 @@ def test_equals_exact_gp_whatever_the_order(perm_seed):
     # floor, so with tolerance 0 all of them join (no projection, no removal).
     assert np.min(1.0 / np.diag(np.linalg.inv(KERNEL(X)))) > 1e3 * GAMMA_FLOOR
     order = np.random.default_rng(perm_seed).permutation(40)
-    sogp = SparseOnlineGP(KERNEL, NOISE, capacity=100, novelty_tol=0.0)
+    sogp = SparseOnlineGP(KERNEL, NOISE, capacity=100, novelty_tol=0.0, prior_mean=prior_mean)
     sogp.update_batch(X[order], y[order])
-    exact = ExactGP(KERNEL, NOISE).fit(X, y)
+    exact = ExactGP(KERNEL, NOISE, prior_mean=prior_mean).fit(X, y)
+    assert sogp.prior_mean == exact.prior_mean == prior_mean
     assert sogp.n_bv == 40
     mean, var = sogp.predict(Xs)
     mean_ex, var_ex = exact.predict(Xs)
@@ -110,15 +112,18 @@ def test_projected_update_is_the_bayes_update_of_the_bv_values():
     np.testing.assert_allclose(K + K @ model.C @ K, Sigma - np.outer(Sa, Sa) / denom, rtol=1e-8, atol=1e-12)
 
 
-def test_empty_model_predicts_the_prior_and_one_ping_matches_the_scalar_posterior():
-    model = SparseOnlineGP(SquaredExponentialARD(2.0, (1.0, 1.0)), 0.1)
+@pytest.mark.parametrize("b", [0.0, 9.5])
+def test_empty_model_predicts_the_prior_and_one_ping_matches_the_scalar_posterior(b):
+    model = SparseOnlineGP(SquaredExponentialARD(2.0, (1.0, 1.0)), 0.1, prior_mean=b)
     mean, var = model.predict(np.zeros((3, 2)))
-    assert np.array_equal(mean, np.zeros(3)) and np.array_equal(var, np.full(3, 2.0))
+    assert np.array_equal(mean, np.full(3, b)) and np.array_equal(var, np.full(3, 2.0))
     model.update([0.0, 0.0], 1.0)
-    mean, var = model.predict(np.zeros((1, 2)))
-    # One observation of f(0) ~ N(0, 2) with noise 0.1: mean 2/2.1, variance 2 * 0.1 / 2.1.
-    assert mean[0] == pytest.approx(2.0 / 2.1, rel=1e-12)
+    mean, var = model.predict(np.array([[0.0, 0.0], [40.0, -30.0]]))
+    # One observation of f(0) ~ N(b, 2) with noise 0.1: mean b + (2/2.1)(1 - b), variance 2 * 0.1 / 2.1.
+    assert mean[0] == pytest.approx(b + 2.0 / 2.1 * (1.0 - b), rel=1e-12)
     assert var[0] == pytest.approx(0.2 / 2.1, rel=1e-12)
+    # 50 lengthscales away the data says nothing: the prior mean and variance.
+    assert mean[1] == pytest.approx(b, abs=1e-12) and var[1] == pytest.approx(2.0, rel=1e-12)
     with pytest.raises(ValueError, match="BV"):
         SparseOnlineGP(KERNEL, NOISE).refit_hyperparameters()
 
@@ -198,26 +203,32 @@ def test_rebuild_and_refit_use_the_bv_set_and_reset_rho():
     rng = np.random.default_rng(9)
     X = rng.uniform(0, 1, (400, 2))
     y = _field(X) + rng.normal(0, 0.1, 400)
-    model = SparseOnlineGP(SquaredExponentialARD(3.0, (0.6, 0.6)), 0.2, capacity=30)
+    y = y + 4.0  # a field far from zero mean: re-centring matters
+    model = SparseOnlineGP(SquaredExponentialARD(3.0, (0.6, 0.6)), 0.2, capacity=30, prior_mean=1.0)
     model.update_batch(X, y)
     B, yB = model.bv_inputs, model.bv_targets
     before = _state(model)
     rebuilt = model.with_hyperparameters(KERNEL, NOISE)
     for a, b in zip(before, _state(model)):
         assert np.array_equal(a, b)  # with_hyperparameters leaves self alone
-    # Shorter lengthscales keep every BV entry: the rebuild is the exact GP on the BV set.
-    assert rebuilt.n_bv == len(B)
+    # Shorter lengthscales keep every BV entry: the rebuild is the exact GP on the BV set,
+    # with the prior mean kept (None) or the one given.
+    assert rebuilt.n_bv == len(B) and rebuilt.prior_mean == 1.0
     grid = rng.uniform(0, 1, (50, 2))
-    exact = ExactGP(KERNEL, NOISE).fit(B, yB)
-    np.testing.assert_allclose(rebuilt.predict(grid)[0], exact.predict(grid)[0], rtol=1e-6, atol=1e-6)
+    for b, again in ((1.0, rebuilt), (2.5, model.with_hyperparameters(KERNEL, NOISE, prior_mean=2.5))):
+        exact = ExactGP(KERNEL, NOISE, prior_mean=b).fit(B, yB)
+        np.testing.assert_allclose(again.predict(grid)[0], exact.predict(grid)[0], rtol=1e-6, atol=1e-6)
 
-    kern_fit, noise_fit, _ = fit_hyperparameters(B, yB, model.kernel, model.noise_var)
+    # The refit re-centres on the BV targets' mean, fits LOO-CV on the residuals, rebuilds.
+    centre = float(np.mean(yB))
+    kern_fit, noise_fit, _ = fit_hyperparameters(B, yB - centre, model.kernel, model.noise_var)
     info = model.refit_hyperparameters()
     assert model.replacements == 0 and info["loo"] > info["loo_initial"]
     assert model.kernel == kern_fit and model.noise_var == noise_fit
-    expected = SparseOnlineGP(SquaredExponentialARD(3.0, (0.6, 0.6)), 0.2, capacity=30)
+    assert model.prior_mean == info["prior_mean"] == centre
+    expected = SparseOnlineGP(SquaredExponentialARD(3.0, (0.6, 0.6)), 0.2, capacity=30, prior_mean=1.0)
     expected.update_batch(X, y)
-    expected = expected.with_hyperparameters(kern_fit, noise_fit)
+    expected = expected.with_hyperparameters(kern_fit, noise_fit, prior_mean=centre)
     np.testing.assert_array_equal(model.predict(grid)[0], expected.predict(grid)[0])
 
 
@@ -240,6 +251,7 @@ def test_bad_input_raises_naming_the_argument_and_changes_nothing():
         ("X", lambda: model.predict(np.zeros((3, 3)))),
         ("X", lambda: model.predict_cov(np.array([[0.0, np.inf]]))),
         ("noise_var", lambda: model.with_hyperparameters(KERNEL, 0.0)),
+        ("prior_mean", lambda: model.with_hyperparameters(KERNEL, NOISE, prior_mean=np.nan)),
         ("kernel", lambda: model.with_hyperparameters(SquaredExponentialARD(1.0, (1.0,)), NOISE)),
     ]
     for name, call in calls:
@@ -257,6 +269,8 @@ def test_bad_input_raises_naming_the_argument_and_changes_nothing():
     ({"novelty_tol": np.nan}, "novelty_tol"),
     ({"recondition_every": 0}, "recondition_every"),
     ({"kernel": "se"}, "kernel"),
+    ({"prior_mean": np.nan}, "prior_mean"),
+    ({"prior_mean": np.inf}, "prior_mean"),
 ])
 def test_bad_construction_names_the_argument(kwargs, name):
     args = {"kernel": KERNEL, "noise_var": NOISE} | kwargs

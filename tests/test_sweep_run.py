@@ -154,6 +154,17 @@ def test_finished_trial_of_another_configuration_is_an_error_before_any_run(tmp_
     assert runs_logged(tmp_path) == before
 
 
+def test_config_difference_names_the_nested_key():
+    from asvsim.sweep import _first_difference
+
+    a = {"gp": {"noise_var": 0.1, "tol": 1.0}, "samples": 5}
+    assert _first_difference(a, a) is None
+    assert _first_difference(a, {"gp": {"noise_var": 0.2, "tol": 1.0}, "samples": 5}) == \
+        "gp.noise_var: expected 0.1, found 0.2"
+    assert _first_difference(a, {"gp": {"noise_var": 0.1}, "samples": 5}) == \
+        "gp.tol: expected 1.0, found None"
+
+
 def test_a_failing_trial_is_recorded_and_the_others_finish(tmp_path):
     sweep = sweep_of(worlds=("lake", "broken"), seeds=(0,))
     outcome = run_sweep(sweep, tmp_path, LocalExecutor(in_process=True), runner=RUNNER,

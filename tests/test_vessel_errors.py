@@ -7,7 +7,7 @@ import math
 import pytest
 
 from asvsim.config import ConfigError, from_mapping
-from asvsim.environment import WindConfig
+from asvsim.environment import CurrentConfig, WindConfig
 from asvsim.vessel import SimulationDiverged, VesselConfig, VesselSim
 from asvsim.vessel_params import ModelError
 
@@ -50,6 +50,21 @@ def test_code_built_configs_are_checked_too():
         VesselSim(VesselConfig(wind=WindConfig(gust_std=-1.0)))
 
 
+@pytest.mark.parametrize("build,key", [
+    (lambda: VesselConfig(initial_yaw=math.nan), "vessel.initial_yaw"),
+    (lambda: VesselConfig(initial_xy=(math.inf, 0.0)), "vessel.initial_xy"),
+    (lambda: VesselConfig(timestep=math.nan), "vessel.timestep"),
+    (lambda: WindConfig(toward_deg=math.inf), "vessel.wind.toward_deg"),
+    (lambda: WindConfig(mean_speed=math.nan), "vessel.wind.mean_speed"),
+    (lambda: CurrentConfig(gyre_center=(math.nan, 0.0)), "vessel.current.gyre_center"),
+    (lambda: CurrentConfig(toward_deg=-math.inf), "vessel.current.toward_deg"),
+    (lambda: CurrentConfig(gyre_radius=0.0), "vessel.current.gyre_radius"),
+])
+def test_non_finite_or_out_of_range_values_in_code_name_the_key(build, key):
+    with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
+        build()
+
+
 def test_missing_model_file():
     with pytest.raises(ModelError, match="not found"):
         VesselSim(VesselConfig(model="/nonexistent/boat.xml"))
@@ -85,6 +100,59 @@ def test_nan_state_stops_with_time_and_what():
     sim.data.qvel[0] = math.nan
     with pytest.raises(SimulationDiverged, match=r"t = 1\.000 s.*velocity"):
         sim.step(0.5, 0.5)
+
+
+@pytest.mark.parametrize("index,value", [(0, math.nan), (1, math.inf), (3, math.nan)])
+def test_bad_position_or_attitude_stops_with_time_and_state(index, value):
+    """x, y and the quaternion are checked too; MuJoCo alone would reset them to the origin silently."""
+    sim = VesselSim(VesselConfig(), seed=0)
+    sim.advance(0.5, 0.5, 1.0)
+    when = sim.time
+    sim.data.qpos[index] = value
+    with pytest.raises(SimulationDiverged, match=rf"t = {when:.3f} s: position .*{value}"):
+        sim.step(0.5, 0.5)
+
+
+@pytest.fixture(scope="module")
+def absurd_thrust_model(tmp_path_factory):
+    """The default boat with thrusters so strong that MuJoCo's acceleration overflows its 1e10 limit."""
+    import importlib.resources
+    text = importlib.resources.files("asvsim.models").joinpath("asv.xml").read_text()
+    old = '<numeric name="thruster_max_forward" data="45"/>'
+    assert old in text
+    path = tmp_path_factory.mktemp("absurd") / "absurd.xml"
+    path.write_text(text.replace(old, '<numeric name="thruster_max_forward" data="1e18"/>'))
+    return str(path)
+
+
+@pytest.fixture
+def mujoco_warnings():
+    """MuJoCo's warning texts, captured instead of printed and appended to ./MUJOCO_LOG.TXT."""
+    import mujoco
+    previous, texts = mujoco.get_mju_user_warning(), []
+    mujoco.set_mju_user_warning(texts.append)
+    yield texts
+    mujoco.set_mju_user_warning(previous)
+
+
+def test_mujoco_instability_in_a_single_step_names_the_step(absurd_thrust_model, mujoco_warnings):
+    sim = VesselSim(VesselConfig(model=absurd_thrust_model), seed=0)
+    sim.advance(0.0, 0.0, 0.5)
+    start = sim.time
+    with pytest.raises(SimulationDiverged,
+                       match=rf"from t = {start:.3f} s to t = {start + sim.dt:.3f} s.*bad qacc"):
+        sim.step(1.0, 1.0)
+    assert any("QACC" in text for text in mujoco_warnings)
+
+
+def test_mujoco_instability_is_not_silently_reset(absurd_thrust_model, mujoco_warnings):
+    """Within a long advance the run stops at the step after MuJoCo's flag, not at its end."""
+    sim = VesselSim(VesselConfig(model=absurd_thrust_model), seed=0)
+    with pytest.raises(SimulationDiverged, match=rf"diverged at t = {sim.dt:.3f} s.*MuJoCo flagged bad qacc"):
+        sim.advance(1.0, 1.0, 10.0)
+    assert sim.time == pytest.approx(sim.dt)
+    assert abs(sim.data.qvel[0]) > 1e3       # left as it broke: no reset to rest at the origin
+    assert any("QACC" in text for text in mujoco_warnings)
 
 
 def test_capsize_stops_with_time_and_angle():
