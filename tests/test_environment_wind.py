@@ -38,6 +38,9 @@ def test_wind_direction_is_the_direction_it_blows_toward():
     assert wx == pytest.approx(0.0, abs=1e-12) and wy == pytest.approx(4.0)
 
 
+YAWS = [0.0, 1.0, -2.0]     # initial headings [rad]: a body/world mix-up shows at any but 0 and pi
+
+
 def _blendermann(gamma, speed, hull):
     """Independent evaluation of Blendermann's formulas from the angle of attack gamma (from the bow).
 
@@ -72,9 +75,10 @@ def test_wind_loads_match_blendermann(gamma_deg):
     assert got == pytest.approx((x, y, x_e * y), abs=1e-9)
 
 
-def test_wind_pushes_the_boat_downwind():
+@pytest.mark.parametrize("yaw", YAWS)
+def test_wind_pushes_the_boat_downwind(yaw):
     toward = math.radians(60.0)
-    sim = VesselSim(VesselConfig(wind=WindConfig(mean_speed=8.0, toward_deg=60.0)), seed=0)
+    sim = VesselSim(VesselConfig(initial_yaw=yaw, wind=WindConfig(mean_speed=8.0, toward_deg=60.0)), seed=0)
     sim.advance(0.0, 0.0, 60.0)
     p = sim.state.position[:2]
     assert p @ np.array([math.cos(toward), math.sin(toward)]) > 5.0        # moved downwind
@@ -82,9 +86,6 @@ def test_wind_pushes_the_boat_downwind():
     downwind = v @ np.array([math.cos(toward), math.sin(toward)])
     crosswind = v @ np.array([-math.sin(toward), math.cos(toward)])
     assert downwind > 0.05 and abs(crosswind) < downwind
-
-
-YAWS = [0.0, 1.0, -2.0]     # initial headings [rad]: a body/world mix-up shows at any but 0 and pi
 
 
 @pytest.mark.parametrize("yaw", YAWS)

@@ -43,24 +43,20 @@ def test_config_errors_name_the_key(mapping, key):
         from_mapping(VesselConfig, mapping)
 
 
-def test_code_built_configs_are_checked_too():
-    with pytest.raises(ConfigError, match="timestep"):
-        VesselSim(VesselConfig(timestep=-0.01))
-    with pytest.raises(ConfigError, match="wind.gust_std"):
-        VesselSim(VesselConfig(wind=WindConfig(gust_std=-1.0)))
-
-
 @pytest.mark.parametrize("build,key", [
     (lambda: VesselConfig(initial_yaw=math.nan), "vessel.initial_yaw"),
     (lambda: VesselConfig(initial_xy=(math.inf, 0.0)), "vessel.initial_xy"),
     (lambda: VesselConfig(timestep=math.nan), "vessel.timestep"),
+    (lambda: VesselConfig(timestep=-0.01), "vessel.timestep"),
+    (lambda: WindConfig(gust_std=-1.0), "vessel.wind.gust_std"),
     (lambda: WindConfig(toward_deg=math.inf), "vessel.wind.toward_deg"),
     (lambda: WindConfig(mean_speed=math.nan), "vessel.wind.mean_speed"),
     (lambda: CurrentConfig(gyre_center=(math.nan, 0.0)), "vessel.current.gyre_center"),
     (lambda: CurrentConfig(toward_deg=-math.inf), "vessel.current.toward_deg"),
     (lambda: CurrentConfig(gyre_radius=0.0), "vessel.current.gyre_radius"),
 ])
-def test_non_finite_or_out_of_range_values_in_code_name_the_key(build, key):
+def test_code_built_configs_are_checked_like_toml(build, key):
+    """Non-finite and out-of-range values given in Python fail where the config is built."""
     with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
         build()
 
