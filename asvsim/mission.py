@@ -5,7 +5,8 @@
     SOGP with the initial hyperparameters (prior mean: the first sounding's depth)
     while the budget lasts:
         rho = 0                                     (replacements since the last plan)
-        waypoints = planner.plan(SOGP, position)    (informative: MI + DP + open TSP)
+        start = position, or the nearest reachable water node if off the water
+        waypoints = planner.plan(SOGP, start)       (informative: MI + DP + open TSP)
         route = the waypoints, detoured around land (asvsim.geofence)
         park for the re-planning time (MuJoCo platform; charged as simulated time)
         for each ping along the route:

@@ -71,7 +71,7 @@ def test_lawnmower_low_ends_its_sweep_with_a_good_map(runs):
     _, _, rec = runs["lawnmower-low"]
     end = rec.replan_samples[1]                  # the finished sweep is re-planned (started again)
     assert 0.9 * PRESET_SAMPLES["low"] < end < 1.3 * PRESET_SAMPLES["low"]
-    assert rec.metrics[end - 1][4] < 0.1         # NMSE when the sweep is done (measured 0.018)
+    assert rec.metrics[end - 1][4] < 0.1         # NMSE when the sweep is done (measured 0.012)
 
 
 @pytest.mark.parametrize("planner", ["informative", "lawnmower-low"])
@@ -129,6 +129,27 @@ def test_a_position_off_the_water_is_snapped_to_the_nearest_reachable_node(tmp_p
         assert snapped and np.allclose(here, expected)
         assert bool(fence.contains(*here))
         assert "outside the reachable water" in caplog.text
+
+
+def test_a_platform_pushed_out_of_the_world_is_routed_back_not_refused(monkeypatch, caplog):
+    # A platform that starts 30 m west of the lake (as a boat pushed out by a current):
+    # the first plan starts from the nearest water node and the route goes there first.
+    import asvsim.mission as mission
+
+    real = mission.make_platform
+    monkeypatch.setattr(mission, "make_platform",
+                        lambda cfg, world, start: real(cfg, world, np.array([world.bathymetry.bounds[0] - 30.0,
+                                                                             start[1]])))
+    cfg = TrialConfig(platform="kinematic", planner="random", samples=50, duration_s=0.0)
+    world = load_trial_world(cfg)
+    rec = Recorder(world)
+    with caplog.at_level(logging.WARNING, logger="asvsim.mission"):
+        run_mission(cfg, world, rec)
+    assert "outside the reachable water" in caplog.text
+    samples = [p for p in rec.pings if p[1] > 0]
+    assert len(samples) == 50
+    assert min(p[3] for p in samples) >= world.bathymetry.bounds[0]   # samples only once back on the water
+    assert rec.pings[0][1] == 0                                        # the way back pinged nothing
 
 
 def test_refit_box_settings_are_checked():

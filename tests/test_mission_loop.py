@@ -146,7 +146,9 @@ def test_recorder_scores_against_the_frame_in_force():
 
 
 def test_informative_beats_random_on_the_lake_over_seeds():
-    n = 400
+    # At 1000 samples (NMSE over seeds 0-4: informative 0.030 +/- 0.012, random 0.115 +/- 0.074);
+    # at 400 both are still covering the lake and score alike (0.23 each).
+    n = 1000
     results = {}
     for planner in ("informative", "random"):
         results[planner] = []

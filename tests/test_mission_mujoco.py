@@ -32,8 +32,37 @@ def test_a_few_minutes_on_the_boat_end_to_end(tmp_path):
     wet = np.isfinite(s[:, 7])
     assert wet.sum() == summary["samples"]                 # dropouts are pings, not samples
     assert np.median(np.abs(s[wet, 7] - s[wet, 8])) < 0.5  # sounder vs truth under the transducer
-    m = _table(out / "metrics.csv")
-    assert m[-1, 3] < m[0, 3]                              # the map improves
+    # The map is learnt where the boat has been. In 180 s it sees about a quarter of the lake,
+    # so the whole-map NMSE mostly scores the prior mean's guess for the unvisited rest
+    # (measured 1.7 here, 0.66 for a zero-mean prior because the unvisited west is shallow):
+    # not a measure of learning. Near the track it is: at the evaluation nodes within 5 m
+    # of the estimated path, MSE / var(truth there) was 0.04 (0.23 m^2 of 5.8 m^2); a
+    # learner that ignores its data scores >= 1 there (a flat map at best equals the variance).
+    with np.load(out / "model.npz") as z:
+        gx, gy = np.meshgrid(z["x"], z["y"])
+        wet = np.isfinite(z["truth"])
+        nodes = np.column_stack([gx[wet], gy[wet]])
+        dist = np.min(np.hypot(nodes[:, None, 0] - z["path_est"][None, :, 0],
+                               nodes[:, None, 1] - z["path_est"][None, :, 1]), axis=1)
+        near = dist < 5.0
+        t, mean = z["truth"][wet][near], z["mean"][wet][near]
+    assert near.sum() > 50
+    assert np.mean((mean - t) ** 2) < 0.1 * np.var(t)
+
+
+def test_boat_lawnmower_never_maps_worse_than_its_prior(tmp_path):
+    # The review's case: lawnmower-low on the boat (default 1200 s) peaked at 10,000 m^2 and
+    # ended at NMSE 1.85. The untrained map is flat at the first sounding's depth b0.
+    summary = run_trial(TrialConfig(planner="lawnmower-low"), tmp_path / "mow", progress=False, figures=False)
+    m = _table(tmp_path / "mow" / "metrics.csv")
+    s = _table(tmp_path / "mow" / "samples.csv")
+    with np.load(tmp_path / "mow" / "model.npz") as z:
+        truth = z["truth"][np.isfinite(z["truth"])]
+    b0 = s[s[:, 1] == 1, 7][0]
+    prior = np.mean((truth - b0) ** 2)
+    # One sample moves the map only near it: row 1 is the prior's score to within a few per cent.
+    assert np.all(m[:, 3] <= 1.05 * prior)
+    assert summary["final_nmse"] < 0.05                   # measured 0.016
 
 
 @pytest.mark.slow
