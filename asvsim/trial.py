@@ -145,6 +145,7 @@ class Recorder:
             "hyperparameters": {"signal_var": kernel.signal_var,
                                 "lengthscales_m": kernel.lengthscales.tolist(),
                                 "noise_var": model.noise_var,
+                                "prior_mean_m": model.prior_mean,
                                 "log_params": kernel.log_params.tolist() + [math.log(model.noise_var)]},
             "reestimations": len(self.reestimation_samples),
             "reestimation_samples": list(self.reestimation_samples),
@@ -169,7 +170,8 @@ def write_outputs(folder: Path, cfg, world: World, recorder: Recorder, model, su
     atomic_write_npz(folder / "model.npz", x=grid.x, y=grid.y, **maps,
                      bv_inputs=model.bv_inputs, bv_targets=model.bv_targets,
                      signal_var=model.kernel.signal_var, lengthscales=model.kernel.lengthscales,
-                     noise_var=model.noise_var, path_true=pings[:, 1:3], path_est=pings[:, 3:5])
+                     noise_var=model.noise_var, prior_mean=model.prior_mean,
+                     path_true=pings[:, 1:3], path_est=pings[:, 3:5])
     if figures:
         from .figures import draw_trial_figures  # matplotlib only when figures are asked for
 
