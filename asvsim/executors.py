@@ -1,4 +1,4 @@
-"""Where a sweep's trials run: a local process pool (or this process), or a dask.distributed cluster.
+"""Where a sweep's trials run: a local process pool (or this process), or a dask cluster.
 
 Every executor offers ``map_unordered(fn, items)``, yielding ``fn(item)`` for each item
 in the order the results arrive, and ``close()``. ``fn`` and the items must be picklable

@@ -42,7 +42,8 @@ def first_pass_samples(folder: str | Path) -> int:
     world = load_trial_world(cfg)
     start = world.check_start(cfg.start_xy if cfg.start_xy is not None else world.default_start)
     fence = Geofence(world.bathymetry, start)
-    route = np.vstack([start, fence.route(start, build_planner(cfg, world, fence).plan(None, start))])
+    waypoints = build_planner(cfg, world, fence).plan(None, start)
+    route = np.vstack([start, fence.route(start, waypoints)])
     length = float(np.sum(np.linalg.norm(np.diff(route, axis=0), axis=1)))
     step = cfg.kinematic.step_m or min(world.bathymetry.dx, world.bathymetry.dy)
     curve = load_curve(folder)
@@ -72,20 +73,23 @@ def _by_planner(sweepdir: Path, platform: str, rho0: float | None) -> dict[str, 
 
 def samples_ratio_vs_lawnmower_high(sweepdir: str | Path, platform: str = "kinematic",
                                     rho0: float = 0.6, informative_dir: str | Path | None = None,
+                                    informative_rho0: float | None = None,
                                     pass_end: Callable = first_pass_samples) -> dict:
     """Comparison 1: samples informative needs to reach the NMSE lawnmower-high has when its
     sweep ends, and that count divided by the sweep's sample count, per (world, seed).
 
     ``informative_dir``: a sweep with longer informative trials (same worlds and seeds) to
-    look in, for when informative does not get there within ``sweepdir``'s budget. NaN
-    where it never does; ``reached`` counts where it did.
+    look in, for when informative does not get there within ``sweepdir``'s budget, or with
+    other settings; ``informative_rho0`` picks its trials of another rho0. NaN where it
+    never gets there; ``reached`` counts where it did.
     """
     sweepdir = Path(sweepdir)
     planners = _by_planner(sweepdir, platform, rho0)
     lh = _curves(sweepdir, planners["lawnmower-high"])
     lh_end = _pass_ends(sweepdir, planners["lawnmower-high"], pass_end)
     inf_dir = Path(informative_dir) if informative_dir is not None else sweepdir
-    inf = _curves(inf_dir, _by_planner(inf_dir, platform, rho0)["informative"])
+    inf_rho0 = rho0 if informative_rho0 is None else informative_rho0
+    inf = _curves(inf_dir, _by_planner(inf_dir, platform, inf_rho0)["informative"])
     per_trial = {}
     for key in sorted(set(lh) & set(inf)):
         n_lh = float(lh_end[key])
@@ -149,7 +153,8 @@ def platform_cost(physical_dir: str | Path, kinematic_dir: str | Path,
         for key, c in _curves(physical_dir, phys[planner]).items():
             if key in kin_curves:
                 k = kin_curves[key]
-                pairs.append((float(c["mse"][-1]), value_at(k["sample"], k["mse"], c["sample"][-1])))
+                at_same_count = value_at(k["sample"], k["mse"], c["sample"][-1])
+                pairs.append((float(c["mse"][-1]), at_same_count))
         out[planner] = {"physical": mean_sd(a for a, _ in pairs),
                         "kinematic": mean_sd(b for _, b in pairs),
                         "ratio": mean_sd(a / b for a, b in pairs)}

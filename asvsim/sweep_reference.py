@@ -8,10 +8,11 @@ window and the geometric mean of those over the trials.
 Why windows, and why the mean over a set: the curves of this loop are chaotic. Moving
 the start by 1.5 m, or a harmless change that flips one near-tie in the planner's
 argmax or shifts one hyperparameter re-estimation, changes a single trial's NMSE at a
-given sample by factors up to 7 (measured; docs/experiments.md). Averaging log NMSE
-over a window of samples and over a set of lakes brings that down to a factor of at
-most about 1.5 for the informative planner, while a real regression (the random planner
-in its place, a 10-BV learner) moves it by 2.7 to 17. The band: every window's value within a
+given sample by large factors (up to 7 with an earlier learner; docs/experiments.md).
+Averaging log error over a window of samples and over a set of trials brings the swing
+of harmless changes down to at most about x1.8 (kinematic) / x1.9 (MuJoCo), while the
+regressions tried (the random planner in informative's place, a 10-BV learner, 2 m
+lengthscales) move a window by x2.4 to x27. The band: every window's value within a
 factor ``1 + tolerance[planner]`` of the stored one.
 """
 
@@ -40,13 +41,16 @@ class ReferenceSet:
 
     windows: (first, last) sample counts, inclusive, over which ``metric`` is averaged
     (geometric mean). tolerance: per planner, the allowed relative change of each window's
-    value (geometric mean over the set's trials).
+    value (geometric mean over the set's trials). weakened: deliberately weaker learners
+    (label -> trial overrides, informative planner) that the band must catch; the tests
+    use the first, ``--calibrate`` all.
     """
 
     name: str
     sweep: SweepConfig
     windows: tuple[tuple[int, int], ...]
     tolerance: Mapping[str, float]
+    weakened: Mapping[str, dict]
     metric: str = "nmse"
 
 
@@ -62,23 +66,28 @@ REFERENCE_SETS = {
         windows=((1, 300), (301, 800), (801, 1500)),
         # Sized from ``update_reference_curves.py --calibrate`` (docs/experiments.md): the
         # swing under harmless perturbations (start moved 1.5 m, novelty threshold x10) is
-        # up to x1.52 for informative and random and x2.04 for the lawnmowers (their BV sets
-        # lie on few lines, so one refit moves them more); the regressions move the
-        # informative windows by x2.7-3.8 (random in its place), x3.2-17 (capacity 10) and
-        # x3.7 (capacity 30, last window).
-        tolerance={"informative": 1.0, "random": 1.0, "lawnmower-high": 2.0,
-                   "lawnmower-low": 2.0}),
+        # up to x1.82 (random), x1.34 (informative), x1.37 (lawnmowers); random in
+        # informative's place moves the informative windows x2.5-3.5 (after sample 300),
+        # capacity 10 x7.4-27, capacity 30 x2.4 (last window).
+        tolerance={"informative": 1.0, "random": 1.0, "lawnmower-high": 1.0,
+                   "lawnmower-low": 1.0},
+        weakened={"capacity 10": {"capacity": 10}, "capacity 30": {"capacity": 30}}),
     "mujoco-short": ReferenceSet(
         name="mujoco-short",
-        # The full boat for 200 s (about 190 samples), two seeds (sensor noise, gusts and
-        # the random planner differ). MSE, since that is what the field trial reports.
-        sweep=SweepConfig(worlds=("lake",), planners=("informative", "random"),
-                          platforms=("mujoco",), rho0=(0.6,), seeds=(0, 1),
-                          trial={"duration_s": 200.0}),
-        windows=((1, 80), (81, 180)),
-        # Calibrated as above: harmless perturbations move it by at most x1.10, the
-        # regressions by x2.1-2.5 (samples 81-180).
-        tolerance={"informative": 0.6, "random": 0.6},
+        # The full boat for 600 s (about 570 samples), four seeds (sensor noise and gusts
+        # differ). MSE, since that is what the field trial reports.
+        # Shorter runs do not work as a reference: over the first 200 s the map error is
+        # dominated by the unvisited water, and a weaker learner that stays nearer the
+        # prior mean there scores *better* (measured; docs/experiments.md).
+        sweep=SweepConfig(worlds=("lake",), planners=("informative",),
+                          platforms=("mujoco",), rho0=(0.6,), seeds=(0, 1, 2, 3),
+                          trial={"duration_s": 600.0}),
+        windows=((1, 250), (251, 550)),
+        # Calibrated as above: harmless perturbations up to x1.91 (start moved 1.5 m);
+        # capacity 10 x5.4 and lengthscales of 2 m x5.0 (samples 251-550).
+        tolerance={"informative": 1.5},
+        weakened={"capacity 10": {"capacity": 10},
+                  "lengthscale 2 m": {"gp": {"lengthscales_m": [2.0, 2.0]}}},
         metric="mse"),
 }
 
@@ -185,14 +194,10 @@ def diff_report(old: dict | None, new: dict) -> list[str]:
 #: the noise floor the band must tolerate. The lakes' default start is their centre (0, 0).
 PERTURBATIONS = {"start moved 1.5 m": {"start_xy": [1.5, 1.5]},
                  "novelty threshold x10": {"gp": {"novelty_tol": 1e-5}}}
-#: Deliberately weakened learners the band must catch (informative planner only).
-REGRESSIONS = {"capacity 10": {"capacity": 10}, "capacity 30": {"capacity": 30}}
-
-
 def calibrate(ref: ReferenceSet, workdir: str | Path, executor, *,
-              perturbations: Mapping[str, dict] = PERTURBATIONS,
-              regressions: Mapping[str, dict] = REGRESSIONS, **kw) -> list[str]:
-    """Measure how far harmless perturbations and deliberate regressions move each window
+              perturbations: Mapping[str, dict] = PERTURBATIONS, **kw) -> list[str]:
+    """Measure how far harmless perturbations and the set's deliberately weakened learners
+    (and, if the set has it, the random planner in informative's place) move each window
     (as a factor of the unperturbed value), and say whether the band tolerates them.
 
     A good band tolerates every perturbation and catches every regression; these lines
@@ -215,8 +220,9 @@ def calibrate(ref: ReferenceSet, workdir: str | Path, executor, *,
         new = measure(ref, workdir / f"perturbation{i}", executor, trial=trial, **kw)
         for planner in new["curves"]:
             compare(f"perturbation: {label}", new, planner)
-    compare("regression: random planner", base, "random", as_planner="informative")
-    for i, (label, trial) in enumerate(regressions.items()):
+    if "random" in base["curves"]:
+        compare("regression: random planner", base, "random", as_planner="informative")
+    for i, (label, trial) in enumerate(ref.weakened.items()):
         new = measure(ref, workdir / f"regression{i}", executor, planners=("informative",),
                       trial=trial, **kw)
         compare(f"regression: {label}", new, "informative")

@@ -81,6 +81,16 @@ def static_rows(label: str, sweepdir: Path, long_dir: Path | None) -> list[str]:
     ]
 
 
+def no_reestimation_row(static: Path, rho_dir: Path) -> list[str]:
+    """Comparison 1 again with informative trials that never re-estimate (rho0 = 1.0)."""
+    r = samples_ratio_vs_lawnmower_high(static, informative_dir=rho_dir, informative_rho0=1.0)
+    return [_row("1c (default lake)", "as 1, informative at rho0 = 1.0 (no re-estimation; "
+                 "from the rho0 sweep)", "≈ 0.59",
+                 f"**{_ms(r['ratio'])}** = {_samples(r['informative_samples'])} / "
+                 f"{_samples(r['lh_samples'])} (reached in {r['reached']}/{r['trials']} within "
+                 f"{_samples(r['informative_budget'])})", str(r["trials"]))]
+
+
 def rho_rows(sweepdir: Path) -> list[str]:
     stats = final_by(sweepdir, "rho0", planner="informative", platform="kinematic")
     cells = "; ".join(f"{rho:g}: {_ms(s['final_nmse'])} ({s['reestimations'][0]:.3g})"
@@ -154,6 +164,8 @@ def main(argv: list[str]) -> int:
              "|---|---|---|---|---|"]
     if have("paper_static"):
         lines += static_rows("default lake", have("paper_static"), have("paper_informative_long"))
+    if have("paper_static") and have("paper_rho0"):
+        lines += no_reestimation_row(have("paper_static"), have("paper_rho0"))
     if have("paper_static_variants"):
         lines += static_rows("lake variants", have("paper_static_variants"),
                              have("paper_informative_long_variants"))

@@ -21,12 +21,11 @@ REFERENCES = {name: load_reference(Path(__file__).parent / "reference" / f"{name
               for name in REFERENCE_SETS}
 
 #: The paper's ordering asserted per set: (window index, planners informative must beat).
-#: Kinematic: over samples 1-300 and 301-800 (later, lawnmower-low finishes its sweep and
-#: beats informative on some lakes: docs/experiments.md). MuJoCo: samples 81-180 (over
-#: the first 80 the two planners' routes have covered about the same water).
-ORDERING = {"kinematic-lake": [(0, ("random", "lawnmower-high", "lawnmower-low")),
-                               (1, ("random", "lawnmower-high", "lawnmower-low"))],
-            "mujoco-short": [(1, ("random",))]}
+#: Kinematic: over samples 301-800. Not over 1-300, where every planner is at NMSE about
+#: 0.7 (the prior mean, the first sounding, dominates; random is level with informative),
+#: nor over 801-1500, where lawnmower-low has finished its sweep and maps better
+#: (docs/experiments.md). MuJoCo: no claim; that set runs the informative planner only.
+ORDERING = {"kinematic-lake": [(1, ("random", "lawnmower-high", "lawnmower-low"))]}
 
 
 @pytest.fixture(scope="module", params=sorted(REFERENCE_SETS))
@@ -55,18 +54,22 @@ def test_every_planner_stays_within_its_band(case):
         assert band_violations(stored, measured, planner=planner) == []
 
 
+@pytest.mark.parametrize("case", [n for n, r in REFERENCE_SETS.items()
+                                  if "random" in r.sweep.planners], indirect=True)
 def test_band_catches_random_in_place_of_informative(case):
     _, stored, measured = case
     assert band_violations(stored, measured, planner="random", as_planner="informative")
 
 
-def test_band_catches_a_tiny_learner(case, tmp_path):
+def test_band_catches_a_weakened_learner(case, tmp_path):
     ref_set, stored, _ = case
-    weak = measure(ref_set, tmp_path, LocalExecutor(2), planners=("informative",),
-                   trial={"capacity": 10})
-    assert band_violations(stored, weak, planner="informative")
+    label, trial = next(iter(ref_set.weakened.items()))
+    weak = measure(ref_set, tmp_path, LocalExecutor(2), planners=("informative",), trial=trial)
+    assert band_violations(stored, weak, planner="informative"), label
 
 
+@pytest.mark.parametrize("case", [n for n, claims in ORDERING.items() if claims],
+                         indirect=True)
 def test_informative_maps_best_at_the_stated_sample_counts(case):
     """The paper's ordering over the set (geometric mean), and informative below random in
     all but at most one of the set's trials."""

@@ -51,7 +51,8 @@ def test_unreachable_scheduler_fails_before_any_trial(tmp_path, capsys):
     pytest.importorskip("distributed")
     out = tmp_path / "out"
     code = main(["sweep", "--planner", "random", "--seeds", "0", "--samples", "5",
-                 "--platform", "kinematic", "--scheduler", "tcp://127.0.0.1:9", "--connect-timeout", "1", "--out", str(out)])
+                 "--platform", "kinematic", "--scheduler", "tcp://127.0.0.1:9",
+                 "--connect-timeout", "1", "--out", str(out)])
     assert code == 2
     assert "cannot reach the dask scheduler at 'tcp://127.0.0.1:9'" in capsys.readouterr().err
     assert _no_trials_started(out) and not (out / "results.csv").exists()

@@ -5,11 +5,11 @@ import math
 
 import numpy as np
 import pytest
-from test_sweep_run import RUNNER, FakeTrialConfig, fake_curve
+from test_sweep_run import FakeTrialConfig, fake_curve, run_fake
 
 from asvsim.executors import LocalExecutor
-from asvsim.sweep_analysis import load_curve
 from asvsim.sweep import run_sweep
+from asvsim.sweep_analysis import load_curve
 from asvsim.sweep_compare import (final_by, first_pass_samples, fmt, nmse_at_lawnmower_low_end,
                                   platform_cost, samples_ratio_vs_lawnmower_high,
                                   samples_to_reach_by_planner)
@@ -24,8 +24,7 @@ def sweepdir(tmp_path_factory):
     out = tmp_path_factory.mktemp("cmp")
     sweep = SweepConfig(planners=("informative", "lawnmower-high", "lawnmower-low", "random"),
                         seeds=SEEDS, trial={"samples": SAMPLES})
-    run_sweep(sweep, out, LocalExecutor(in_process=True), runner=RUNNER, config_cls=FakeTrialConfig,
-              progress=False)
+    run_fake(sweep, out)
     return out
 
 
@@ -56,13 +55,22 @@ def test_ratio_looks_up_informative_in_another_sweep(sweepdir, tmp_path):
     # Informative trials of 5 samples, looked up instead of the sweep's own 80-sample ones,
     # cannot reach lawnmower-high's end-of-sweep NMSE: not reached, and their budget shows.
     short = SweepConfig(planners=("informative",), seeds=SEEDS, trial={"samples": 5})
-    run_sweep(short, tmp_path, LocalExecutor(in_process=True), runner=RUNNER,
-              config_cls=FakeTrialConfig, progress=False)
+    run_fake(short, tmp_path)
     got = samples_ratio_vs_lawnmower_high(sweepdir, informative_dir=tmp_path,
                                           pass_end=fake_pass_end)
     assert got["trials"] == len(SEEDS) and got["reached"] == 0
     assert math.isnan(got["ratio"][0]) and got["informative_budget"][0] == 5
     assert samples_ratio_vs_lawnmower_high(sweepdir, pass_end=fake_pass_end)["reached"] == 4
+    # Informative trials of another rho0 are picked by informative_rho0 (and pair by seed).
+    other = SweepConfig(planners=("informative",), rho0=(1.0,), seeds=SEEDS,
+                        trial={"samples": SAMPLES})
+    run_fake(other, tmp_path / "rho1")
+    got = samples_ratio_vs_lawnmower_high(sweepdir, informative_dir=tmp_path / "rho1",
+                                          informative_rho0=1.0, pass_end=fake_pass_end)
+    lh = fake_curve(_cfg("lawnmower-high", 0))
+    inf = fake_curve(FakeTrialConfig(planner="informative", seed=0, samples=SAMPLES, rho0=1.0))
+    first = next(i + 1 for i, v in enumerate(inf) if v <= lh[-1])
+    assert got["per_trial"][("lake", 0)]["informative_samples"] == first
 
 
 def test_samples_to_reach_by_planner_counts_the_trials_that_get_there(sweepdir):
@@ -91,8 +99,7 @@ def test_platform_cost_compares_at_the_physical_trials_sample_count(sweepdir, tm
     # Stand-in "physical" trials: the fake on the mujoco platform with fewer samples.
     phys = SweepConfig(planners=("informative", "random"), platforms=("mujoco",), seeds=SEEDS,
                        trial={"samples": 50, "capacity": 25})
-    run_sweep(phys, tmp_path, LocalExecutor(in_process=True), runner=RUNNER,
-              config_cls=FakeTrialConfig, progress=False)
+    run_fake(phys, tmp_path)
     got = platform_cost(tmp_path, sweepdir)
     for planner in ("informative", "random"):
         a = [4 * fake_curve(FakeTrialConfig(planner=planner, seed=s, samples=50, capacity=25,

@@ -5,10 +5,9 @@ import math
 import matplotlib.image as mpimg
 import numpy as np
 import pytest
-from test_sweep_run import RUNNER, FakeTrialConfig
+from test_sweep_run import run_fake
 
-from asvsim.executors import LocalExecutor
-from asvsim.sweep import SweepError, run_sweep
+from asvsim.sweep import SweepError
 from asvsim.sweep_analysis import (curve_stats, load_curve, load_results, mean_sd,
                                    samples_to_reach, value_at)
 from asvsim.sweep_config import SweepConfig
@@ -61,8 +60,7 @@ def fake_sweep(tmp_path_factory):
     out = tmp_path_factory.mktemp("sweep")
     sweep = SweepConfig(planners=("informative", "lawnmower-low"), rho0=(0.2, 1.0),
                         seeds=(0, 1), trial={"samples": 60})
-    run_sweep(sweep, out, LocalExecutor(in_process=True), runner=RUNNER, config_cls=FakeTrialConfig,
-              progress=False)
+    run_fake(sweep, out)
     return out
 
 

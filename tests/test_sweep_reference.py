@@ -15,7 +15,8 @@ from asvsim.sweep_reference import (ReferenceSet, band_violations, calibrate, di
 REF = ReferenceSet(name="fake", sweep=SweepConfig(planners=("informative", "random"),
                                                   seeds=(0, 1, 2), trial={"samples": 60}),
                    windows=((1, 10), (11, 30), (31, 60)),
-                   tolerance={"informative": 0.2, "random": 0.2})
+                   tolerance={"informative": 0.2, "random": 0.2},
+                   weakened={"capacity 10": {"capacity": 10}})
 
 
 def _measure(tmp_path, sub, **kw):
@@ -62,7 +63,8 @@ def test_diff_report_and_storage(tmp_path):
     new = _measure(tmp_path, "a")
     first = diff_report(None, new)
     assert first[0] == "fake: new reference (no previous file)"
-    assert first[1] == f"fake/informative samples 1-10: {new['curves']['informative']['geomean'][0]:.4g}"
+    value = new["curves"]["informative"]["geomean"][0]
+    assert first[1] == f"fake/informative samples 1-10: {value:.4g}"
     assert len(first) == 1 + 2 * len(REF.windows)
     path = save_reference(tmp_path / "ref" / "fake.json", new)
     assert load_reference(path) == new
@@ -78,8 +80,7 @@ def test_diff_report_and_storage(tmp_path):
 def test_calibration_tolerates_a_harmless_change_and_catches_regressions(tmp_path):
     lines = calibrate(REF, tmp_path, LocalExecutor(in_process=True), runner=RUNNER,
                       config_cls=FakeTrialConfig,
-                      perturbations={"ignored start": {"start_xy": [1.0, 1.0]}},
-                      regressions={"capacity 10": {"capacity": 10}})
+                      perturbations={"ignored start": {"start_xy": [1.0, 1.0]}})
     assert len(lines) == 2 + 1 + 1  # both planners perturbed; random-as-informative; capacity
     perturbed = [line for line in lines if line.startswith("perturbation")]
     assert all(line.endswith("tolerated") and "1.000  " in line for line in perturbed)

@@ -83,6 +83,12 @@ def fake_trial(cfg, out_dir, progress=False, figures=False):
     return summary
 
 
+def run_fake(sweep, out, executor=None):
+    """Run ``sweep`` with the fake trials (in this process unless an executor is given)."""
+    return run_sweep(sweep, out, executor or LocalExecutor(in_process=True), runner=RUNNER,
+                     config_cls=FakeTrialConfig, progress=False)
+
+
 def read_rows(path):
     with open(path, newline="") as fh:
         return list(csv.DictReader(fh))
@@ -100,8 +106,7 @@ def sweep_of(**kw):
 
 def test_results_csv_matches_each_trials_summary(tmp_path):
     sweep = sweep_of(rho0=(0.3, 0.9))
-    outcome = run_sweep(sweep, tmp_path, LocalExecutor(in_process=True), runner=RUNNER,
-                        config_cls=FakeTrialConfig, progress=False)
+    outcome = run_fake(sweep, tmp_path)
     assert (outcome.ran, outcome.reused, outcome.failed) == (8, 0, 0)
     rows = read_rows(tmp_path / "results.csv")
     assert len(rows) == 8 and all(r["status"] == "done" for r in rows)
@@ -117,8 +122,7 @@ def test_results_csv_matches_each_trials_summary(tmp_path):
 
 def test_finished_trials_are_not_rerun_and_interrupted_ones_are(tmp_path):
     sweep = sweep_of()
-    run_sweep(sweep, tmp_path, LocalExecutor(in_process=True), runner=RUNNER,
-              config_cls=FakeTrialConfig, progress=False)
+    run_fake(sweep, tmp_path)
     first = sorted(runs_logged(tmp_path))
     assert len(first) == 4
     # Simulate an interruption: one trial lost its summary (killed before writing it)
@@ -131,26 +135,22 @@ def test_finished_trials_are_not_rerun_and_interrupted_ones_are(tmp_path):
     killed.mkdir()
     (killed / "metrics.csv").write_text("sample\n")
     (tmp_path / first[1] / "summary.json").unlink()
-    outcome = run_sweep(sweep, tmp_path, LocalExecutor(in_process=True), runner=RUNNER,
-                        config_cls=FakeTrialConfig, progress=False)
+    outcome = run_fake(sweep, tmp_path)
     assert (outcome.ran, outcome.reused) == (2, 2)
     assert sorted(runs_logged(tmp_path)) == sorted(first + first[:2])
     assert (victim / "summary.json").is_file() and not (victim / "partial.npz").exists()
     assert not killed.exists()
     # Extending the sweep by a seed runs only the new trials.
-    outcome = run_sweep(sweep_of(seeds=(0, 1, 2)), tmp_path, LocalExecutor(in_process=True), runner=RUNNER,
-                        config_cls=FakeTrialConfig, progress=False)
+    outcome = run_fake(sweep_of(seeds=(0, 1, 2)), tmp_path)
     assert (outcome.ran, outcome.reused) == (2, 4)
     assert outcome.rows[-1]["seed"] == 2
 
 
 def test_finished_trial_of_another_configuration_is_an_error_before_any_run(tmp_path):
-    run_sweep(sweep_of(), tmp_path, LocalExecutor(in_process=True), runner=RUNNER,
-              config_cls=FakeTrialConfig, progress=False)
+    run_fake(sweep_of(), tmp_path)
     before = runs_logged(tmp_path)
     with pytest.raises(SweepError, match="samples: expected 50, found 30"):
-        run_sweep(sweep_of(trial={"samples": 50}), tmp_path, LocalExecutor(in_process=True), runner=RUNNER,
-                  config_cls=FakeTrialConfig, progress=False)
+        run_fake(sweep_of(trial={"samples": 50}), tmp_path)
     assert runs_logged(tmp_path) == before
 
 
@@ -167,8 +167,7 @@ def test_config_difference_names_the_nested_key():
 
 def test_a_failing_trial_is_recorded_and_the_others_finish(tmp_path):
     sweep = sweep_of(worlds=("lake", "broken"), seeds=(0,))
-    outcome = run_sweep(sweep, tmp_path, LocalExecutor(in_process=True), runner=RUNNER,
-                        config_cls=FakeTrialConfig, progress=False)
+    outcome = run_fake(sweep, tmp_path)
     assert outcome.failed == 2
     rows = {r["trial_id"]: r for r in read_rows(tmp_path / "results.csv")}
     broken = [r for r in rows.values() if r["world"] == "broken"]
@@ -177,17 +176,14 @@ def test_a_failing_trial_is_recorded_and_the_others_finish(tmp_path):
     assert all(r["status"] == "done" for r in rows.values() if r["world"] == "lake")
     assert "no such lake" in (tmp_path / broken[0]["trial_id"] / "error.txt").read_text()
     # The failed ones are retried next time; the finished ones are not.
-    outcome = run_sweep(sweep, tmp_path, LocalExecutor(in_process=True), runner=RUNNER,
-                        config_cls=FakeTrialConfig, progress=False)
+    outcome = run_fake(sweep, tmp_path)
     assert (outcome.ran, outcome.reused) == (2, 2)
 
 
 def test_process_pool_gives_the_same_files_as_serial(tmp_path):
     sweep = sweep_of(seeds=(0, 1, 2))
-    run_sweep(sweep, tmp_path / "a", LocalExecutor(in_process=True), runner=RUNNER,
-              config_cls=FakeTrialConfig, progress=False)
-    run_sweep(sweep, tmp_path / "b", LocalExecutor(2), runner=RUNNER,
-              config_cls=FakeTrialConfig, progress=False)
+    run_fake(sweep, tmp_path / "a")
+    run_fake(sweep, tmp_path / "b", LocalExecutor(2))
     assert (tmp_path / "a/results.csv").read_bytes() == (tmp_path / "b/results.csv").read_bytes()
     for folder in (tmp_path / "a").iterdir():
         if folder.is_dir():
@@ -202,20 +198,19 @@ def test_dask_local_cluster_runs_the_sweep(tmp_path):
                                   dashboard_address=None) as cluster:
         executor = DaskExecutor(cluster.scheduler_address)
         try:
-            outcome = run_sweep(sweep, tmp_path / "dask", executor, runner=RUNNER,
-                                config_cls=FakeTrialConfig, progress=False)
+            outcome = run_fake(sweep, tmp_path / "dask", executor)
         finally:
             executor.close()
     assert (outcome.ran, outcome.failed) == (4, 0)
-    run_sweep(sweep, tmp_path / "local", LocalExecutor(in_process=True), runner=RUNNER,
-              config_cls=FakeTrialConfig, progress=False)
+    run_fake(sweep, tmp_path / "local")
     assert (tmp_path / "dask/results.csv").read_bytes() == \
         (tmp_path / "local/results.csv").read_bytes()
 
 
 def test_unreachable_scheduler_is_a_clear_error():
     pytest.importorskip("distributed")
-    with pytest.raises(ExecutorError, match=r"cannot reach the dask scheduler at 'tcp://127\.0\.0\.1:9'"):
+    with pytest.raises(ExecutorError,
+                       match=r"cannot reach the dask scheduler at 'tcp://127\.0\.0\.1:9'"):
         DaskExecutor("tcp://127.0.0.1:9", timeout_s=1.0)
 
 
