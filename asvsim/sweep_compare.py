@@ -161,6 +161,26 @@ def platform_cost(physical_dir: str | Path, kinematic_dir: str | Path,
     return out
 
 
+def ping_errors(sweepdir: str | Path, platform: str = "mujoco") -> dict:
+    """Per planner, mean_sd over trials of the RMS position error of the pings [m] (the EKF's
+    transducer position against the true one) and of the RMS depth error of the valid
+    soundings [m] (measured against the truth under the transducer), from samples.csv."""
+    sweepdir = Path(sweepdir)
+    out = {}
+    for planner, rows in _by_planner(sweepdir, platform, None).items():
+        pos, depth = [], []
+        for r in rows:
+            with (sweepdir / r["trial_id"] / "samples.csv").open(newline="") as fh:
+                table = np.genfromtxt(fh, delimiter=",", names=True)
+            err = np.hypot(table["x_est"] - table["x_true"], table["y_est"] - table["y_true"])
+            valid = np.isfinite(table["depth_measured"])
+            pos.append(float(np.sqrt(np.mean(err ** 2))))
+            depth.append(float(np.sqrt(np.mean(
+                (table["depth_measured"][valid] - table["depth_true"][valid]) ** 2))))
+        out[planner] = {"position_rms_m": mean_sd(pos), "depth_rms_m": mean_sd(depth)}
+    return out
+
+
 def final_by(sweepdir: str | Path, key: str, metric: str = "final_nmse",
              world: str | None = None, platform: str | None = None,
              planner: str | None = None) -> dict:

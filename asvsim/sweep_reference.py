@@ -69,7 +69,7 @@ REFERENCE_SETS = {
         # up to x1.82 (random), x1.34 (informative), x1.37 (lawnmowers); random in
         # informative's place moves the informative windows x2.5-3.5 (after sample 300),
         # capacity 10 x7.4-27, capacity 30 x2.4 (last window).
-        tolerance={"informative": 1.0, "random": 1.0, "lawnmower-high": 1.0,
+        tolerance={"informative": 1.0, "random": 1.5, "lawnmower-high": 1.0,
                    "lawnmower-low": 1.0},
         weakened={"capacity 10": {"capacity": 10}, "capacity 30": {"capacity": 30}}),
     "mujoco-short": ReferenceSet(

@@ -20,7 +20,8 @@ from asvsim.config import load_toml
 from asvsim.executors import LocalExecutor, default_workers
 from asvsim.io import atomic_write_text
 from asvsim.sweep import run_sweep
-from asvsim.sweep_compare import (final_by, fmt, nmse_at_lawnmower_low_end, platform_cost,
+from asvsim.sweep_compare import (final_by, fmt, nmse_at_lawnmower_low_end, ping_errors,
+                                  platform_cost,
                                   samples_ratio_vs_lawnmower_high, samples_to_reach_by_planner)
 from asvsim.sweep_config import SweepConfig
 
@@ -128,6 +129,13 @@ def mujoco_rows(sweepdir: Path, kinematic: Path | None, variants: dict[str, Path
         rows.append(_row(f"5b ({label})", "boat MSE vs kinematic MSE at the boat's sample "
                          "count (same world, seed, planner)", "—", cells,
                          _n(cost, "ratio")))
+    for label, boat in {"full boat": sweepdir, **variants}.items():
+        err = ping_errors(boat)
+        cells = "; ".join(f"{p}: position {_ms(e['position_rms_m'], 2)} m, depth "
+                          f"{_ms(e['depth_rms_m'], 2)} m" for p, e in err.items())
+        rows.append(_row(f"5c ({label})", "RMS error of the pings the SOGP learns from: EKF "
+                         "position vs true; sounding vs true depth under the transducer", "—",
+                         cells, _n(err, "position_rms_m")))
     return rows
 
 

@@ -11,7 +11,7 @@ from asvsim.executors import LocalExecutor
 from asvsim.sweep import run_sweep
 from asvsim.sweep_analysis import load_curve
 from asvsim.sweep_compare import (final_by, first_pass_samples, fmt, nmse_at_lawnmower_low_end,
-                                  platform_cost, samples_ratio_vs_lawnmower_high,
+                                  ping_errors, platform_cost, samples_ratio_vs_lawnmower_high,
                                   samples_to_reach_by_planner)
 from asvsim.sweep_config import SweepConfig
 
@@ -108,6 +108,22 @@ def test_platform_cost_compares_at_the_physical_trials_sample_count(sweepdir, tm
         assert got[planner]["physical"][0] == pytest.approx(np.mean(a))
         assert got[planner]["kinematic"][0] == pytest.approx(np.mean(b))
         assert got[planner]["ratio"][0] == pytest.approx(np.mean(np.divide(a, b)))
+
+
+def test_ping_errors_are_rms_over_each_trials_pings(tmp_path):
+    folder = tmp_path / "sweep"
+    run_fake(SweepConfig(planners=("informative",), platforms=("mujoco",), seeds=(0, 1),
+                         trial={"samples": 10}), folder)
+    # Replace each trial's pings by ones with known errors (a dropout row included).
+    header = "ping,sample,time_s,x_true,y_true,x_est,y_est,depth_measured,depth_true\n"
+    for seed, (dx, dd) in enumerate([(0.3, 0.1), (0.4, 0.2)]):
+        rows = [f"1,1,1.0,0,0,{dx},0,5.0,{5.0 + dd}", f"2,2,2.0,1,1,1,{1 + dx},nan,4.0",
+                f"3,3,3.0,2,2,{2 - dx},2,6.0,{6.0 - dd}"]
+        trial = folder / f"lake__informative__mujoco__rho0.6__seed{seed}"
+        (trial / "samples.csv").write_text(header + "\n".join(rows) + "\n")
+    got = ping_errors(folder)["informative"]
+    assert got["position_rms_m"][0] == pytest.approx(0.35)
+    assert got["depth_rms_m"][0] == pytest.approx(0.15)
 
 
 def test_final_by_planner_groups_and_formats(sweepdir):
