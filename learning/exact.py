@@ -24,17 +24,15 @@ def check_hyperparameters(kernel, noise_var) -> float:
     return _checks.scalar(noise_var, "noise_var", positive=True)
 
 
-class ExactGP:
-    """Exact GP with SE-ARD ``kernel``, Gaussian noise variance ``noise_var`` [target units^2]
-    and constant prior mean ``prior_mean`` [target units] (what it predicts far from the data)."""
+class GPPrior:
+    """The hyperparameters both GP models share, validated once: the SE-ARD ``kernel``,
+    Gaussian noise variance ``noise_var`` [target units^2] and constant prior mean
+    ``prior_mean`` [target units] (what the model predicts far from the data)."""
 
     def __init__(self, kernel: SquaredExponentialARD, noise_var: float, prior_mean: float = 0.0):
         self._noise_var = check_hyperparameters(kernel, noise_var)
         self._prior_mean = _checks.scalar(prior_mean, "prior_mean")
         self._kernel = kernel
-        self._X: np.ndarray | None = None
-        self._chol = None
-        self._weights: np.ndarray | None = None
 
     @property
     def kernel(self) -> SquaredExponentialARD:
@@ -48,6 +46,17 @@ class ExactGP:
     def prior_mean(self) -> float:
         """Constant prior mean b [target units]."""
         return self._prior_mean
+
+
+class ExactGP(GPPrior):
+    """Exact GP with SE-ARD ``kernel``, Gaussian noise variance ``noise_var`` [target units^2]
+    and constant prior mean ``prior_mean`` [target units] (what it predicts far from the data)."""
+
+    def __init__(self, kernel: SquaredExponentialARD, noise_var: float, prior_mean: float = 0.0):
+        super().__init__(kernel, noise_var, prior_mean)
+        self._X: np.ndarray | None = None
+        self._chol = None
+        self._weights: np.ndarray | None = None
 
     @property
     def n_train(self) -> int:

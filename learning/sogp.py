@@ -41,7 +41,7 @@ import numpy as np
 from scipy.linalg import LinAlgError, blas, cho_factor, cho_solve
 
 from . import _checks
-from .exact import check_hyperparameters
+from .exact import GPPrior, check_hyperparameters
 from .kernels import SquaredExponentialARD
 from .loo import fit_hyperparameters
 
@@ -58,7 +58,7 @@ def _symmetric(upper: np.ndarray) -> np.ndarray:
     return np.triu(upper) + np.triu(upper, 1).T
 
 
-class SparseOnlineGP:
+class SparseOnlineGP(GPPrior):
     """Csato-Opper sparse online GP regression with an SE-ARD kernel.
 
     kernel: prior covariance of the latent field; noise_var: observation noise
@@ -71,9 +71,7 @@ class SparseOnlineGP:
 
     def __init__(self, kernel: SquaredExponentialARD, noise_var: float, capacity: int = 100,
                  novelty_tol: float = 1e-6, recondition_every: int = 25, prior_mean: float = 0.0):
-        self._noise_var = check_hyperparameters(kernel, noise_var)
-        self._prior_mean = _checks.scalar(prior_mean, "prior_mean")
-        self._kernel = kernel
+        super().__init__(kernel, noise_var, prior_mean)
         self._capacity = _checks.integer(capacity, "capacity", 1)
         tol = _checks.scalar(novelty_tol, "novelty_tol")
         if not 0.0 <= tol < 1.0:
@@ -99,19 +97,6 @@ class SparseOnlineGP:
         self._q_changes = 0  # since Q was last recomputed
 
     # ------------------------------------------------------------------ state
-    @property
-    def kernel(self) -> SquaredExponentialARD:
-        return self._kernel
-
-    @property
-    def noise_var(self) -> float:
-        return self._noise_var
-
-    @property
-    def prior_mean(self) -> float:
-        """Constant prior mean b [target units]."""
-        return self._prior_mean
-
     @property
     def capacity(self) -> int:
         return self._capacity
