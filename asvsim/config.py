@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 import tomllib
 import types
 import typing
@@ -61,19 +62,31 @@ def check_bounds(obj: Any, prefix: str = "") -> None:
     calls this so that a NaN or out-of-range value given in code is caught the
     same way. Raises ConfigError naming ``prefix + field``.
     """
+    hints = _type_hints(type(obj))
     for f in dataclasses.fields(obj):
         value = getattr(obj, f.name)
-        _check_finite(prefix + f.name, value)
+        key = prefix + f.name
+        if f.name in hints and not dataclasses.is_dataclass(value):
+            _coerce(key, value, hints[f.name])  # a str or bool where a number belongs is an error
+        _check_finite(key, value)
         spec = f.metadata.get("bounds")
         if spec:
-            _check_bounds(prefix + f.name, value, spec)
+            _check_bounds(key, value, spec)
+
+
+def _type_hints(cls: type) -> dict:
+    """The resolved field annotations of ``cls`` ({} if some cannot be resolved: then types go unchecked)."""
+    try:
+        return typing.get_type_hints(cls)
+    except (NameError, TypeError):
+        return {}
 
 
 def _check_finite(key: str, value: Any) -> None:
     """No config number is meaningful as NaN or infinity: reject them wherever they appear."""
     values = value if isinstance(value, tuple) else (value,)
     for v in values:
-        if isinstance(v, float) and not math.isfinite(v):
+        if isinstance(v, numbers.Real) and not isinstance(v, bool) and not math.isfinite(v):
             raise ConfigError(f"{key}: {v!r} is not finite")
 
 
@@ -112,12 +125,12 @@ def _coerce(key: str, value: Any, annotation: Any) -> Any:
             raise ConfigError(f"{key}: expected {len(args)} values, got {len(value)}")
         return tuple(_coerce(f"{key}[{i}]", v, a) for i, (v, a) in enumerate(zip(value, args)))
     if annotation is float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
+        if isinstance(value, bool) or not isinstance(value, numbers.Real):
             raise ConfigError(f"{key}: expected a number, got {value!r}")
         _check_finite(key, float(value))
         return float(value)
     if annotation is int:
-        if isinstance(value, bool) or not isinstance(value, int):
+        if isinstance(value, bool) or not isinstance(value, numbers.Integral):
             raise ConfigError(f"{key}: expected an integer, got {value!r}")
         return value
     if annotation is bool:

@@ -115,3 +115,17 @@ def test_non_finite_numbers_are_rejected_even_without_declared_bounds():
     with pytest.raises(ConfigError, match=r"pair.*finite"):
         check_bounds(Outer(pair=(float("nan"), 1.0)))
     check_bounds(Outer())  # the defaults are valid
+
+
+def test_configs_built_in_code_get_their_types_checked():
+    import numpy as np
+
+    from asvsim.config import check_bounds
+
+    with pytest.raises(ConfigError, match=r"inner_gain|gain.*number"):
+        check_bounds(Inner(gain="4"))
+    with pytest.raises(ConfigError, match=r"gain.*number"):
+        check_bounds(Inner(gain=True))
+    with pytest.raises(ConfigError, match=r"gain.*finite"):
+        check_bounds(Inner(gain=np.float32("nan")))
+    check_bounds(Inner(gain=np.float32(2.0)))  # numpy scalars are numbers
