@@ -21,15 +21,25 @@ accel_limit. The integrators are clamped (anti-windup) so saturation never winds
 
 from __future__ import annotations
 
+from asvsim.config import ConfigError
 from asvsim.control_config import HeadingGains, SpeedGains
 from asvsim.control_model import ManeuveringModel
 from asvsim.guidance import wrap_angle
 
 
 def pid_gains(m: float, d: float, omega_n: float, zeta: float, ki_ratio: float) -> tuple[float, float, float]:
-    """(Kp, Kd, Ki) placing the poles of m psi'' + d psi' = PID(psi~) as in the module doc."""
+    """(Kp, Kd, Ki) placing the poles of m psi'' + d psi' = PID(psi~) as in the module doc.
+
+    Poles slower than the boat's own yaw damping would need Kd < 0 (a derivative term that
+    pushes the turn on): refused with a ConfigError naming heading.omega_n and its minimum
+    d / (m (2 zeta + ki_ratio)).
+    """
     a = ki_ratio * omega_n
     kd = m * (2.0 * zeta * omega_n + a) - d
+    if kd < 0.0:
+        raise ConfigError(f"heading.omega_n: {omega_n!r} rad/s is slower than the boat's yaw damping allows "
+                          f"(Kd = {kd:.3g} < 0); it must be >= {d / (m * (2.0 * zeta + ki_ratio)):.3g} rad/s "
+                          f"for zeta {zeta!r} and ki_ratio {ki_ratio!r}")
     kp = m * (omega_n * omega_n + 2.0 * zeta * omega_n * a)
     ki = m * omega_n * omega_n * a
     return kp, kd, ki

@@ -121,13 +121,9 @@ class WaypointController:
         return self._waypoints
 
     @property
-    def current_index(self) -> int:
-        """Index of the waypoint being steered for (== number of waypoints when finished)."""
-        return self._index
-
-    @property
     def reached(self) -> int:
-        """How many waypoints of the current list have been hit."""
+        """How many waypoints of the current list have been hit: also the index of the one being
+        steered for (== number of waypoints when finished)."""
         return self._index
 
     @property
@@ -169,7 +165,7 @@ class WaypointController:
         if self.nmpc is not None:
             if not self._parking:
                 self._nmpc_active = True
-                left, right = self.nmpc.thrusts(estimate, self._path_ahead(), self.config.speed)
+                left, right = self.nmpc.thrusts(estimate, self._path_ahead(), self.config.speed, dt)
                 return self.model.command(left), self.model.command(right)
             if self._nmpc_active:
                 # Handing over from the NMPC to the autopilots: start them from the boat's state,

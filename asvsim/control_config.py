@@ -114,7 +114,8 @@ class NmpcGains:
 
     horizon_s [s] over intervals shooting intervals (multiple shooting, RK4 with
     rk4_substeps per interval); weights on position error [1/m^2], surge-speed error,
-    yaw rate and thrust rate (normalised thrust units); max_iter SQP iterations per solve
+    yaw rate and thrust rate (normalised thrust units), of which the position or the speed
+    weight must be > 0 (else nothing drives the boat along the path); max_iter SQP iterations per solve
     (warm-started, so 1-2 is a real-time iteration). The weights are scripts/tune_controller.py's
     result for the NMPC (16 evaluations, 3 + 3 scenarios), rounded.
     """
@@ -130,6 +131,10 @@ class NmpcGains:
 
     def __post_init__(self) -> None:
         check_bounds(self, "nmpc.")
+        if not (self.weight_position > 0 or self.weight_speed > 0):
+            # With neither, nothing in the cost asks the boat to move: it would just sit.
+            raise ConfigError("nmpc.weight_position / nmpc.weight_speed: at least one must be > 0 "
+                              f"(got {self.weight_position!r} and {self.weight_speed!r})")
 
 
 @dataclass(frozen=True)

@@ -94,7 +94,7 @@ def fly(loop, controller, waypoints, max_time: float, record_dt: float = 0.1,
         t.append(loop.time)
         pos.append(np.asarray(truth.position[:2], dtype=float))
         vel.append(np.asarray(truth.velocity_world[:2], dtype=float))
-        idx.append(controller.current_index)
+        idx.append(controller.reached)
         cmd.append(rec.last)
     return Trace(np.array(t), np.array(pos).reshape(-1, 2), np.array(vel).reshape(-1, 2), np.array(idx, dtype=int),
                  np.array(cmd, dtype=float).reshape(-1, 2), start, np.asarray(waypoints, dtype=float))

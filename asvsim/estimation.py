@@ -45,9 +45,12 @@ improves (single -> float -> fixed), the position error the filter absorbed from
 correlated state is uncertain at that state's accuracy: its variance is added to the position
 covariance so the better fix is not gated away.
 
-Bad input (non-finite values, missing messages, time running backwards, a fix from the future or
-too old, a GNSS datum other than ``expected_datum``, no fix) is rejected with a logged reason
-(logger ``asvsim.estimation``) and counted in ``rejections``; the filter is left as it was.
+Bad input (malformed or non-finite messages, missing messages, time running backwards, an IMU
+time jump beyond ``max_imu_gap_s``, a fix from the future or too old, a GNSS datum other than
+``expected_datum``, no fix) is rejected with a logged reason (logger ``asvsim.estimation``) and
+counted in ``rejections``; the filter is left as it was. A genuine IMU gap (confirmed by two
+consecutive samples on the new time base) is bridged at constant velocity with the unknown motion
+added to the covariance.
 """
 
 from __future__ import annotations
@@ -62,10 +65,11 @@ import numpy as np
 from filterpy.kalman import ExtendedKalmanFilter
 from scipy.stats import chi2
 
+from asvsim.angles import wrap_angle
 from asvsim.config import bounds
 from asvsim.geo import WGS84, LocalFrame
 from asvsim.gnss import FixType, GnssFix
-from asvsim.sensors import HeadingMeasurement, ImuConfig, ImuSample, wrap_angle
+from asvsim.sensors import HeadingMeasurement, ImuConfig, ImuSample
 
 log = logging.getLogger(__name__)
 
@@ -79,6 +83,12 @@ class EkfConfig:
 
     imu_model: the IMU error model the filter assumes (by default the sensor's datasheet model);
     noise_inflation multiplies its white-noise densities to cover discretisation and linearisation.
+    max_imu_gap_s: the longest step between IMU samples integrated as one step (default 5 periods
+    of the 100 Hz IMU; raise it for a slower IMU). A sample further ahead is rejected as a "time
+    jump" without moving the clock; a following sample within max_imu_gap_s of it confirms a
+    genuine gap, which is bridged without inertial data: constant velocity, with an unknown
+    acceleration of gap_accel_sigma_m_s2 and yaw rate of gap_yaw_rate_sigma_deg_s (1-sigma), and
+    the initial tilt sigma, added to the covariance (``NavEkf._bridge_gap``).
     """
 
     imu_model: ImuConfig = field(default_factory=ImuConfig)
@@ -93,6 +103,9 @@ class EkfConfig:
     heading_offset_sigma_deg: float = field(default=1.0, metadata=bounds(gt=0))
     fallback_position_sigma_m: float = field(default=10.0, metadata=bounds(gt=0))
     max_batch: int = field(default=50, metadata=bounds(ge=1))
+    max_imu_gap_s: float = field(default=0.05, metadata=bounds(gt=0))
+    gap_accel_sigma_m_s2: float = field(default=0.5, metadata=bounds(gt=0))
+    gap_yaw_rate_sigma_deg_s: float = field(default=10.0, metadata=bounds(gt=0))
 
 
 @dataclass(frozen=True, eq=False)
@@ -282,6 +295,7 @@ class NavEkf:
         self._buffer: list[tuple] = []  # (dt, gyro (3), accel (3)) since the last propagation
         self.time = math.nan  # time of the propagated state [s]
         self._imu_time = math.nan  # time of the latest IMU sample [s]
+        self._jump_time = math.nan  # time of the last sample rejected as a time jump [s]
         self.initialized = False
         self._last_gnss_time = -math.inf
         self._last_heading_time = -math.inf
@@ -355,6 +369,16 @@ class NavEkf:
         dt = t - self._imu_time
         if dt <= 0.0:
             return self._reject("imu", "out of order", f"time {t!r} not after the last one", t)
+        if dt > self.cfg.max_imu_gap_s:
+            since_jump = t - self._jump_time
+            if not 0.0 < since_jump <= self.cfg.max_imu_gap_s:
+                self._jump_time = t
+                return self._reject("imu", "time jump", f"{dt:.6g} s after the last sample "
+                                    f"(max {self.cfg.max_imu_gap_s} s); the clock stays at {self._imu_time!r}", t)
+            # Two consecutive samples on the new time base: a genuine gap, not a bad stamp.
+            self._bridge_gap(self._jump_time)
+            dt = since_jump
+        self._jump_time = math.nan
         self._imu_time = t
         self._buffer.append((dt, g0, g1, g2, a0, a1, a2))
         if len(self._buffer) >= self.cfg.max_batch:
@@ -376,6 +400,36 @@ class NavEkf:
         P = self.kf.P
         self.kf.P = 0.5 * (P + P.T)
 
+    def _bridge_gap(self, t_end: float) -> None:
+        """Move the filter across an IMU gap to ``t_end`` [s] without inertial data.
+
+        Constant velocity, attitude and biases held; the unknown motion enters the covariance as a
+        random constant horizontal acceleration (sigma_a) and yaw rate (sigma_r) over the gap G:
+        position += sigma_a^2 G^4 / 4, velocity += sigma_a^2 G^2 (correlated G^3 / 2), yaw +=
+        (sigma_r G)^2, capped at the variance of a uniform angle, pi^2 / 3. Roll and pitch (a
+        boat's are bounded, not drifting) get the initial tilt variance again: a tilt error the
+        filter trusted would turn gravity into a horizontal acceleration.
+        """
+        self._flush()
+        cfg = self.cfg
+        gap = t_end - self.time
+        log.warning("t=%s: IMU gap of %.3f s bridged at constant velocity", t_end, gap)
+        self.accepted["imu_gap"] += 1
+        kf = self.kf
+        F = np.eye(N_STATES)
+        F[X, VX] = F[Y, VY] = gap
+        kf.x = F @ kf.x
+        qa = cfg.gap_accel_sigma_m_s2 ** 2
+        Q = np.zeros((N_STATES, N_STATES))
+        for p, v in ((X, VX), (Y, VY)):
+            Q[p, p] = qa * gap ** 4 / 4.0
+            Q[p, v] = Q[v, p] = qa * gap ** 3 / 2.0
+            Q[v, v] = qa * gap ** 2
+        Q[YAW, YAW] = min((math.radians(cfg.gap_yaw_rate_sigma_deg_s) * gap) ** 2, math.pi ** 2 / 3.0)
+        Q[ROLL, ROLL] = Q[PITCH, PITCH] = math.radians(cfg.initial_tilt_sigma_deg) ** 2
+        kf.P = F @ kf.P @ F.T + Q
+        self.time = self._imu_time = t_end
+
     @property
     def imu_time(self) -> float:
         """Time of the latest accepted IMU sample [s] (the filter's time once flushed)."""
@@ -392,7 +446,11 @@ class NavEkf:
         """
         if m is None:
             return self._reject("heading", "missing", "no message", math.nan)
-        if not (math.isfinite(m.time) and math.isfinite(m.yaw) and math.isfinite(m.sigma) and m.sigma > 0):
+        try:
+            valid = math.isfinite(m.time) and math.isfinite(m.yaw) and math.isfinite(m.sigma) and m.sigma > 0
+        except (AttributeError, TypeError, ValueError):
+            return self._reject("heading", "malformed", f"message {m!r}", math.nan)
+        if not valid:
             return self._reject("heading", "non-finite", f"message {m}", m.time)
         if not self.initialized:
             return self._reject("heading", "not initialised", "filter not initialised", m.time)
@@ -413,9 +471,12 @@ class NavEkf:
         if msg is None:
             return self._reject("gnss", "missing", "no message", math.nan)
         if not self.initialized:
-            return self._reject("gnss", "not initialised", "filter not initialised", msg.time)
+            return self._reject("gnss", "not initialised", "filter not initialised", getattr(msg, "time", math.nan))
         now = self.imu_time if now is None else now
-        problem = self._gnss_problem(msg, now)
+        try:
+            problem = self._gnss_problem(msg, now)
+        except (AttributeError, TypeError, ValueError):
+            return self._reject("gnss", "malformed", f"message {msg!r} (now={now!r})", math.nan)
         if problem is not None:
             return self._reject("gnss", problem[0], problem[1], msg.time,
                                 level=logging.DEBUG if problem[0] == "no fix" else logging.WARNING)
@@ -495,7 +556,12 @@ class NavEkf:
         return True
 
     def _gnss_problem(self, msg: GnssFix, now: float) -> tuple[str, str] | None:
-        """(key, detail) saying why ``msg`` cannot be used at time ``now``, or None."""
+        """(key, detail) saying why ``msg`` cannot be used at time ``now``, or None.
+
+        Raises AttributeError / TypeError for a malformed message or ``now``.
+        """
+        if not math.isfinite(now):
+            return "non-finite", f"receive time now={now!r}"
         if msg.datum != self.cfg.expected_datum:
             return "wrong datum", f"datum {msg.datum!r} is not {self.cfg.expected_datum!r}"
         if msg.fix is FixType.NONE:
@@ -507,6 +573,8 @@ class NavEkf:
             return "out of order", f"time {msg.time!r} not after the last one {self._last_gnss_time!r}"
         if msg.time > now + 1e-9:
             return "future", f"time {msg.time!r} is after the filter's time {now!r}"
+        if msg.time > self._imu_time + 1e-9:
+            return "future", f"time {msg.time!r} is ahead of the IMU ({self._imu_time!r})"
         if now - msg.time > self.cfg.max_latency_s:
             return "stale", f"fix {now - msg.time:.3f} s old (max {self.cfg.max_latency_s} s)"
         return None

@@ -24,10 +24,7 @@ from typing import Callable
 
 import numpy as np
 
-
-def wrap_angle(a: float) -> float:
-    """Angle a [rad] wrapped to [-pi, pi)."""
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
+from asvsim.angles import wrap_angle
 
 
 def leg_coordinates(x: float, y: float, a: tuple[float, float], b: tuple[float, float]

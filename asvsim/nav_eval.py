@@ -16,12 +16,13 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.stats import chi2
 
+from asvsim.angles import wrap_angle
 from asvsim.control import WaypointController
 from asvsim.control_config import ControllerConfig
 from asvsim.control_model import ManeuveringModel
 from asvsim.environment import CurrentConfig, WindConfig
 from asvsim.gnss import FixType, GnssConfig
-from asvsim.sensors import SensorsConfig, wrap_angle
+from asvsim.sensors import SensorsConfig
 from asvsim.sim import PhysicalLoop, PhysicalLoopConfig
 from asvsim.vessel import VesselConfig
 

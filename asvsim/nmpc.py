@@ -18,8 +18,9 @@ The states z_1..z_N are decision variables (multiple shooting: the problem stays
 conditioned for a long horizon at few intervals). Small N (8 by default for 4 s) keeps the
 QP tiny. The cost is a sum of squares, so a Gauss-Newton SQP (Hessian J'J, positive
 semi-definite: every QP is convex) over casadi's active-set QP solver ``qrqp`` needs no
-globalisation; warm-started from the previous solution shifted by one interval, one or two
-iterations per control step suffice (real-time iteration). casadi's ``sqpmethod`` with the
+globalisation; warm-started from the previous solution shifted by the time since the last
+call (interpolated along the predicted trajectory), one or two iterations per control step
+suffice (real-time iteration). casadi's ``sqpmethod`` with the
 exact Hessian diverged on this problem: the constraints' Hessian is indefinite away from
 the solution.
 
@@ -66,35 +67,39 @@ def _rk4(f, z, w, c, h: float, steps: int):
 class CurrentObserver:
     """Water-relative velocity nu_r = (u_r, v_r, r) and apparent current c (ENU) from the
     measured ground velocity and the applied thrusts (module doc). The yaw rate is measured,
-    so r is taken as is; the model step is explicit Euler over the control period, ample
-    for time constants of a second and more."""
+    so r is taken as is; the model step is explicit Euler over the time since the last
+    estimate (``dt``, whatever the control rate), ample for time constants of a second and
+    more."""
 
-    def __init__(self, model: ManeuveringModel, dt: float) -> None:
+    def __init__(self, model: ManeuveringModel) -> None:
         self.model = model
-        self.dt = dt
-        self.fast = dt / (OBSERVER_TAU[0] + dt)
-        self.slow = dt / (OBSERVER_TAU[1] + dt)
         self.nu_r = None
         self.current = np.zeros(2)
 
-    def update(self, estimate, thrust_left: float, thrust_right: float) -> tuple[np.ndarray, np.ndarray]:
-        """Fold in one estimate (the thrusts applied since the last one [N]); (nu_r (3,), c (2,))."""
+    def update(self, estimate, thrust_left: float, thrust_right: float,
+               dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """Fold in one estimate, ``dt`` [s] after the last one, with the thrusts applied since [N];
+        returns (nu_r (3,), c (2,)). dt <= 0 (first call, or after a pause) restarts nu_r from
+        the measured ground velocity less the current estimate."""
         psi = float(estimate.yaw)
         cs, sn = math.cos(psi), math.sin(psi)
         vx, vy = float(estimate.velocity_world[0]), float(estimate.velocity_world[1])
         r = float(estimate.nu[2])
-        if self.nu_r is None:
-            self.nu_r = np.array([cs * vx + sn * vy, -sn * vx + cs * vy, r])
+        if self.nu_r is None or not dt > 0.0:
+            wx, wy = vx - self.current[0], vy - self.current[1]
+            self.nu_r = np.array([cs * wx + sn * wy, -sn * wx + cs * wy, r])
             return self.nu_r.copy(), self.current.copy()
+        fast = dt / (OBSERVER_TAU[0] + dt)
+        slow = dt / (OBSERVER_TAU[1] + dt)
         state = (0.0, 0.0, psi, self.nu_r[0], self.nu_r[1], r)
         deriv = dynamics(self.model, state, thrust_left, thrust_right)
-        u = self.nu_r[0] + self.dt * deriv[3]
-        v = self.nu_r[1] + self.dt * deriv[4]
+        u = self.nu_r[0] + dt * deriv[3]
+        v = self.nu_r[1] + dt * deriv[4]
         # Prediction error of the ground velocity, in the world frame.
         ex = vx - (cs * u - sn * v + self.current[0])
         ey = vy - (sn * u + cs * v + self.current[1])
-        self.nu_r = np.array([u + self.fast * (cs * ex + sn * ey), v + self.fast * (-sn * ex + cs * ey), r])
-        self.current = self.current + self.slow * np.array([ex, ey])
+        self.nu_r = np.array([u + fast * (cs * ex + sn * ey), v + fast * (-sn * ex + cs * ey), r])
+        self.current = self.current + slow * np.array([ex, ey])
         return self.nu_r.copy(), self.current.copy()
 
 
@@ -102,12 +107,11 @@ class NmpcTracker:
     """Thrusts from the NMPC above; ``solve_times`` keeps every solve's wall time [s] and
     ``solve_cpu_times`` its CPU time [s] (on a loaded machine the two differ)."""
 
-    def __init__(self, config: ControllerConfig, model: ManeuveringModel, control_dt: float = 0.1) -> None:
+    def __init__(self, config: ControllerConfig, model: ManeuveringModel) -> None:
         g = config.nmpc
         self.model = model
         self.n = g.intervals
         self.h = g.horizon_s / g.intervals
-        self.control_dt = control_dt
         self.w_min = -model.max_reverse / model.max_forward
         self.solve_times: list[float] = []
         self.solve_cpu_times: list[float] = []
@@ -173,13 +177,35 @@ class NmpcTracker:
 
     def cold_start(self) -> None:
         """Drop the warm start (after a pause the shifted old solution says nothing)."""
-        self._guess = None
+        self._solution = None
 
     def reset(self) -> None:
         """Forget the warm start, the current estimate and the last applied thrust."""
-        self._guess = None
-        self.observer = CurrentObserver(self.model, self.control_dt)
+        self._solution = None
+        self.observer = CurrentObserver(self.model)
         self._w_applied = np.zeros(2)
+
+    def warm_start(self, z0: np.ndarray, dt: float) -> np.ndarray:
+        """Initial guess of the decision vector for a solve ``dt`` [s] after the last one.
+
+        The last solution's trajectory (its z_0..z_N at 0, h, .., N h) is read at dt + k h,
+        linearly interpolated (held at N h beyond the end), and its piecewise-constant thrusts
+        at the start of each shifted interval; the yaw moves by whole turns to match the
+        wrapped estimate. Without a solution, or with dt <= 0 (a pause): z0 and the last
+        applied thrust held over the horizon.
+        """
+        N = self.n
+        if self._solution is None or not dt > 0.0:
+            return np.concatenate([np.tile(z0, N), np.tile(self._w_applied, N)])
+        Zs, Ws = self._solution
+        s = dt / self.h
+        nodes = np.arange(N + 1)
+        at = s + np.arange(1, N + 1)
+        Z = np.column_stack([np.interp(at, nodes, Zs[:, j]) for j in range(6)])
+        W = Ws[np.minimum((s + np.arange(N)).astype(int), N - 1)]
+        # The estimate's yaw is wrapped, the model's is not: move the guess by whole turns.
+        Z[:, 2] += 2.0 * math.pi * round((z0[2] - Z[0, 2]) / (2.0 * math.pi))
+        return np.concatenate([Z.reshape(-1), W.reshape(-1)])
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """(lower, upper) bounds of the decision vector [z_1..z_N, w_0..w_{N-1}]."""
@@ -209,22 +235,17 @@ class NmpcTracker:
             y = y + step
         return y
 
-    def thrusts(self, estimate, path: np.ndarray, speed: float) -> tuple[float, float]:
-        """(T_left, T_right) [N] tracking ``path`` (k >= 2, 2) ENU [m] at ``speed`` [m/s]."""
+    def thrusts(self, estimate, path: np.ndarray, speed: float, dt: float) -> tuple[float, float]:
+        """(T_left, T_right) [N] tracking ``path`` (k >= 2, 2) ENU [m] at ``speed`` [m/s];
+        dt [s]: time since the last call (<= 0: first call or after a pause)."""
         scale = self.model.max_forward
-        nu_r, current = self.observer.update(estimate, scale * self._w_applied[0], scale * self._w_applied[1])
+        nu_r, current = self.observer.update(estimate, scale * self._w_applied[0], scale * self._w_applied[1], dt)
         z0 = np.array([estimate.position[0], estimate.position[1], estimate.yaw, nu_r[0], nu_r[1], nu_r[2]],
                       dtype=float)
         N = self.n
         ref, tangents = points_along(path, z0[0], z0[1], speed * self.h, N)
         params = self.parameters(z0, current, ref, tangents, self._w_applied, speed)
-        if self._guess is None:
-            guess = np.concatenate([np.tile(z0, N), np.tile(self._w_applied, N)])
-        else:
-            guess = self._guess.copy()
-            # The estimate's yaw is wrapped, the model's is not: move the guess by whole turns.
-            psi_guess = guess[2:self._nz:6]
-            psi_guess += 2.0 * math.pi * round((z0[2] - psi_guess[0]) / (2.0 * math.pi))
+        guess = self.warm_start(z0, dt)
         started, started_cpu = time.perf_counter(), time.process_time()
         y = self.sqp(guess, params, self._max_iter)
         self.solve_times.append(time.perf_counter() - started)
@@ -232,14 +253,12 @@ class NmpcTracker:
         if y is None:
             # A failed solve must not steer the boat: hold the last thrust and start cold.
             self.failures += 1
-            self._guess = None
+            self._solution = None
             w = self._w_applied
         else:
-            Zs = y[:self._nz].reshape(N, 6)
             Ws = y[self._nz:].reshape(N, 2)
             w = np.clip(Ws[0], self.w_min, 1.0)
-            # Warm start for the next call: shift by one interval, repeat the last.
-            self._guess = np.concatenate([np.vstack([Zs[1:], Zs[-1:]]).reshape(-1),
-                                          np.vstack([Ws[1:], Ws[-1:]]).reshape(-1)])
+            # Kept for the next call's warm start: the trajectory from z0, and the thrusts.
+            self._solution = (np.vstack([z0, y[:self._nz].reshape(N, 6)]), Ws)
         self._w_applied = np.array(w, dtype=float)
         return float(w[0] * scale), float(w[1] * scale)

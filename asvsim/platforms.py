@@ -152,8 +152,11 @@ class MujocoPlatform:
         loop_cfg = replace(loop_cfg, vessel=replace(loop_cfg.vessel, initial_xy=tuple(map(float, start_xy))),
                            sensors=replace(loop_cfg.sensors, sounder=sounder))
         self.loop = PhysicalLoop(loop_cfg, seed=seed, bathymetry=world.bathymetry, datum=world.datum)
+        # Waypoints must be water: the mission's routes (asvsim.geofence) consist of reachable
+        # waypoints and detour nodes, all of them where ``in_water`` holds.
         self.controller = WaypointController(replace(mujoco.controller, speed=float(speed_mps)),
-                                             ManeuveringModel.from_vessel_params(self.loop.sim.params))
+                                             ManeuveringModel.from_vessel_params(self.loop.sim.params),
+                                             geofence=world.bathymetry.in_water)
         self.step_s = mujoco.step_s
         self._timeout_factor = mujoco.leg_timeout_factor
         self._timeout_margin_s = mujoco.leg_timeout_margin_s
@@ -186,8 +189,8 @@ class MujocoPlatform:
                 self._run(self.step_s)
                 for p in self.loop.pop_pings():
                     yield Ping(p.time, p.x_est, p.y_est, p.x_true, p.y_true, p.depth, p.true_depth)
-                if self.controller.current_index != leg_index and not self.controller.finished:
-                    leg_index = self.controller.current_index
+                if self.controller.reached != leg_index and not self.controller.finished:
+                    leg_index = self.controller.reached
                     deadline = self._leg_deadline(route[leg_index])
             if self.controller.finished:
                 return
@@ -204,7 +207,9 @@ class MujocoPlatform:
 
     def hold(self, seconds: float) -> float:
         """Park for ``seconds`` of simulated time; pings meanwhile are not samples."""
-        self.controller.park(self.position)
+        # Park where the boat is (no geofence check: an estimate hugging the shore may fall in a
+        # cell that is not fully water, and the boat is there anyway).
+        self.controller.park()
         start = self.loop.time
         remaining = float(seconds)
         while remaining > 1e-12:

@@ -10,7 +10,7 @@ Defaults are the VectorNav VN-100 datasheet figures (reference/figures.md): gyro
 0.0035 deg/s/sqrt(Hz), bias instability 10 deg/h; accelerometer 0.14 mg/sqrt(Hz), bias 0.04 mg.
 The bias correlation time (300 s) is our judgement; the datasheet gives none.
 
-Heading source (``HeadingSensor``): a magnetic compass (or a dual-antenna GNSS heading) reporting
+Heading source (``HeadingSensor``): a heading sensor (magnetic compass or dual-antenna GNSS) reporting
 ENU yaw [rad] (0 = east, counter-clockwise) with white noise and a fixed offset (residual
 calibration / declination error), wrapped to (-pi, pi].
 
@@ -25,6 +25,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from asvsim.angles import wrap_angle
 from asvsim.config import bounds
 from asvsim.gnss import GnssConfig
 from asvsim.sensor_noise import ErrorProcess, white_sigma_from_density
@@ -73,7 +74,6 @@ class HeadingConfig:
     rate_hz: float = field(default=10.0, metadata=bounds(gt=0))
     noise_deg: float = field(default=1.0, metadata=bounds(ge=0))
     offset_deg: float = field(default=0.5, metadata=bounds(ge=-180, le=180))
-    source: str = field(default="magnetometer", metadata=bounds(choices=("magnetometer", "dual_antenna")))
 
 
 @dataclass(frozen=True)
@@ -136,12 +136,6 @@ class Imu:
 
 def _floats(values) -> list[float]:
     return values.tolist() if isinstance(values, np.ndarray) else [float(v) for v in values]
-
-
-def wrap_angle(angle: float) -> float:
-    """``angle`` [rad] wrapped to (-pi, pi]."""
-    wrapped = math.remainder(angle, 2.0 * math.pi)
-    return math.pi if wrapped == -math.pi else wrapped
 
 
 class HeadingSensor:

@@ -12,8 +12,11 @@ time term makes slow turning and orbiting a waypoint cost smoothly, before the c
 missed waypoint. A configuration's cost is the mean over its
 scenarios. Gains are searched by bounded Nelder-Mead in normalised log coordinates
 (each gain between its bounds, z in [0, 1] -> lo * (hi/lo)^z), starting from the given
-configuration; the best configuration evaluated is returned, so tuning can never make
-the training cost worse. Same scenarios and budget: the same result (the loop is seeded).
+configuration, with every gain rounded to ``SIGNIFICANT`` significant digits (so the file
+written holds the values that were evaluated). The best configuration evaluated is kept
+only if it also lowers the held-out cost; otherwise the start configuration is returned
+(``TuningResult.fell_back``), so tuning never hands back gains that generalise worse.
+Same scenarios and budget: the same result (the loop is seeded).
 """
 
 from __future__ import annotations
@@ -106,11 +109,16 @@ def physical_loop_factory(model: str = "asv", timestep: float = 0.01) -> Callabl
     return make_loop
 
 
+#: Significant digits of a tuned gain (the log-scale search gives values like 2.5999999999999996).
+SIGNIFICANT = 3
+
 #: Tunable gains per guidance: (dotted key, lower bound, upper bound), searched in log scale.
+#: omega_n's lower bound keeps the heading PID's Kd >= 0 (``asvsim.autopilot.pid_gains``) for
+#: the shipped boats at the default zeta and ki_ratio.
 TUNABLE: dict[str, tuple[tuple[str, float, float], ...]] = {
-    "pursuit": (("heading.omega_n", 0.3, 3.0), ("heading.reference_omega", 0.3, 3.0),
+    "pursuit": (("heading.omega_n", 0.6, 3.0), ("heading.reference_omega", 0.3, 3.0),
                 ("heading.rate_limit_deg_s", 5.0, 40.0), ("speed_loop.bandwidth", 0.2, 4.0)),
-    "los": (("heading.omega_n", 0.3, 3.0), ("heading.reference_omega", 0.3, 3.0),
+    "los": (("heading.omega_n", 0.6, 3.0), ("heading.reference_omega", 0.3, 3.0),
             ("heading.rate_limit_deg_s", 5.0, 40.0), ("speed_loop.bandwidth", 0.2, 4.0),
             ("los.lookahead", 3.0, 30.0), ("los.integral_gain", 0.01, 2.0)),
     "nmpc": (("nmpc.weight_speed", 0.1, 20.0), ("nmpc.weight_yaw_rate", 0.01, 10.0),
@@ -135,13 +143,21 @@ def with_gains(config: ControllerConfig, gains: dict[str, float]) -> ControllerC
 
 @dataclass(frozen=True)
 class TuningResult:
-    """Tuned config, costs before/after on both sets, and every evaluated training cost."""
+    """Tuned config, costs before/after on both sets, and every evaluated training cost.
+
+    candidate: the best training configuration; config: the candidate if its held-out cost
+    is lower than the start's, else the start (fell_back True). *_after are the costs of
+    config; candidate_held_out the candidate's held-out cost either way.
+    """
 
     config: ControllerConfig
+    candidate: ControllerConfig
+    fell_back: bool
     train_before: float
     train_after: float
     held_out_before: float
     held_out_after: float
+    candidate_held_out: float
     evaluations: tuple[float, ...]
 
 
@@ -184,7 +200,7 @@ class Tuner:
 
         def config_at(z: np.ndarray) -> ControllerConfig:
             values = lo * (hi / lo) ** np.clip(z, 0.0, 1.0)
-            return with_gains(config, {k[0]: v for k, v in zip(keys, values)})
+            return with_gains(config, {k[0]: float(f"{v:.{SIGNIFICANT}g}") for k, v in zip(keys, values)})
 
         z0 = np.log(start / lo) / np.log(hi / lo)
         evaluations: list[float] = []
@@ -208,8 +224,12 @@ class Tuner:
         minimize(objective, z0, method="Nelder-Mead", bounds=[(0.0, 1.0)] * len(z0),
                  options={"maxfev": max_evals, "initial_simplex": simplex, "xatol": 1e-3, "fatol": 1e-4})
         bar.close()
-        tuned = config_at(best["z"])
-        return TuningResult(config=tuned, train_before=evaluations[0], train_after=best["cost"],
-                            held_out_before=self.mean_cost(config, held_out),
-                            held_out_after=self.mean_cost(tuned, held_out),
-                            evaluations=tuple(evaluations))
+        candidate = config_at(best["z"])
+        held_before = self.mean_cost(config, held_out)
+        held_candidate = self.mean_cost(candidate, held_out)
+        fell_back = not held_candidate < held_before
+        return TuningResult(config=config if fell_back else candidate, candidate=candidate, fell_back=fell_back,
+                            train_before=evaluations[0], train_after=evaluations[0] if fell_back else best["cost"],
+                            held_out_before=held_before,
+                            held_out_after=held_before if fell_back else held_candidate,
+                            candidate_held_out=held_candidate, evaluations=tuple(evaluations))

@@ -3,7 +3,9 @@
 Measures, in one run on one core:
 - the real-time factor of the physical loop (physics, sensors, EKF, controller at 10 Hz)
   flying a long lawnmower under 0.3 m/s current and 5 m/s gusty wind for ``--duration``
-  simulated seconds, beside the physics-only factor (``VesselSim.advance``, same config);
+  simulated seconds, beside the physics-only factor of the same run (its recorded commands
+  replayed through a fresh ``VesselSim``, which must retrace the loop's boat); wall clock
+  and CPU time, which differ on a shared machine;
 - the cost of one ``WaypointController.command()`` for pursuit and LOS, replayed on the
   estimates recorded during that run;
 - the NMPC's solve times at 10 Hz (median, 99th percentile, max; wall clock and CPU time,
@@ -23,26 +25,40 @@ from asvsim.control import WaypointController
 from asvsim.control_config import ControllerConfig
 from asvsim.control_eval import CommandRecorder, fly, lawnmower_course, track_figures
 from asvsim.tuning import Scenario, physical_loop_factory
+from asvsim.vessel import VesselSim
 
 SCENARIO = Scenario(seed=3, current_speed=0.3, current_toward_deg=90.0, wind_speed=5.0,
                     wind_toward_deg=45.0, gust_std=1.0)
 
 
 def _loop_rtf(duration: float) -> tuple[dict, list, object]:
+    """Time the closed loop, then physics alone replaying the same run's commands on a fresh boat."""
     loop, model = physical_loop_factory()(SCENARIO)
     ctl = WaypointController(ControllerConfig(guidance="los"), model)
     ctl.set_waypoints(lawnmower_course(100.0, 20.0, 10))
     rec = CommandRecorder(ctl, keep_estimates=True)
-    started = time.perf_counter()
-    loop.run_for(duration, rec)
-    loop_wall = time.perf_counter() - started
+    commands = []
 
-    sim = physical_loop_factory()(SCENARIO)[0].sim
-    started = time.perf_counter()
-    sim.advance(0.55, 0.55, duration)
-    physics_wall = time.perf_counter() - started
-    return ({"loop_rtf": duration / loop_wall, "physics_rtf": duration / physics_wall,
-             "loop_wall_s": loop_wall, "physics_wall_s": physics_wall, "duration_s": duration,
+    class Recording:
+        def command(self, estimate, t):
+            commands.append(rec.command(estimate, t))
+            return commands[-1]
+
+    started, started_cpu = time.perf_counter(), time.process_time()
+    loop.run_for(duration, Recording())
+    loop_wall, loop_cpu = time.perf_counter() - started, time.process_time() - started_cpu
+
+    sim = VesselSim(loop.cfg.vessel, seed=SCENARIO.seed)
+    hold = round(1.0 / (loop.cfg.control_rate_hz * sim.dt))
+    started, started_cpu = time.perf_counter(), time.process_time()
+    for k in range(round(duration / sim.dt)):
+        sim.step(*commands[k // hold])
+    physics_wall, physics_cpu = time.perf_counter() - started, time.process_time() - started_cpu
+    assert np.allclose(sim.state.position, loop.truth.position), "replay must retrace the loop's boat"
+    return ({"loop_rtf": {"wall": duration / loop_wall, "cpu": duration / loop_cpu},
+             "physics_rtf": {"wall": duration / physics_wall, "cpu": duration / physics_cpu},
+             "loop_s": {"wall": loop_wall, "cpu": loop_cpu},
+             "physics_s": {"wall": physics_wall, "cpu": physics_cpu}, "duration_s": duration,
              "waypoints_reached": ctl.reached}, rec.seen, model)
 
 

@@ -1,11 +1,14 @@
 """Tune a controller's gains over seeded scenarios and write them as a gains TOML file.
 
-    python scripts/tune_controller.py --guidance los --out gains.toml
+    python scripts/tune_controller.py --guidance los --out gains.toml --trial-config trial.toml
     python scripts/tune_controller.py --start my.toml --evals 40 --train 4 --held-out 3 --seed 7
 
 The logic (scenarios, cost, search) lives in ``asvsim.tuning``; docs/control.md defines
-the cost. Prints the training and held-out costs before and after; the written file
-loads with ``asvsim.config.load_toml(ControllerConfig, path)``.
+the cost. Prints the training and held-out costs before and after; if the held-out cost
+does not improve, the start gains are written (and the output says so). ``--out`` is a
+gains file (``asvsim.config.load_toml(ControllerConfig, path)``); ``--trial-config`` also
+writes the same gains nested under ``[mujoco.controller]``, a file
+``asvsim trial --config`` accepts as it is.
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--start", help="gains TOML to start from (default: the built-in defaults)")
     ap.add_argument("--guidance", choices=["pursuit", "los", "nmpc"], help="override the start's guidance")
     ap.add_argument("--out", default="gains.toml", help="where to write the tuned gains (TOML)")
+    ap.add_argument("--trial-config", help="also write the gains as a trial config ([mujoco.controller])")
     ap.add_argument("--seed", type=int, default=0, help="seed of the scenario draws")
     ap.add_argument("--train", type=int, default=3, help="training scenarios")
     ap.add_argument("--held-out", type=int, default=3, help="held-out scenarios")
@@ -43,13 +47,20 @@ def main(argv: list[str]) -> int:
                   args.max_time)
     result = tuner.tune(config, draw_scenarios(args.seed, args.train, "train"),
                         draw_scenarios(args.seed, args.held_out, "held_out"), args.evals)
+    verdict = (f"held-out cost did not improve (best training candidate: {result.candidate_held_out:.4f}); "
+               "kept the start gains" if result.fell_back else "held-out cost improved; tuned gains")
     header = (f"# tuned by scripts/tune_controller.py: guidance {config.guidance}, seed {args.seed}, "
               f"{args.evals} evaluations\n# training cost {result.train_before:.4f} -> {result.train_after:.4f}; "
-              f"held-out {result.held_out_before:.4f} -> {result.held_out_after:.4f}\n")
-    atomic_write_text(args.out, header + dumps_toml(to_mapping(result.config)))
+              f"held-out {result.held_out_before:.4f} -> {result.held_out_after:.4f}\n# {verdict}\n")
+    gains = to_mapping(result.config)
+    atomic_write_text(args.out, header + dumps_toml(gains))
     print(f"training cost: {result.train_before:.4f} -> {result.train_after:.4f}")
     print(f"held-out cost: {result.held_out_before:.4f} -> {result.held_out_after:.4f}")
+    print(verdict)
     print(f"wrote {args.out}")
+    if args.trial_config:
+        atomic_write_text(args.trial_config, header + dumps_toml({"mujoco": {"controller": gains}}))
+        print(f"wrote {args.trial_config}")
     return 0
 
 

@@ -106,7 +106,7 @@ def test_hits_advance_the_index_and_the_end_parks_at_the_last_waypoint():
     ctl = WaypointController(ControllerConfig(hit_radius=2.0), MODEL)
     ctl.set_waypoints([[10.0, 0.0], [11.0, 0.0], [30.0, 0.0]])
     ctl.command(_estimate(0.0, 0.0), 0.0)
-    assert ctl.current_index == 0 and ctl.leg() == ((0.0, 0.0), (10.0, 0.0))
+    assert ctl.reached == 0 and ctl.leg() == ((0.0, 0.0), (10.0, 0.0))
     ctl.command(_estimate(9.5, 0.5), 0.1)  # inside both the first and the second hit circles
     assert ctl.reached == 2 and ctl.leg() == ((11.0, 0.0), (30.0, 0.0))
     ctl.command(_estimate(29.0, 0.0), 0.2)
@@ -134,3 +134,31 @@ def test_los_turns_back_for_a_waypoint_it_overshot():
     for k in range(1, 6):
         left, right = ctl.command(_estimate(25.0, 3.0, math.pi / 2, u=1.5), 0.1 * k)
     assert right > left and not ctl.finished
+
+
+def test_the_boat_platform_refuses_a_waypoint_on_land_and_accepts_the_missions_routes():
+    """MujocoPlatform's controller carries the world's water mask: a land waypoint is a clear
+    error; a route the mission builds around land (asvsim.geofence, here a detour round a
+    breakwater) passes."""
+    from dataclasses import replace
+
+    from asvsim.fields import StaticField
+    from asvsim.geofence import Geofence
+    from asvsim.platforms import MujocoConfig, MujocoPlatform
+    from asvsim.worlds import load_world
+
+    lake = load_world("lake")
+    x = np.linspace(-100.0, 100.0, 41)
+    depth = np.full((41, 41), 5.0)
+    depth[:30, 19:22] = np.nan  # a breakwater along x = 0 from the south shore to y = 45 m
+    world = replace(lake, field=StaticField(Bathymetry(x, x, depth)))
+    start = np.array([-50.0, -50.0])
+    platform = MujocoPlatform(MujocoConfig(), world, start, seed=0, speed_mps=1.5, ping_hz=1.0)
+    with pytest.raises(ValueError, match=r"waypoint 1 at \(0\.00, -50\.00\) m is outside the geofence"):
+        platform.controller.set_waypoints([[-40.0, -50.0], [0.0, -50.0]])
+    with pytest.raises(ValueError, match="outside the geofence"):
+        list(platform.travel([[0.0, 0.0]]))
+    route = Geofence(world.bathymetry, start).route(start, [[50.0, -50.0]])
+    assert len(route) > 1  # it goes round the breakwater's end
+    platform.controller.set_waypoints(route)
+    np.testing.assert_array_equal(platform.controller.waypoints, route)

@@ -11,7 +11,9 @@ from scipy.optimize import linprog
 
 from asvsim.allocation import allocate
 from asvsim.autopilot import HeadingReference, pid_gains
+from asvsim.config import ConfigError
 from asvsim.control_config import HeadingGains
+from asvsim.control_model import ManeuveringModel
 from asvsim.control_eval import Trace, lawnmower_course, square_course, track_figures
 from asvsim.guidance import IntegralLos, WaypointFence, leg_coordinates, points_along, wrap_angle
 
@@ -53,6 +55,27 @@ def test_pid_gains_place_the_closed_loop_poles(omega, zeta, ratio):
     got = np.sort_complex(np.roots([m, d + kd, kp, ki]))
     want = np.sort_complex(np.roots(np.polymul([1.0, 2 * zeta * omega, omega ** 2], [1.0, ratio * omega])))
     np.testing.assert_allclose(got, want, atol=1e-6 * omega)
+
+
+def test_poles_slower_than_the_yaw_damping_are_refused_not_given_a_negative_kd():
+    m, d = 34.0, 15.0
+    lowest = d / (m * (2.0 * 1.0 + 0.1))  # Kd = m (2 zeta w + ki_ratio w) - d = 0 here
+    assert pid_gains(m, d, lowest * 1.001, 1.0, 0.1)[1] >= 0.0
+    with pytest.raises(ConfigError, match=r"heading\.omega_n: .* must be >= 0\.21"):
+        pid_gains(m, d, lowest * 0.999, 1.0, 0.1)
+
+
+@pytest.mark.parametrize("boat", ["asv", "otter"])
+def test_the_tuners_omega_n_range_keeps_kd_non_negative(boat):
+    from asvsim.tuning import TUNABLE
+    from asvsim.vessel import VesselConfig, VesselSim
+
+    model = ManeuveringModel.from_vessel_params(VesselSim(VesselConfig(model=boat)).params)
+    gains = HeadingGains()
+    for guidance in ("pursuit", "los"):
+        lo = dict((k, a) for k, a, _ in TUNABLE[guidance])["heading.omega_n"]
+        assert model.m66 * (2.0 * gains.zeta + gains.ki_ratio) * lo - model.d66 >= 0.0
+        pid_gains(model.m66, model.d66, lo, gains.zeta, gains.ki_ratio)
 
 
 def test_heading_reference_respects_its_limits_and_settles():

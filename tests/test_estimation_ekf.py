@@ -14,8 +14,8 @@ from asvsim.estimation import (HOFF, N_STATES, PITCH, ROLL, YAW, EkfConfig, NavE
 from asvsim.geo import Datum, LocalFrame
 from asvsim.gnss import FixType, GnssConfig, GnssReceiver
 from asvsim.rng import stream
-from asvsim.sensors import (G0, HeadingConfig, HeadingMeasurement, HeadingSensor, Imu, ImuConfig, ImuSample,
-                            wrap_angle)
+from asvsim.angles import wrap_angle
+from asvsim.sensors import G0, HeadingConfig, HeadingMeasurement, HeadingSensor, Imu, ImuConfig, ImuSample
 
 FRAME = LocalFrame(Datum(34.08825, -117.8092, 0.0))
 LEVER = np.array([-0.5, 0.1, 0.4])  # GNSS antenna from the IMU, body FLU [m]
@@ -235,6 +235,14 @@ def test_wrong_datum_nan_and_disordered_inputs_are_rejected_and_logged(caplog):
         (ekf.add_gnss, dataclasses.replace(good, time=t - 3.0), "gnss: out of order"),
         (ekf.add_gnss, dataclasses.replace(good, time=t + 1.0), "gnss: future"),
         (ekf.add_gnss, None, "gnss: missing"),
+        (ekf.add_imu, ImuSample(t + 10.0, (0.0, 0.0, 0.0), (0.0, 0.0, G0)), "imu: time jump"),
+        (ekf.add_heading, (t, 0.0, 0.01), "heading: malformed"),  # a bare tuple: no attributes
+        (ekf.add_heading, HeadingMeasurement(t, "north", 0.01), "heading: malformed"),
+        (ekf.add_gnss, object(), "gnss: malformed"),
+        (ekf.add_gnss, dataclasses.replace(good, h_acc_m="0.01"), "gnss: malformed"),
+        (lambda m: ekf.add_gnss(m, now=math.nan), good, "gnss: non-finite"),
+        (lambda m: ekf.add_gnss(m, now="later"), good, "gnss: malformed"),
+        (lambda m: ekf.add_gnss(m, now=t + 2.0), dataclasses.replace(good, time=t + 1.0), "gnss: future"),
     ]
     with caplog.at_level("WARNING", logger="asvsim.estimation"):
         for add, item, key in bad:
@@ -243,15 +251,54 @@ def test_wrong_datum_nan_and_disordered_inputs_are_rejected_and_logged(caplog):
             assert ekf.rejections[key] == before + 1, key
     assert len([r for r in caplog.records if "rejected" in r.getMessage()]) == len(bad)
     assert np.array_equal(ekf.kf.x, x0) and np.array_equal(ekf.kf.P, P0)
+    assert ekf.imu_time == t  # the time jump did not move the clock
     # A stale fix (older than max_latency_s) is refused too, and the filter still works after.
     stale = NavEkf(EkfConfig(max_latency_s=0.02), FRAME, gnss_lever_arm=LEVER)
     stale.initialize(0.0, rig.imu.sample(0.0, (0, 0, 0), (0, 0, G0)), HeadingMeasurement(0.0, 0.0, 0.01),
                      fallback_origin_xy=(0.0, 0.0))
-    stale.add_imu(rig.imu.sample(0.1, (0, 0, 0), (0, 0, G0)))
+    for k in range(1, 11):
+        assert stale.add_imu(rig.imu.sample(0.01 * k, (0, 0, 0), (0, 0, G0)))
     assert stale.add_gnss(dataclasses.replace(good, time=0.05)) is False
     assert stale.rejections["gnss: stale"] == 1
     rig.run_to(8.0)
     assert np.all(np.isfinite(ekf.kf.x)) and ekf.accepted["gnss"] > 50
+
+
+@pytest.mark.parametrize("ahead_s", [10.0, 1e6])
+def test_one_sample_stamped_far_ahead_is_refused_and_the_filter_keeps_tracking(ahead_s, caplog):
+    rig = Rig(seed=7)
+    rig.run_to(5.0)
+    ekf = rig.ekf
+    t = ekf.imu_time
+    with caplog.at_level("WARNING", logger="asvsim.estimation"):
+        assert ekf.add_imu(ImuSample(t + ahead_s, (0.0, 0.0, 0.0), (0.0, 0.0, G0))) is False
+    assert ekf.imu_time == t
+    assert any("time jump" in r.getMessage() for r in caplog.records)
+    rig.run_to(20.0)  # the real samples carry on from t
+    assert ekf.rejections["imu: time jump"] == 1 and ekf.rejections["imu: out of order"] == 0
+    assert ekf.accepted["imu_gap"] == 0
+    times, err, *_ = rig.arrays()
+    assert ekf.imu_time == pytest.approx(20.0)
+    assert np.all(np.hypot(*err[times > 5.0].T) < 0.1)
+
+
+def test_a_genuine_imu_gap_is_bridged_with_a_covariance_that_covers_it():
+    rig = Rig(seed=8)
+    rig.run_to(20.0)
+    sigma_before = math.sqrt(np.trace(rig.ekf.estimate().position_cov))
+    rig.k += 200  # 2 s in which no sensor reports (a logger pause); then the stream resumes
+    rig.run_to(30.0)
+    ekf = rig.ekf
+    # The first sample after the gap is refused as a jump; the second confirms the new time base.
+    assert ekf.rejections["imu: time jump"] == 1 and ekf.accepted["imu_gap"] == 1
+    times, err, cov, nees, *_ = rig.arrays()
+    first = np.nonzero(times > 22.0)[0][0]
+    # The 2 s of unknown motion show in the covariance (0.5 m/s^2 x (2 s)^2 / 2 = 1 m per axis)...
+    assert math.sqrt(np.trace(cov[first])) > 10.0 * sigma_before
+    # ... which covers the error, and fixes and headings bring the filter back.
+    assert nees[first] < chi2.ppf(0.999, 2)
+    assert np.all(np.hypot(*err[times > 25.0].T) < 0.1)
+    assert np.all(nees[times > 25.0] < chi2.ppf(0.9999, 2))
 
 
 def test_heading_updates_wrap_across_pi():

@@ -78,16 +78,35 @@ def test_lever_arms_are_constant_body_vectors_of_the_sites():
 def test_pings_carry_estimated_and_true_positions_and_depths():
     bathy = lake()
     loop = PhysicalLoop(PhysicalLoopConfig(), seed=3, bathymetry=bathy)
-    loop.run_for(30.0, Constant())
+    ctl = Constant()
+    loop.run_for(30.0, ctl)
     pings = loop.pop_pings()
     assert [p.time for p in pings] == pytest.approx(list(range(30)))
     assert loop.pop_pings() == []
+    # What the sounder model predicts. The slant range s to the first return, for a transducer d
+    # above the bottom with |grad D| <= G: along a ray at angle a from the vertical the bottom
+    # lies within G s sin(a) of the depth straight below, so
+    #   d / (cos(a_max) + G sin(a_max)) <= s <= d / (cos(tau) - G sin(tau)),
+    # a_max = half-beam + tilt (the cone's widest ray), tau = tilt (the axis ray, inside the cone).
+    # Reported depth - true depth = s c_assumed / c_water - d + noise + quantisation.
+    sounder = loop.cfg.sensors.sounder
+    scale = sounder.sound_speed_assumed_m_s / sounder.sound_speed_water_m_s
+    G = math.hypot(0.02, 2.0 / 30.0)  # largest gradient of lake()
+    tilt = max(math.hypot(est.roll, est.pitch) for _, est in ctl.calls) + math.radians(0.5)  # + estimate error
+    half_beam = math.radians(sounder.beam_deg) / 2.0
+    assert tilt < half_beam  # the vertical is inside the cone
+    a_max = half_beam + tilt
+    low = scale / (math.cos(a_max) + G * math.sin(a_max)) - 1.0
+    high = scale / (math.cos(tilt) - G * math.sin(tilt)) - 1.0
+    # Margin: 4 sigma of noise, half the resolution, and 0.02 m for using the true depth below the
+    # surface for d (the transducer's draft, < 1 m, times 1.4 %) and the march's interpolation.
+    margin = 4.0 * sounder.noise_m + sounder.resolution_m / 2.0 + 0.02
     for p in pings:
         assert p.true_depth == pytest.approx(float(bathy.depth_at(p.x_true, p.y_true)))
         assert math.hypot(p.x_est - p.x_true, p.y_est - p.y_true) < 0.1
         if p.status == "ok":
-            # Slope, heel, speed-of-sound scale (1.2 %), noise and 0.1 m quantisation.
-            assert abs(p.depth - p.true_depth) < 0.05 * p.true_depth + 0.15
+            error = p.depth - p.true_depth
+            assert low * p.true_depth - margin <= error <= high * p.true_depth + margin, (p, low, high)
         else:
             assert math.isnan(p.depth)
     assert sum(p.status == "ok" for p in pings) >= 25
@@ -147,7 +166,10 @@ def test_outage_covariance_grows_honestly_and_recovers_within_5_s(ten_minutes):
     assert fig["outage_trace_monotonic"]
     assert fig["outage_sigma_growth"] > 10.0
     assert fig["outage_max_nees"] < 13.8  # chi2(2) 99.9 %: the error stays inside the covariance
-    assert fig["recovery_after_fixed_s"] <= 5.0
+    # The figure: back within 0.10 m no later than 5 s after the first fix of any kind
+    # (single, then float, then fixed by the receiver's model); after fixed itself it is immediate.
+    assert fig["recovery_after_first_fix_s"] <= 5.0
+    assert fig["recovery_after_fixed_s"] <= 1.0
 
 
 def test_single_5_m_glitch_moves_the_estimate_less_than_20_cm(ten_minutes):
