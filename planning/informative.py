@@ -44,6 +44,9 @@ class InformativePlanner:
         """Always False: the informative planner can always plan again."""
         return False
 
+    def reset(self) -> None:
+        """Nothing to re-arm: the informative planner keeps no route between plans."""
+
     def _noise(self, model, latent_cov: np.ndarray) -> float:
         if self.noise_var is not None:
             return self.noise_var

@@ -40,6 +40,9 @@ class RandomPlanner:
         """Always False: a random planner can always draw more points."""
         return False
 
+    def reset(self) -> None:
+        """Nothing to re-arm: a random planner keeps no route between plans."""
+
     def sample(self) -> np.ndarray:
         """(n, 2) feasible points [m], uniform over the area, in the order drawn."""
         xmin, xmax, ymin, ymax = self.area.bounds

@@ -43,3 +43,7 @@ class Planner(Protocol):
     def plan(self, model, start_xy) -> np.ndarray:
         """(n, 2) ordered waypoints [m]; ``model`` may be ignored by non-adaptive planners."""
         ...
+
+    def reset(self) -> None:
+        """Re-arm an exhausted planner (the lawnmower starts its sweep over); a no-op for the others."""
+        ...
