@@ -48,7 +48,7 @@ def main(argv: list[str]) -> int:
     result = tuner.tune(config, draw_scenarios(args.seed, args.train, "train"),
                         draw_scenarios(args.seed, args.held_out, "held_out"), args.evals)
     verdict = (f"held-out cost did not improve (best training candidate: {result.candidate_held_out:.4f}); "
-               "kept the start gains" if result.fell_back else "held-out cost improved; tuned gains")
+               "kept the start gains" if result.fell_back else "held-out cost improved: the tuned gains are written")
     header = (f"# tuned by scripts/tune_controller.py: guidance {config.guidance}, seed {args.seed}, "
               f"{args.evals} evaluations\n# training cost {result.train_before:.4f} -> {result.train_after:.4f}; "
               f"held-out {result.held_out_before:.4f} -> {result.held_out_after:.4f}\n# {verdict}\n")

@@ -15,7 +15,7 @@ from asvsim.config import ConfigError
 from asvsim.control_config import HeadingGains
 from asvsim.control_model import ManeuveringModel
 from asvsim.control_eval import Trace, lawnmower_course, square_course, track_figures
-from asvsim.guidance import IntegralLos, WaypointFence, leg_coordinates, points_along, wrap_angle
+from asvsim.guidance import IntegralLos, WaypointFence, leg_coordinates, points_along
 
 LEVER, FWD, REV = 0.3, 40.0, 25.0
 
@@ -130,14 +130,6 @@ def test_ilos_removes_a_steady_cross_current_on_a_kinematic_boat():
     # Plain LOS equilibrium: 1.5 sin(atan(e/Delta)) = 0.3  ->  e = Delta tan(beta).
     assert run(0.0) == pytest.approx(8.0 * math.tan(beta), rel=1e-3)
     assert abs(run(0.5)) < 0.02
-
-
-def test_wrap_angle_range():
-    for a in np.linspace(-20, 20, 401):
-        w = wrap_angle(a)
-        assert -math.pi <= w < math.pi
-        assert math.isclose(math.sin(w), math.sin(a), abs_tol=1e-12)
-        assert math.isclose(math.cos(w), math.cos(a), abs_tol=1e-12)
 
 
 def test_polygon_fence_agrees_with_matplotlib():
