@@ -1,7 +1,8 @@
 """Where a sweep's trials run: a local process pool (or this process), or a dask cluster.
 
-Every executor offers ``map_unordered(fn, items)``, yielding ``fn(item)`` for each item
-in the order the results arrive, and ``close()``. ``fn`` and the items must be picklable
+Every executor offers ``map_unordered(fn, items, on_crash)``, yielding ``fn(item)`` for
+each item in the order the results arrive (``on_crash(item, message)`` instead for an item
+whose worker process died), and ``close()``. ``fn`` and the items must be picklable
 (module-level functions, plain data). A dask cluster's workers write the trial folders
 themselves, so they need the sweep's output directory on a shared filesystem.
 """
@@ -23,6 +24,11 @@ def default_workers() -> int:
     return max(1, min(2, os.cpu_count() or 1))
 
 
+def _died(fut: cf.Future) -> bool:
+    """Whether a finished future failed because its pool's worker process died."""
+    return isinstance(fut.exception(), cf.process.BrokenProcessPool)
+
+
 class LocalExecutor:
     """``workers`` worker processes on this machine.
 
@@ -42,23 +48,56 @@ class LocalExecutor:
         self.description = ("this process" if in_process
                             else f"{workers} local worker{'s' if workers > 1 else ''}")
 
-    def map_unordered(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> Iterator[Any]:
-        items = list(items)
+    def map_unordered(self, fn: Callable[[Any], Any], items: Iterable[Any],
+                      on_crash: Callable[[Any, str], Any]) -> Iterator[Any]:
+        """``fn(item)`` per item as they finish; ``on_crash(item, message)`` for an item whose
+        worker process died.
+
+        At most ``workers`` items are in flight, so when a worker dies the suspects are
+        exactly those: each is rerun alone in a fresh one-worker pool (the one that kills
+        its process again gets ``on_crash``; the others were only bystanders), and the
+        rest continue in a fresh pool.
+        """
+        queue = list(items)
         if self.in_process:
-            for item in items:
+            for item in queue:
                 yield fn(item)
             return
-        if not items:
-            return
+        queue.reverse()  # pop() from the end takes the items in their order
+        while queue:
+            suspects = yield from self._run_pool(fn, queue, self.workers)
+            for item in suspects:
+                if (yield from self._run_pool(fn, [item], 1)):
+                    yield on_crash(item, "worker process died (e.g. os._exit or a native "
+                                         "fault) while running this trial")
+
+    @staticmethod
+    def _run_pool(fn, queue: list, workers: int):
+        """Run items popped from ``queue`` in a fresh spawned pool, yielding results; returns
+        the items that were in flight when a worker died (empty if none did)."""
         # spawn, not fork: MuJoCo, OpenBLAS and tqdm threads do not survive a fork safely.
         ctx = multiprocessing.get_context("spawn")
-        pool = cf.ProcessPoolExecutor(max_workers=min(self.workers, len(items)), mp_context=ctx)
-        futures = [pool.submit(fn, item) for item in items]
+        pool = cf.ProcessPoolExecutor(max_workers=min(workers, len(queue)), mp_context=ctx)
+        running: dict[cf.Future, Any] = {}
         try:
-            for fut in cf.as_completed(futures):
-                yield fut.result()
+            while queue or running:
+                while queue and len(running) < workers:
+                    item = queue.pop()
+                    running[pool.submit(fn, item)] = item
+                done, _ = cf.wait(running, return_when=cf.FIRST_COMPLETED)
+                broken = any(_died(fut) for fut in done)
+                if broken:
+                    cf.wait(running)  # a broken pool fails every other pending item at once
+                    done = list(running)
+                for fut in done:
+                    if not _died(fut):
+                        del running[fut]
+                        yield fut.result()
+                if broken:
+                    return list(running.values())
+            return []
         finally:
-            # On an interrupt or an error, do not start the queued trials.
+            # On an interrupt, an error or a dead worker, do not start the queued items.
             pool.shutdown(wait=True, cancel_futures=True)
 
     def close(self) -> None:
@@ -86,17 +125,26 @@ class DaskExecutor:
         n = len(self._client.scheduler_info().get("workers", {}))
         self.description = f"dask scheduler {address} ({n} worker{'s' if n != 1 else ''})"
 
-    def map_unordered(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> Iterator[Any]:
+    def map_unordered(self, fn: Callable[[Any], Any], items: Iterable[Any],
+                      on_crash: Callable[[Any, str], Any]) -> Iterator[Any]:
+        """``fn(item)`` per item as they finish; ``on_crash(item, message)`` for an item the
+        cluster could not run (e.g. dask's KilledWorker after its workers died on it)."""
         from distributed import as_completed
 
+        items = list(items)
         # pure=False: a trial has side effects (its folder), so never deduplicate or cache it.
-        futures = self._client.map(fn, list(items), pure=False)
+        futures = self._client.map(fn, items, pure=False)
+        item_of = {fut.key: item for fut, item in zip(futures, items)}
         try:
             # as_completed looks up "the current client"; ours is not the global default.
             with self._client.as_current():
                 completed = as_completed(futures)
             for fut in completed:
-                yield fut.result()
+                if fut.status == "error":
+                    exc = fut.exception()
+                    yield on_crash(item_of[fut.key], f"{type(exc).__name__}: {exc}")
+                else:
+                    yield fut.result()
         finally:
             self._client.cancel(futures)
 

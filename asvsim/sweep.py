@@ -11,8 +11,10 @@ A trial counts as finished when its folder holds a complete ``summary.json``
 finished trial is not rerun. Any other trial folder is the remains of an
 interrupted or failed run and is deleted (with the hidden ``.<trial>.partial-*`` folder a
 killed trial was being assembled in) and rerun from scratch. A finished
-trial whose ``config.toml`` differs from what the sweep now asks for is an
-error, not a silent rerun: its results would otherwise be lost or mixed.
+trial whose ``config.toml`` differs from what the sweep now asks for, or whose
+summary's ``code_fingerprint`` (:mod:`asvsim.fingerprint`) is not the running code's, is
+an error, not a silent rerun or reuse: its results would otherwise be lost or mixed with
+those of another code version.
 """
 
 from __future__ import annotations
@@ -30,8 +32,9 @@ from typing import Any, Callable
 from tqdm import tqdm
 
 from asvsim.config import ConfigError, dumps_toml, load_toml, to_mapping
+from asvsim.fingerprint import code_fingerprint
 from asvsim.io import atomic_write_csv, atomic_write_text
-from asvsim.sweep_config import SweepConfig, TrialSpec, expand
+from asvsim.sweep_config import SweepConfig, TrialSpec, check_worlds, expand
 
 DEFAULT_RUNNER = "asvsim.mission:run_trial"
 DEFAULT_CONFIG_CLS = "asvsim.mission:TrialConfig"
@@ -114,6 +117,16 @@ def check_finished_config(spec: TrialSpec, folder: Path) -> None:
                          f"({diff}); delete the folder or use another output directory")
 
 
+def check_finished_code(folder: Path, summary: dict) -> None:
+    """Raise SweepError if the finished trial in ``folder`` ran on other code than this one."""
+    found = summary.get("code_fingerprint")
+    if found != code_fingerprint():
+        what = f"code fingerprint {found[:12]}" if isinstance(found, str) else "no code fingerprint"
+        raise SweepError(f"{folder}: finished trial ran on other code ({what}, running "
+                         f"{code_fingerprint()[:12]}); start a fresh sweep with another --out, "
+                         "or delete the trial folders to rerun")
+
+
 def _number(value: Any) -> float:
     try:
         return float(value)
@@ -162,6 +175,12 @@ def run_task(task: TrialTask) -> tuple[str, dict | None, str]:
     return task.trial_id, read_summary(folder) or summary, ""
 
 
+def crashed_task(task: TrialTask, message: str) -> tuple[str, None, str]:
+    """run_task's result for a trial whose worker process died: recorded as failed."""
+    atomic_write_text(Path(task.folder) / "error.txt", message + "\n")
+    return task.trial_id, None, message
+
+
 def write_results(path: Path, rows: list[dict]) -> None:
     """results.csv, atomically, rows in the sweep's fixed order."""
     atomic_write_csv(path, RESULT_COLUMNS, ([r[c] for c in RESULT_COLUMNS] for r in rows))
@@ -182,12 +201,14 @@ def run_sweep(sweep: SweepConfig, out_dir: str | Path, executor, *,
               progress: bool = True) -> SweepOutcome:
     """Run every unfinished trial of ``sweep`` under ``out_dir`` on ``executor``.
 
-    Configuration errors and folders of a different configuration raise before any trial
-    starts. Returns the outcome; results.csv beside the trial folders holds the same rows.
+    Configuration errors (unloadable worlds included) raise before any folder is made;
+    folders of a different configuration or code version before any trial starts. Returns
+    the outcome; results.csv beside the trial folders holds the same rows.
     """
     if isinstance(config_cls, str):
         config_cls = resolve(config_cls)
     specs = expand(sweep, config_cls)
+    check_worlds(sweep.worlds)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     rows, tasks = [], []
@@ -196,6 +217,7 @@ def run_sweep(sweep: SweepConfig, out_dir: str | Path, executor, *,
         summary = read_summary(folder)
         if summary is not None:
             check_finished_config(spec, folder)
+            check_finished_code(folder, summary)
             rows.append(result_row(spec, "done", summary))
         else:
             rows.append(result_row(spec, "pending"))
@@ -209,7 +231,7 @@ def run_sweep(sweep: SweepConfig, out_dir: str | Path, executor, *,
     bar = tqdm(total=len(specs), initial=reused, unit="trial", desc="sweep",
                disable=not progress, dynamic_ncols=True)
     try:
-        for tid, summary, error in executor.map_unordered(run_task, tasks):
+        for tid, summary, error in executor.map_unordered(run_task, tasks, crashed_task):
             i = index[tid]
             if error:
                 failed += 1

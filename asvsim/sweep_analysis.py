@@ -2,8 +2,9 @@
 
 Curves are a trial's ``metrics.csv`` columns against its sample count. Trials of a
 group (same world, platform, rho0 and planner; different seeds) are combined per
-sample index: the mean and standard deviation over the seeds whose trial reached
-that sample (a lawnmower's path ends where it ends; its curve stops there).
+sample index: the mean and sample standard deviation (ddof=1, in figures and tables
+alike) over the seeds whose trial reached that sample (a lawnmower's path ends where it
+ends; its curve stops there).
 """
 
 from __future__ import annotations
@@ -92,7 +93,9 @@ def curve_stats(curves: Iterable[dict[str, np.ndarray]], metric: str) -> CurveSt
         raise ValueError(f"curve_stats: no finite {metric} values in {len(curves)} curves")
     with np.errstate(invalid="ignore"):
         mean = np.nanmean(g, axis=0)
-        std = np.nanstd(g, axis=0)
+        # Sample s.d. (ddof=1), as the tables' mean_sd; undefined (NaN) for a single trial.
+        n = count[keep]
+        std = np.sqrt(np.nansum((g - mean) ** 2, axis=0) / np.where(n > 1, n - 1, np.nan))
     return CurveStats(np.arange(1, n_max + 1)[keep], mean, std, np.nanmin(g, axis=0),
                       np.nanmax(g, axis=0), count[keep],
                       tuple(int(c["sample"].max()) for c in curves))

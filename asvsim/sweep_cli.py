@@ -15,7 +15,7 @@ from asvsim.config import ConfigError, load_toml
 from asvsim.executors import ExecutorError, default_workers, make_executor
 from asvsim.sweep import (DEFAULT_CONFIG_CLS, DEFAULT_RUNNER, SweepError, replace_axes,
                           resolve, run_sweep, sweep_from_dir)
-from asvsim.sweep_config import SweepConfig, expand
+from asvsim.sweep_config import SweepConfig, check_worlds, expand
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -120,6 +120,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         sweep, out = build_sweep(args)
         config_cls = resolve(DEFAULT_CONFIG_CLS)
         n = len(expand(sweep, config_cls))
+        check_worlds(sweep.worlds)
         executor = make_executor(args.workers, args.scheduler, args.connect_timeout)
     except (ConfigError, ExecutorError, SweepError) as exc:
         return _error("sweep", exc)

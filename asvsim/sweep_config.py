@@ -15,7 +15,8 @@ A :class:`SweepConfig` is a frozen dataclass loadable from TOML::
 :func:`expand` turns it into one :class:`TrialSpec` per trial, each with a
 stable folder name and a fully validated trial configuration, so that a typo
 in ``[trial]``, a duplicate entry or an empty list is an error naming the key
-before any trial starts.
+before any trial starts; :func:`check_worlds` does the same for world names (``run_sweep``
+and ``asvsim sweep`` call it before making any folder).
 """
 
 from __future__ import annotations
@@ -102,6 +103,18 @@ def slug(text: str) -> str:
 def trial_id(world: str, planner: str, platform: str, rho0: float, seed: int) -> str:
     """Stable folder name of a trial; depends only on its axis values, not on list order."""
     return f"{slug(world)}__{planner}__{platform}__rho{rho0:g}__seed{seed}"
+
+
+def check_worlds(worlds) -> None:
+    """Raise ConfigError naming the first world that does not load (unknown name, bad seed
+    as in ``lake:x``, missing or malformed file); each distinct name is loaded once."""
+    from asvsim.worlds import WorldError, load_world
+
+    for world in dict.fromkeys(worlds):
+        try:
+            load_world(world)
+        except (WorldError, OSError, ValueError) as exc:
+            raise ConfigError(f"worlds: {exc}") from None
 
 
 def expand(sweep: SweepConfig, config_cls: type) -> list[TrialSpec]:

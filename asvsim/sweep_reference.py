@@ -10,9 +10,10 @@ the start by 1.5 m, or a harmless change that flips one near-tie in the planner'
 argmax or shifts one hyperparameter re-estimation, changes a single trial's NMSE at a
 given sample by large factors (up to 7 with an earlier learner; docs/experiments.md).
 Averaging log error over a window of samples and over a set of trials brings the swing
-of harmless changes down to at most about x1.8 (kinematic) / x1.9 (MuJoCo), while the
-regressions tried (the random planner in informative's place, a 10-BV learner, 2 m
-lengthscales) move a window by x2.4 to x27. The band: every window's value within a
+of harmless changes down to at most about x1.8 (kinematic; x1.34 for the informative
+planner) / x1.9 (MuJoCo), while the regressions tried (the random planner in informative's
+place, a 10-, 30- or 50-BV learner, a novelty threshold of 1e-2, 2 m lengthscales) move a
+window by x1.65 to x27. The band: every window's value within a
 factor ``1 + tolerance[planner]`` of the stored one.
 """
 
@@ -43,7 +44,7 @@ class ReferenceSet:
     (geometric mean). tolerance: per planner, the allowed relative change of each window's
     value (geometric mean over the set's trials). weakened: deliberately weaker learners
     (label -> trial overrides, informative planner) that the band must catch; the tests
-    use the first, ``--calibrate`` all.
+    use some (tests/test_regression_curves.py: WEAKENED_TESTED), ``--calibrate`` all.
     """
 
     name: str
@@ -68,10 +69,14 @@ REFERENCE_SETS = {
         # swing under harmless perturbations (start moved 1.5 m, novelty threshold x10) is
         # up to x1.82 (random), x1.34 (informative), x1.37 (lawnmowers); random in
         # informative's place moves the informative windows x2.5-3.5 (after sample 300),
-        # capacity 10 x7.4-27, capacity 30 x2.4 (last window).
-        tolerance={"informative": 1.0, "random": 1.5, "lawnmower-high": 1.0,
+        # capacity 10 x7.4-27, capacity 30 x2.4, capacity 50 x1.66, novelty threshold 1e-2
+        # x1.65 (last window). Informative's band, x1.45, is the largest harmless swing plus
+        # about 8 %, so that the mild regressions (x1.65) are caught too.
+        tolerance={"informative": 0.45, "random": 1.5, "lawnmower-high": 1.0,
                    "lawnmower-low": 1.0},
-        weakened={"capacity 10": {"capacity": 10}, "capacity 30": {"capacity": 30}}),
+        weakened={"capacity 10": {"capacity": 10}, "capacity 30": {"capacity": 30},
+                  "capacity 50": {"capacity": 50},
+                  "novelty threshold 1e-2": {"gp": {"novelty_tol": 1e-2}}}),
     "mujoco-short": ReferenceSet(
         name="mujoco-short",
         # The full boat for 600 s (about 570 samples), four seeds (sensor noise and gusts

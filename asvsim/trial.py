@@ -30,6 +30,7 @@ import numpy as np
 
 from . import __version__
 from .config import dumps_toml, to_mapping
+from .fingerprint import code_fingerprint
 from .io import atomic_write_csv, atomic_write_json, atomic_write_npz, atomic_write_text
 from .scoring import MapScorer
 from .worlds import World
@@ -152,7 +153,8 @@ class Recorder:
             "replans": self.replans, "replan_wall_s": self.replan_wall_s,
             "replan_charged_s": self.replan_charged_s, "n_bv": model.n_bv,
             "eval_nodes": int(self.world.eval_grid.points.shape[0]),
-            "asvsim_version": __version__, "status": "complete",
+            "asvsim_version": __version__, "code_fingerprint": code_fingerprint(),
+            "status": "complete",
         }
 
 

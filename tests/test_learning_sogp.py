@@ -280,7 +280,10 @@ def test_bad_construction_names_the_argument(kwargs, name):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("novelty_tol, n", [(1e-6, 100_000), (0.0, 30_000)])
-def test_many_updates_with_duplicates_stay_finite_symmetric_and_conditioned(novelty_tol, n):
+def test_many_updates_with_duplicates_stay_finite_and_conditioned(novelty_tol, n):
+    """C and Q stay finite and well conditioned. Their symmetry is not tested: it holds by
+    construction (only the upper triangle is stored and updated, and the ``C``/``Q``
+    properties return symmetrised copies of it)."""
     rng = np.random.default_rng(2024)
     kern = SquaredExponentialARD(np.e**4, (31.0, 37.0))
     model = SparseOnlineGP(kern, np.exp(-2), capacity=100, novelty_tol=novelty_tol)
@@ -298,7 +301,6 @@ def test_many_updates_with_duplicates_stay_finite_symmetric_and_conditioned(nove
     alpha, C, Q, B = model.alpha, model.C, model.Q, model.bv_inputs
     assert model.n_bv <= 100
     assert np.all(np.isfinite(alpha)) and np.all(np.isfinite(C)) and np.all(np.isfinite(Q))
-    assert np.array_equal(C, C.T) and np.array_equal(Q, Q.T)
     Kb = kern(B)
     assert np.abs(np.linalg.inv(Q) - Kb).max() < 1e-6 * kern.signal_var  # Q: inverse of a nearby K
     # The implied posterior covariance of the BV values is positive semi-definite, and the

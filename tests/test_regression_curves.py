@@ -25,6 +25,12 @@ REFERENCES = {name: load_reference(Path(__file__).parent / "reference" / f"{name
 #: 0.7 (the prior mean, the first sounding, dominates; random is level with informative),
 #: nor over 801-1500, where lawnmower-low has finished its sweep and maps better
 #: (docs/experiments.md). MuJoCo: no claim; that set runs the informative planner only.
+#: The weakened learners (REFERENCE_SETS[...].weakened) the band must catch, per set. Kinematic:
+#: the mildest ones calibrated (capacity 50 moves the last window x1.66, capacity 30 x2.4,
+#: against a band of x1.45); MuJoCo: capacity 10 only, as each MuJoCo set costs ~4 boat trials.
+WEAKENED_TESTED = {"kinematic-lake": ("capacity 30", "capacity 50"),
+                   "mujoco-short": ("capacity 10",)}
+
 ORDERING = {"kinematic-lake": [(1, ("random", "lawnmower-high", "lawnmower-low"))]}
 
 
@@ -63,9 +69,10 @@ def test_band_catches_random_in_place_of_informative(case):
 
 def test_band_catches_a_weakened_learner(case, tmp_path):
     ref_set, stored, _ = case
-    label, trial = next(iter(ref_set.weakened.items()))
-    weak = measure(ref_set, tmp_path, LocalExecutor(2), planners=("informative",), trial=trial)
-    assert band_violations(stored, weak, planner="informative"), label
+    for label in WEAKENED_TESTED[ref_set.name]:
+        weak = measure(ref_set, tmp_path / label.replace(" ", "_"), LocalExecutor(2),
+                       planners=("informative",), trial=ref_set.weakened[label])
+        assert band_violations(stored, weak, planner="informative"), label
 
 
 @pytest.mark.parametrize("case", [n for n, claims in ORDERING.items() if claims],

@@ -26,6 +26,9 @@ def test_parse_seeds_ranges_and_lists():
     ('[trial]\nseed = 3\n', r"trial\.seed: set by the sweep"),
     ('planners = ["greedy"]\n', r"trial\.planner: 'greedy'"),
     ('[trial.gp]\nnoise_var = -1.0\n', r"trial\.gp\.noise_var"),
+    ('worlds = ["lake", "lake:x"]\n', r"worlds: world 'lake:x': the seed after 'lake:'"),
+    ('worlds = ["lak"]\n', r"worlds: unknown world 'lak'"),
+    ('worlds = ["no/such/survey.npz"]\n', r"worlds: no/such/survey\.npz: .*not found"),
 ])
 def test_bad_sweep_config_is_an_error_naming_the_key(tmp_path, capsys, toml, key):
     cfg = tmp_path / "sweep.toml"
@@ -35,7 +38,7 @@ def test_bad_sweep_config_is_an_error_naming_the_key(tmp_path, capsys, toml, key
     err = capsys.readouterr().err
     assert err.startswith("asvsim sweep: error:")
     assert re.search(key, err), err
-    assert _no_trials_started(out)
+    assert _no_trials_started(out) and not (out / "results.csv").exists()
 
 
 def test_bad_flags_are_errors(tmp_path, capsys):

@@ -1,32 +1,17 @@
 """Sweep configuration: product expansion, stable folder names, and bad input named by key."""
 
-from dataclasses import dataclass, field
-
 import pytest
 
-from asvsim.config import ConfigError, bounds, dumps_toml, load_toml, to_mapping
+from asvsim.config import ConfigError, dumps_toml, load_toml, to_mapping
 from asvsim.sweep_config import SweepConfig, expand, trial_id
-
-
-@dataclass(frozen=True)
-class MiniTrial:
-    """A stand-in for the trial configuration with the fields a sweep sets."""
-
-    world: str = "lake"
-    planner: str = field(default="informative", metadata=bounds(
-        choices=("informative", "lawnmower-high", "lawnmower-low", "random")))
-    platform: str = field(default="kinematic", metadata=bounds(choices=("kinematic", "mujoco")))
-    rho0: float = field(default=0.6, metadata=bounds(gt=0, le=1))
-    seed: int = field(default=0, metadata=bounds(ge=0))
-    samples: int | None = None
-    capacity: int = field(default=100, metadata=bounds(ge=1))
+from test_sweep_run import FakeTrialConfig
 
 
 def test_expand_is_the_full_product_with_overrides():
     sweep = SweepConfig(worlds=("lake", "lake:3"), planners=("informative", "random"),
                         platforms=("kinematic",), rho0=(0.2, 0.6, 1.0), seeds=(0, 7),
                         trial={"samples": 50, "capacity": 20})
-    specs = expand(sweep, MiniTrial)
+    specs = expand(sweep, FakeTrialConfig)
     assert len(specs) == sweep.n_trials == 2 * 2 * 1 * 3 * 2
     combos = {(s.world, s.planner, s.platform, s.rho0, s.seed) for s in specs}
     assert len(combos) == len(specs)
@@ -40,7 +25,8 @@ def test_expand_is_the_full_product_with_overrides():
 def test_folder_names_are_stable_and_filesystem_safe():
     a = SweepConfig(planners=("random", "informative"), seeds=(2, 1))
     b = SweepConfig(planners=("informative", "random"), seeds=(1, 2))
-    assert {s.trial_id for s in expand(a, MiniTrial)} == {s.trial_id for s in expand(b, MiniTrial)}
+    assert {s.trial_id for s in expand(a, FakeTrialConfig)} == \
+        {s.trial_id for s in expand(b, FakeTrialConfig)}
     assert trial_id("lake:3", "random", "kinematic", 0.6, 4) == \
         "lake-3__random__kinematic__rho0.6__seed4"
     name = trial_id("/data/my lake/survey.npz", "random", "kinematic", 0.6, 0)
@@ -64,11 +50,11 @@ def test_empty_duplicate_or_swept_axes_are_errors(kwargs, key):
 
 def test_unknown_or_invalid_trial_keys_fail_at_expansion_naming_the_key():
     with pytest.raises(ConfigError, match=r"trial\.capacty"):
-        expand(SweepConfig(trial={"capacty": 5}), MiniTrial)
+        expand(SweepConfig(trial={"capacty": 5}), FakeTrialConfig)
     with pytest.raises(ConfigError, match=r"trial\.planner"):
-        expand(SweepConfig(planners=("informative", "greedy")), MiniTrial)
+        expand(SweepConfig(planners=("informative", "greedy")), FakeTrialConfig)
     with pytest.raises(ConfigError, match=r"trial\.capacity"):
-        expand(SweepConfig(trial={"capacity": 0}), MiniTrial)
+        expand(SweepConfig(trial={"capacity": 0}), FakeTrialConfig)
 
 
 def test_toml_roundtrip_and_unknown_top_level_key(tmp_path):

@@ -30,8 +30,10 @@ def test_curve_stats_matches_direct_mean_and_counts_where_curves_end():
     for k in range(12):
         vals = [c[k] for c in long] + ([short[k]] if k < 5 else [])
         assert st.mean[k] == pytest.approx(sum(vals) / len(vals))
-        assert st.std[k] == pytest.approx(np.std(vals))
+        assert st.std[k] == pytest.approx(np.std(vals, ddof=1))
         assert (st.lo[k], st.hi[k]) == (min(vals), max(vals))
+    alone = curve_stats([_curve(short)], "nmse")
+    assert np.all(np.isnan(alone.std)) and np.array_equal(alone.mean, short)
 
 
 def test_samples_to_reach_and_value_at_match_a_plain_loop():

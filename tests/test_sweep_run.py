@@ -6,26 +6,35 @@ sweep machinery alone, in a fraction of a second per trial.
 """
 
 import csv
+import importlib.resources
 import json
 import math
+import os
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from asvsim.config import bounds, dumps_toml, to_mapping
+from asvsim.config import ConfigError, bounds, dumps_toml, to_mapping
 from asvsim.executors import DaskExecutor, ExecutorError, LocalExecutor
+from asvsim.fingerprint import code_fingerprint, source_files
 from asvsim.io import atomic_write_csv, atomic_write_json, atomic_write_npz, atomic_write_text
 from asvsim.rng import stream
 from asvsim.sweep import SweepError, run_sweep
 from asvsim.sweep_config import SweepConfig
 
 RUNNER = "test_sweep_run:fake_trial"
+FAILING_SEED = 66  # fake_trial raises on it
+CRASHING_SEED = 13  # crashing_trial kills its process on it
 
 
 @dataclass(frozen=True)
 class FakeTrialConfig:
+    """A stand-in for the trial configuration with the fields a sweep sets (shared by the
+    sweep tests)."""
+
     world: str = "lake"
     planner: str = field(default="informative", metadata=bounds(
         choices=("informative", "lawnmower-high", "lawnmower-low", "random")))
@@ -33,7 +42,7 @@ class FakeTrialConfig:
     rho0: float = field(default=0.6, metadata=bounds(gt=0, le=1))
     seed: int = field(default=0, metadata=bounds(ge=0))
     samples: int = field(default=40, metadata=bounds(ge=1))
-    capacity: int = 100
+    capacity: int = field(default=100, metadata=bounds(ge=1))
     start_xy: tuple[float, float] | None = None  # accepted and ignored, as a harmless change
 
 
@@ -55,14 +64,14 @@ def fake_curve(cfg) -> np.ndarray:
 
 def fake_trial(cfg, out_dir, progress=False, figures=False):
     """Writes what run_trial writes (config first, summary last; model.npz with the keys
-    asvsim plot reads); fails on world 'broken'."""
+    asvsim plot reads); fails on seed FAILING_SEED."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     with open(out.parent / "runs.log", "a") as fh:
         fh.write(out.name + "\n")
     atomic_write_text(out / "config.toml", dumps_toml(to_mapping(cfg)))
-    if cfg.world == "broken":
-        raise RuntimeError("no such lake")
+    if cfg.seed == FAILING_SEED:
+        raise RuntimeError("sounder fault")
     nmse = fake_curve(cfg)
     n = np.arange(1, nmse.size + 1)
     atomic_write_csv(out / "metrics.csv",
@@ -78,14 +87,23 @@ def fake_trial(cfg, out_dir, progress=False, figures=False):
     summary = {"world": cfg.world, "planner": cfg.planner, "platform": cfg.platform,
                "seed": cfg.seed, "samples": int(n[-1]), "final_mse": float(nmse[-1] * TRUTH_VAR),
                "final_nmse": float(nmse[-1]), "distance_m": float(n[-1] * 1.5),
-               "sim_time_s": float(n[-1]), "wall_time_s": 0.01, "reestimations": [3, 9]}
+               "sim_time_s": float(n[-1]), "wall_time_s": 0.01, "reestimations": [3, 9],
+               "code_fingerprint": code_fingerprint()}
     atomic_write_json(out / "summary.json", summary)
     return summary
 
 
-def run_fake(sweep, out, executor=None):
+def crashing_trial(cfg, out_dir, progress=False, figures=False):
+    """fake_trial, except that on seed CRASHING_SEED it kills its process (as a native fault
+    in MuJoCo would)."""
+    if cfg.seed == CRASHING_SEED:
+        os._exit(3)
+    return fake_trial(cfg, out_dir, progress, figures)
+
+
+def run_fake(sweep, out, executor=None, runner=RUNNER):
     """Run ``sweep`` with the fake trials (in this process unless an executor is given)."""
-    return run_sweep(sweep, out, executor or LocalExecutor(in_process=True), runner=RUNNER,
+    return run_sweep(sweep, out, executor or LocalExecutor(in_process=True), runner=runner,
                      config_cls=FakeTrialConfig, progress=False)
 
 
@@ -166,18 +184,63 @@ def test_config_difference_names_the_nested_key():
 
 
 def test_a_failing_trial_is_recorded_and_the_others_finish(tmp_path):
-    sweep = sweep_of(worlds=("lake", "broken"), seeds=(0,))
+    sweep = sweep_of(seeds=(0, FAILING_SEED))
     outcome = run_fake(sweep, tmp_path)
     assert outcome.failed == 2
     rows = {r["trial_id"]: r for r in read_rows(tmp_path / "results.csv")}
-    broken = [r for r in rows.values() if r["world"] == "broken"]
-    assert all(r["status"] == "failed" and "no such lake" in r["error"] for r in broken)
+    broken = [r for r in rows.values() if int(r["seed"]) == FAILING_SEED]
+    assert len(broken) == 2
+    assert all(r["status"] == "failed" and "sounder fault" in r["error"] for r in broken)
     assert all(math.isnan(float(r["final_mse"])) for r in broken)
-    assert all(r["status"] == "done" for r in rows.values() if r["world"] == "lake")
-    assert "no such lake" in (tmp_path / broken[0]["trial_id"] / "error.txt").read_text()
+    assert all(r["status"] == "done" for r in rows.values() if int(r["seed"]) == 0)
+    assert "sounder fault" in (tmp_path / broken[0]["trial_id"] / "error.txt").read_text()
     # The failed ones are retried next time; the finished ones are not.
     outcome = run_fake(sweep, tmp_path)
     assert (outcome.ran, outcome.reused) == (2, 2)
+
+
+def test_a_crashed_worker_fails_its_trial_and_the_sweep_goes_on(tmp_path):
+    # Two trials before the crashing one and two after, on two workers: the bystander in
+    # flight when its process died, and those still queued, must all finish.
+    sweep = sweep_of(planners=("informative",), seeds=(0, 1, CRASHING_SEED, 2, 3))
+    outcome = run_fake(sweep, tmp_path, LocalExecutor(2), runner="test_sweep_run:crashing_trial")
+    assert (outcome.ran, outcome.failed) == (5, 1)
+    rows = {int(r["seed"]): r for r in read_rows(tmp_path / "results.csv")}
+    crashed = rows.pop(CRASHING_SEED)
+    assert crashed["status"] == "failed" and "worker process died" in crashed["error"]
+    assert "worker process died" in (tmp_path / crashed["trial_id"] / "error.txt").read_text()
+    assert all(r["status"] == "done" for r in rows.values())
+    # (a bystander in flight beside the crash is rerun, so it may be logged twice)
+    assert set(runs_logged(tmp_path)) == {r["trial_id"] for r in rows.values()}
+    # Each bystander's results are those of an undisturbed run.
+    run_fake(sweep_of(planners=("informative",), seeds=(0, 1, 2, 3)), tmp_path / "ref")
+    for r in rows.values():
+        assert (tmp_path / r["trial_id"] / "metrics.csv").read_bytes() == \
+            (tmp_path / "ref" / r["trial_id"] / "metrics.csv").read_bytes()
+
+
+def test_finished_trial_of_other_code_is_an_error_before_any_run(tmp_path):
+    run_fake(sweep_of(), tmp_path)
+    before = runs_logged(tmp_path)
+    stale = tmp_path / sorted(before)[1]
+    summary = json.loads((stale / "summary.json").read_text())
+    summary["code_fingerprint"] = "0" * 64
+    atomic_write_json(stale / "summary.json", summary)
+    with pytest.raises(SweepError, match=rf"{stale.name}: finished trial ran on other code "
+                                         r"\(code fingerprint 000000000000.*another --out"):
+        run_fake(sweep_of(), tmp_path)
+    del summary["code_fingerprint"]  # a trial of a version that did not record it
+    atomic_write_json(stale / "summary.json", summary)
+    with pytest.raises(SweepError, match="no code fingerprint"):
+        run_fake(sweep_of(), tmp_path)
+    assert runs_logged(tmp_path) == before
+
+
+def test_unloadable_world_is_an_error_before_any_folder(tmp_path):
+    for world in ("lake:x", "nowhere", str(tmp_path / "missing.csv")):
+        with pytest.raises(ConfigError, match="worlds: .*" + re.escape(world.split("/")[-1])):
+            run_fake(sweep_of(worlds=("lake", world)), tmp_path / "out")
+    assert not (tmp_path / "out").exists()
 
 
 def test_process_pool_gives_the_same_files_as_serial(tmp_path):
@@ -205,6 +268,45 @@ def test_dask_local_cluster_runs_the_sweep(tmp_path):
     run_fake(sweep, tmp_path / "local")
     assert (tmp_path / "dask/results.csv").read_bytes() == \
         (tmp_path / "local/results.csv").read_bytes()
+
+
+def test_dask_worker_processes_run_a_real_trial_as_the_local_pool_does(tmp_path):
+    """The real trial (kinematic, 40 samples) in dask worker processes: the task function,
+    its configuration and the trial's imports must survive pickling to another process."""
+    distributed = pytest.importorskip("distributed")
+    sweep = SweepConfig(planners=("informative",), seeds=(0,),
+                        trial={"samples": 40, "duration_s": 0.0})
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        executor = DaskExecutor(cluster.scheduler_address)
+        try:
+            outcome = run_sweep(sweep, tmp_path / "dask", executor, progress=False)
+        finally:
+            executor.close()
+    assert (outcome.ran, outcome.failed) == (1, 0)
+    run_sweep(sweep, tmp_path / "local", LocalExecutor(1), progress=False)
+    for name in ("results.csv", f"{outcome.rows[0]['trial_id']}/metrics.csv"):
+        assert (tmp_path / "dask" / name).read_bytes() == (tmp_path / "local" / name).read_bytes()
+    summary = json.loads((tmp_path / "dask" / outcome.rows[0]["trial_id"] /
+                          "summary.json").read_text())
+    assert summary["samples"] == 40 and summary["code_fingerprint"] == code_fingerprint()
+
+
+def test_fingerprint_covers_every_package_source_and_model_file():
+    import asvsim
+    import learning
+    import planning
+
+    expected = set()
+    for package, pattern in ((asvsim, "*.py"), (learning, "*.py"), (planning, "*.py")):
+        expected |= {f"{package.__name__}/{p.name}" for p in
+                     Path(package.__file__).parent.glob(pattern)}
+    models = Path(str(importlib.resources.files("asvsim.models")))
+    expected |= {f"asvsim.models/{p.name}" for p in models.glob("*.xml")}
+    assert {"asvsim/trial.py", "learning/sogp.py", "asvsim.models/otter.xml"} <= expected
+    names = [name for name, _ in source_files()]
+    assert names == sorted(expected)
+    assert re.fullmatch("[0-9a-f]{64}", code_fingerprint())
 
 
 def test_unreachable_scheduler_is_a_clear_error():
