@@ -69,11 +69,6 @@ class Bathymetry:
         """(xmin, xmax, ymin, ymax) of the grid [m]."""
         return float(self.x[0]), float(self.x[-1]), float(self.y[0]), float(self.y[-1])
 
-    @property
-    def water_mask(self) -> np.ndarray:
-        """(ny, nx) bool, True where the grid holds water."""
-        return np.isfinite(self.depth)
-
     def depth_at(self, x, y) -> np.ndarray:
         """Bilinearly interpolated depth [m] at east ``x``, north ``y`` (arrays broadcast).
 

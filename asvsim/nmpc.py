@@ -158,7 +158,6 @@ class NmpcTracker:
         #: casadi Functions (decision, params) -> residuals / shooting gaps: the NLP, for checks.
         self.residuals = ca.Function("residuals", [y, params], [res])
         self.gaps = ca.Function("gaps", [y, params], [gap])
-        self.n_params = params.numel()
         jr = ca.jacobian(res, y)
         # Gauss-Newton: H = Jr' Jr is positive semi-definite, so every QP is convex and the
         # active-set solver needs no globalisation; a tiny ridge makes it definite.
