@@ -24,7 +24,7 @@ from __future__ import annotations
 from asvsim.config import ConfigError
 from asvsim.control_config import HeadingGains, SpeedGains
 from asvsim.control_model import ManeuveringModel
-from asvsim.guidance import wrap_angle
+from asvsim.angles import wrap_angle
 
 
 def pid_gains(m: float, d: float, omega_n: float, zeta: float, ki_ratio: float) -> tuple[float, float, float]:

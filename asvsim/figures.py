@@ -8,13 +8,12 @@ darker, as on a chart); land is tan.
 
 from __future__ import annotations
 
-import io
 from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
 
-from .io import atomic_write_bytes
+from .io import atomic_write_png
 
 DPI = 110
 #: Land (NaN) is drawn in this colour, so it never reads as shallow water.
@@ -22,9 +21,7 @@ LAND_COLOUR = "#d8c9a3"
 
 
 def _save(fig: Figure, path: Path) -> None:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=DPI, metadata={"Software": None})
-    atomic_write_bytes(path, buf.getvalue())
+    atomic_write_png(path, fig, DPI)
 
 
 def _map(path: Path, x, y, values, title: str, label: str, cmap: str, vmin=None, vmax=None,

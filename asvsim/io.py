@@ -65,3 +65,14 @@ def atomic_write_npz(path: str | Path, **arrays: Any) -> Path:
     buf = io.BytesIO()
     np.savez(buf, **arrays)
     return atomic_write_bytes(path, buf.getvalue())
+
+
+def atomic_write_png(path: str | Path, fig: Any, dpi: int, **savefig_kwargs: Any) -> Path:
+    """Render a matplotlib figure to PNG in memory and write it atomically.
+
+    The "Software" metadata (matplotlib's version) is left out, so the same
+    figure gives the same bytes on any installation.
+    """
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi, metadata={"Software": None}, **savefig_kwargs)
+    return atomic_write_bytes(path, buf.getvalue())

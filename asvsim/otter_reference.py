@@ -19,10 +19,10 @@ import math
 
 import numpy as np
 
-from .vessel_params import skew
+from .vessel_params import GRAVITY, skew
 
 RHO = 1025.0           # sea water [kg/m^3]
-G = 9.81
+G = GRAVITY            # 9.81, as in Fossen's reference [m/s^2]
 HULL_MASS = 55.0       # [kg]
 HULL_CG = np.array([0.2, 0.0, -0.2])        # NED [m]
 PAYLOAD_MASS = 25.0

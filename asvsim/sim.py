@@ -31,13 +31,11 @@ from asvsim.config import ConfigError, bounds
 from asvsim.estimation import EkfConfig, NavEkf, NavEstimate, rotation_zyx
 from asvsim.geo import Datum, LocalFrame
 from asvsim.gnss import GnssReceiver
+from asvsim.lake import DATUM as DEFAULT_DATUM  # the paper's lake trial site (box centre)
 from asvsim.rng import stream
 from asvsim.sensors import HeadingSensor, Imu, SensorsConfig
 from asvsim.sounder import DepthSounder
 from asvsim.vessel import VesselConfig, VesselSim, VesselState
-
-#: Centre of the paper's lake trial box (34.0875-34.0890 N, 117.8082-117.8102 W).
-DEFAULT_DATUM = Datum(34.08825, -117.8092, 0.0)
 
 
 class Controller(Protocol):

@@ -19,7 +19,7 @@ matplotlib.use("Agg")  # headless: figures go to files only
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from asvsim.io import atomic_write_bytes  # noqa: E402
+from asvsim.io import atomic_write_png  # noqa: E402
 from asvsim.sweep import SweepError  # noqa: E402
 from asvsim.sweep_analysis import (curve_stats, group_rows, load_curve, load_results,  # noqa: E402
                                    mean_sd)
@@ -37,13 +37,10 @@ def _colour(planner: str, i: int) -> str:
 
 
 def _save(fig, path: Path) -> Path:
-    """Render to PNG in memory and write atomically (a killed plot leaves no half image)."""
-    import io
-
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=120, bbox_inches="tight")
+    """Write the PNG atomically (a killed plot leaves no half image) and free the figure."""
+    out = atomic_write_png(path, fig, 120, bbox_inches="tight")
     plt.close(fig)
-    return atomic_write_bytes(path, buf.getvalue())
+    return out
 
 
 def plot_curves(sweepdir: Path, rows: list[dict], out: Path) -> list[Path]:
