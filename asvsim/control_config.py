@@ -158,6 +158,4 @@ class ControllerConfig:
     nmpc: NmpcGains = NmpcGains()
 
     def __post_init__(self) -> None:
-        if self.guidance not in ("pursuit", "los", "nmpc"):
-            raise ConfigError(f"guidance: {self.guidance!r} is not one of ['pursuit', 'los', 'nmpc']")
-        check_bounds(self, "")
+        check_bounds(self, "")  # also the guidance name (a Literal)

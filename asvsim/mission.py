@@ -39,7 +39,7 @@ from learning import SparseOnlineGP, SquaredExponentialARD
 from planning import make_planner
 
 from . import rng
-from .config import ConfigError, bounds
+from .config import ConfigError, bounds, check_bounds
 from .geo import Datum, LocalFrame
 from .geofence import Geofence
 from .platforms import KinematicPlatform, MujocoConfig, MujocoPlatform
@@ -160,10 +160,7 @@ class TrialConfig:
     def __post_init__(self) -> None:
         if self.samples is None and self.duration_s == 0:
             raise ConfigError("samples / duration_s: give a sample count or a duration > 0 (the trial must end)")
-        if self.planner not in PLANNER_NAMES:
-            raise ConfigError(f"planner: {self.planner!r} is not one of {list(PLANNER_NAMES)}")
-        if self.platform not in PLATFORM_NAMES:
-            raise ConfigError(f"platform: {self.platform!r} is not one of {list(PLATFORM_NAMES)}")
+        check_bounds(self)  # names, types and ranges, also for a TrialConfig built in code
 
 
 def lengthscales_m(gp: GPConfig, datum: Datum) -> np.ndarray:
