@@ -17,6 +17,8 @@ from typing import Callable
 
 import numpy as np
 
+from planning import polyline_length
+
 from asvsim.sweep_analysis import (group_rows, load_curve, load_results, mean_sd,
                                    samples_to_reach, value_at)
 
@@ -44,7 +46,7 @@ def first_pass_samples(folder: str | Path) -> int:
     fence = Geofence(world.bathymetry, start)
     waypoints = build_planner(cfg, world, fence).plan(None, start)
     route = np.vstack([start, fence.route(start, waypoints)])
-    length = float(np.sum(np.linalg.norm(np.diff(route, axis=0), axis=1)))
+    length = polyline_length(route)
     step = cfg.kinematic.step_m or min(world.bathymetry.dx, world.bathymetry.dy)
     curve = load_curve(folder)
     beyond = np.flatnonzero(curve["distance_m"] > length - step)

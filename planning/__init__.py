@@ -14,10 +14,10 @@ from .mi import measurement_cov, mutual_information
 from .monte_carlo import RandomPlanner
 from .protocol import CovarianceModel, Planner
 from .registry import PLANNERS, make_planner
-from .tsp import EXACT_LIMIT, open_tsp, path_length
+from .tsp import EXACT_LIMIT, open_tsp, path_length, polyline_length
 
 __all__ = [
     "Area", "CandidateGrid", "CovarianceModel", "DPResult", "EXACT_LIMIT", "InformativePlanner",
     "LawnmowerPlanner", "PLANNERS", "PRESET_SAMPLES", "Planner", "RandomPlanner", "informative_dp",
-    "make_planner", "measurement_cov", "mutual_information", "open_tsp", "path_length",
+    "make_planner", "measurement_cov", "mutual_information", "open_tsp", "path_length", "polyline_length",
 ]

@@ -22,6 +22,7 @@ import numpy as np
 
 from ._checks import finite, positive_int
 from .area import Area, MaskLike, check_point
+from .tsp import polyline_length
 
 #: Samples to finish the sweep for the presets: the paper's high-resolution
 #: lawnmower took 1812 sampling operations, the low-resolution one about 1000.
@@ -114,7 +115,7 @@ class LawnmowerPlanner:
 
     def sweep_length(self) -> float:
         """Length [m] of the sweep from its first to its last waypoint, transits included."""
-        return float(np.sum(np.linalg.norm(np.diff(self.waypoints, axis=0), axis=1)))
+        return polyline_length(self.waypoints)
 
     def sweep_samples(self, speed: float = 1.5, ping_rate: float = 1.0) -> float:
         """Pings taken along the sweep at ``speed`` [m/s] and ``ping_rate`` [Hz]."""
@@ -134,8 +135,7 @@ class LawnmowerPlanner:
         # Running the first line the other way mirrors every line, runs in reverse.
         mirrored = np.vstack([seg[::-1] for line in self._lines for seg in line[::-1]])
         variants = [self.waypoints, self.waypoints[::-1], mirrored, mirrored[::-1]]
-        cost = [np.linalg.norm(v[0] - start) + np.sum(np.linalg.norm(np.diff(v, axis=0), axis=1))
-                for v in variants]
+        cost = [polyline_length(np.vstack([start, v])) for v in variants]
         return np.array(variants[int(np.argmin(cost))])
 
     def _sweep(self) -> list[list[np.ndarray]]:

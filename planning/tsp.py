@@ -38,11 +38,15 @@ def _distances(start: np.ndarray, pts: np.ndarray) -> np.ndarray:
     return np.linalg.norm(nodes[:, None, :] - nodes[None, :, :], axis=-1)
 
 
+def polyline_length(points) -> float:
+    """Length [m] of the polyline through the (k, 2) ``points`` in their order."""
+    return float(np.sum(np.linalg.norm(np.diff(np.asarray(points, dtype=float), axis=0), axis=1)))
+
+
 def path_length(start_xy, points, order) -> float:
     """Length [m] of the open path start -> points[order[0]] -> ... -> points[order[-1]]."""
     start, pts = _check(start_xy, points)
-    route = np.vstack([start, pts[np.asarray(order, dtype=int)]])
-    return float(np.sum(np.linalg.norm(np.diff(route, axis=0), axis=1)))
+    return polyline_length(np.vstack([start, pts[np.asarray(order, dtype=int)]]))
 
 
 def held_karp(dist: np.ndarray) -> np.ndarray:
