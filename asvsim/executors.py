@@ -81,11 +81,18 @@ class LocalExecutor:
         running: dict[cf.Future, Any] = {}
         try:
             while queue or running:
+                broken = False
                 while queue and len(running) < workers:
-                    item = queue.pop()
-                    running[pool.submit(fn, item)] = item
+                    try:
+                        future = pool.submit(fn, queue[-1])
+                    except cf.process.BrokenProcessPool:
+                        # A worker died since the last wait: the item was never started,
+                        # so it stays queued; the ones in flight are the suspects.
+                        broken = True
+                        break
+                    running[future] = queue.pop()
                 done, _ = cf.wait(running, return_when=cf.FIRST_COMPLETED)
-                broken = any(_died(fut) for fut in done)
+                broken = broken or any(_died(fut) for fut in done)
                 if broken:
                     cf.wait(running)  # a broken pool fails every other pending item at once
                     done = list(running)
