@@ -1,4 +1,4 @@
-"""The ``asvsim`` command: ``asvsim trial`` here; ``sweep`` and ``plot`` come from asvsim.sweep_cli.
+"""The ``asvsim`` command: ``asvsim trial`` here; ``sweep`` and ``plot`` come from asvsim.experiments.commands.
 
 ``asvsim trial`` with no options runs the paper's lake trial on the MuJoCo
 boat for 1200 s and writes runs/<UTC timestamp>/. Options override the
@@ -19,11 +19,12 @@ from pathlib import Path
 
 from tqdm.contrib.logging import logging_redirect_tqdm
 
-from .bathymetry_io import WorldError
-from .config import ConfigError, from_mapping, load_toml, to_mapping
-from .vessel import SimulationDiverged
-from .vessel_params import ModelError
-from .worlds import WORLD_CHOICES
+from asvsim.errors import WorldError
+from asvsim.errors import ConfigError
+from asvsim.core.config import from_mapping, load_toml, to_mapping
+from asvsim.errors import SimulationDiverged
+from asvsim.errors import ModelError
+from asvsim.world.catalogue import WORLD_CHOICES
 
 #: Flag -> TrialConfig field, for the options that override the config file.
 OVERRIDES = {"world": "world", "planner": "planner", "platform": "platform", "samples": "samples",
@@ -31,7 +32,7 @@ OVERRIDES = {"world": "world", "planner": "planner", "platform": "platform", "sa
 
 
 def _add_trial(subparsers) -> None:
-    from .mission import PLANNER_NAMES, PLATFORM_NAMES
+    from asvsim.mission.loop import PLANNER_NAMES, PLATFORM_NAMES
 
     p = subparsers.add_parser(
         "trial", help="run one closed-loop mapping trial (the paper's Algorithm 2)",
@@ -57,7 +58,7 @@ def _add_trial(subparsers) -> None:
 
 def resolve_config(args: argparse.Namespace):
     """The TrialConfig of ``--config`` with the command-line overrides applied and validated."""
-    from .mission import TrialConfig
+    from asvsim.mission.loop import TrialConfig
 
     cfg = load_toml(TrialConfig, args.config) if args.config is not None else TrialConfig()
     data = to_mapping(cfg)
@@ -93,7 +94,7 @@ def format_summary(summary: dict, out: Path) -> str:
 
 
 def _trial(args: argparse.Namespace) -> int:
-    from .mission import run_trial
+    from asvsim.mission.loop import run_trial
 
     cfg = resolve_config(args)
     out = args.out if args.out is not None else default_out_dir()
@@ -103,11 +104,11 @@ def _trial(args: argparse.Namespace) -> int:
 
 
 def _register_optional(subparsers) -> None:
-    """Subcommands of other modules: asvsim.sweep_cli registers ``sweep`` and ``plot`` when present."""
+    """Subcommands of other modules: asvsim.experiments.commands registers ``sweep`` and ``plot`` when present."""
     try:
-        module = importlib.import_module("asvsim.sweep_cli")
+        module = importlib.import_module("asvsim.experiments.commands")
     except ModuleNotFoundError as exc:
-        if exc.name != "asvsim.sweep_cli":
+        if exc.name != "asvsim.experiments.commands":
             raise
         return
     module.register(subparsers)

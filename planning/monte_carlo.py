@@ -13,7 +13,7 @@ class RandomPlanner:
     """``n_waypoints`` points uniform over the feasible area, drawn from ``rng``.
 
     rng: a ``numpy.random.Generator`` owned by this planner (e.g.
-        ``asvsim.rng.stream(seed, "planning.random")``), so runs are reproducible.
+        ``asvsim.core.rng.stream(seed, "planning.random")``), so runs are reproducible.
     bounds/mask: the feasible area (see :mod:`planning.area`).
     order: if True, the points are visited in open-TSP order from the start, so
         the baseline differs from the informative planner only in *where* it

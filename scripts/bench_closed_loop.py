@@ -21,11 +21,11 @@ import time
 
 import numpy as np
 
-from asvsim.control import WaypointController
-from asvsim.control_config import ControllerConfig
-from asvsim.control_eval import CommandRecorder, fly, lawnmower_course, track_figures
-from asvsim.tuning import Scenario, physical_loop_factory
-from asvsim.vessel import VesselSim
+from asvsim.control.waypoint import WaypointController
+from asvsim.control.config import ControllerConfig
+from asvsim.platforms.control_eval import CommandRecorder, fly, lawnmower_course, track_figures
+from asvsim.platforms.tuning import Scenario, physical_loop_factory
+from asvsim.physics.vessel import VesselSim
 
 SCENARIO = Scenario(seed=3, current_speed=0.3, current_toward_deg=90.0, wind_speed=5.0,
                     wind_toward_deg=45.0, gust_std=1.0)

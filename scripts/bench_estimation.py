@@ -2,7 +2,7 @@
 
 ``python scripts/bench.py estimation [--duration S] [--seed N] [--no-figures]``
 
-1. A timed run of the standard navigation scenario (asvsim.nav_eval; 600 s, current 0.3 m/s,
+1. A timed run of the standard navigation scenario (asvsim.platforms.nav_scenario; 600 s, current 0.3 m/s,
    wind 5 m/s with gusts, waypoint controller): wall and CPU time of the whole loop (physics +
    sensors + EKF + controller), the controller's calls timed inside it; then physics alone:
    a fresh boat stepped through the run's own command sequence (it retraces the same
@@ -24,8 +24,8 @@ import time
 
 import numpy as np
 
-from asvsim.nav_eval import NavScenario, navigation_figures, run_navigation
-from asvsim.vessel import VesselSim
+from asvsim.platforms.nav_scenario import NavScenario, navigation_figures, run_navigation
+from asvsim.physics.vessel import VesselSim
 
 clock = time.perf_counter
 cpu = time.process_time  # the machine may be shared: CPU time is the steadier figure
@@ -134,7 +134,7 @@ def run(argv: list[str]) -> dict:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--no-figures", action="store_true", help="skip the navigation figures")
     args = parser.parse_args(argv)
-    logging.getLogger("asvsim.estimation").setLevel(logging.ERROR)  # the glitch is meant to be gated
+    logging.getLogger("asvsim.navigation.ekf").setLevel(logging.ERROR)  # the glitch is meant to be gated
     scenario = NavScenario(duration_s=args.duration)
     out = {"scenario": {"duration_s": scenario.duration_s, "outage": list(scenario.outage),
                         "glitch": list(scenario.glitch), "seed": args.seed},

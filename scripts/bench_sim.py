@@ -18,8 +18,8 @@ import time
 
 import mujoco
 
-from asvsim.environment import CurrentConfig, WindConfig
-from asvsim.vessel import VesselConfig, VesselSim
+from asvsim.physics.environment import CurrentConfig, WindConfig
+from asvsim.physics.vessel import VesselConfig, VesselSim
 
 
 def run(argv: list[str]) -> dict:

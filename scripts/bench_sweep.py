@@ -15,9 +15,9 @@ import os
 import tempfile
 import time
 
-from asvsim.executors import LocalExecutor
-from asvsim.sweep import run_sweep
-from asvsim.sweep_config import SweepConfig
+from asvsim.experiments.executors import LocalExecutor
+from asvsim.experiments.sweep import run_sweep
+from asvsim.experiments.config import SweepConfig
 
 
 def run(argv: list[str]) -> dict:

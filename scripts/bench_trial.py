@@ -20,7 +20,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from asvsim.mission import TrialConfig, run_trial  # importing asvsim pins BLAS to one thread
+from asvsim.mission.loop import TrialConfig, run_trial  # importing asvsim pins BLAS to one thread
 
 
 def _measure(cfg: TrialConfig, folder: Path) -> dict:

@@ -5,7 +5,7 @@
 runs (or resumes: finished trials are kept) every sweep of ``experiments/paper_*.toml``
 into ``runs/paper/<name>/`` and prints the Markdown table; without ``--run`` it only
 tabulates the sweep folders already there (a row per sweep found). The figures are
-computed by asvsim.sweep_compare; this script only runs the sweeps and lays them out.
+computed by asvsim.experiments.compare; this script only runs the sweeps and lays them out.
 See docs/experiments.md for what each sweep is for and what it costs.
 """
 
@@ -16,14 +16,14 @@ import math
 import sys
 from pathlib import Path
 
-from asvsim.config import load_toml
-from asvsim.executors import LocalExecutor, default_workers
-from asvsim.io import atomic_write_text
-from asvsim.sweep import run_sweep
-from asvsim.sweep_compare import (final_by, fmt, nmse_at_lawnmower_low_end, ping_errors,
+from asvsim.core.config import load_toml
+from asvsim.experiments.executors import LocalExecutor, default_workers
+from asvsim.core.io import atomic_write_text
+from asvsim.experiments.sweep import run_sweep
+from asvsim.experiments.compare import (final_by, fmt, nmse_at_lawnmower_low_end, ping_errors,
                                   platform_cost,
                                   samples_ratio_vs_lawnmower_high, samples_to_reach_by_planner)
-from asvsim.sweep_config import SweepConfig
+from asvsim.experiments.config import SweepConfig
 
 EXPERIMENTS = Path(__file__).resolve().parent.parent / "experiments"
 #: The sweeps the table reads, by the stem of their experiments/ file (run in this order).

@@ -3,10 +3,10 @@
     python scripts/tune_controller.py --guidance los --out gains.toml --trial-config trial.toml
     python scripts/tune_controller.py --start my.toml --evals 40 --train 4 --held-out 3 --seed 7
 
-The logic (scenarios, cost, search) lives in ``asvsim.tuning``; docs/control.md defines
+The logic (scenarios, cost, search) lives in ``asvsim.platforms.tuning``; docs/control.md defines
 the cost. Prints the training and held-out costs before and after; if the held-out cost
 does not improve, the start gains are written (and the output says so). ``--out`` is a
-gains file (``asvsim.config.load_toml(ControllerConfig, path)``); ``--trial-config`` also
+gains file (``asvsim.core.config.load_toml(ControllerConfig, path)``); ``--trial-config`` also
 writes the same gains nested under ``[mujoco.controller]``, a file
 ``asvsim trial --config`` accepts as it is.
 """
@@ -17,11 +17,11 @@ import argparse
 import dataclasses
 import sys
 
-from asvsim.config import dumps_toml, load_toml, to_mapping
-from asvsim.control_config import ControllerConfig
-from asvsim.control_eval import lawnmower_course
-from asvsim.io import atomic_write_text
-from asvsim.tuning import Tuner, draw_scenarios, physical_loop_factory
+from asvsim.core.config import dumps_toml, load_toml, to_mapping
+from asvsim.control.config import ControllerConfig
+from asvsim.platforms.control_eval import lawnmower_course
+from asvsim.core.io import atomic_write_text
+from asvsim.platforms.tuning import Tuner, draw_scenarios, physical_loop_factory
 
 
 def main(argv: list[str]) -> int:

@@ -5,7 +5,7 @@
     python scripts/update_reference_curves.py --set kinematic-lake --workers 2
     python scripts/update_reference_curves.py --calibrate    # is the band still right?
 
-For each reference set (``asvsim.sweep_reference.REFERENCE_SETS``) this runs its trials,
+For each reference set (``asvsim.experiments.reference.REFERENCE_SETS``) this runs its trials,
 prints per planner and sample window the old and new geometric mean (flagging changes
 outside the band the tests use), and writes ``tests/reference/<set>.json``. Commit the
 new files together with the change that moved the curves, and say why in the message.
@@ -20,8 +20,8 @@ import sys
 import tempfile
 from pathlib import Path
 
-from asvsim.executors import LocalExecutor, default_workers
-from asvsim.sweep_reference import (REFERENCE_SETS, calibrate, diff_report, load_reference,
+from asvsim.experiments.executors import LocalExecutor, default_workers
+from asvsim.experiments.reference import (REFERENCE_SETS, calibrate, diff_report, load_reference,
                                     measure, save_reference)
 
 REFERENCE_DIR = Path(__file__).resolve().parent.parent / "tests" / "reference"

@@ -1,0 +1,162 @@
+"""Controller configuration: the frozen ``ControllerConfig`` that gains TOML files load into.
+
+One file selects the guidance law and holds every gain, so a tuned controller is a
+TOML file that trials accept (``asvsim.core.config.load_toml(ControllerConfig, path)``).
+Angles in the file are in degrees (the edge); the properties ending in ``_rad`` give
+radians to the code. Every range is checked both when loading from TOML and when
+constructing directly in Python, so a NaN or negative gain never reaches the loop.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Literal
+
+from asvsim.errors import ConfigError
+from asvsim.core.config import bounds, check_bounds
+
+
+@dataclass(frozen=True)
+class HeadingGains:
+    """Heading autopilot: PID placed on the yaw model m66 r' + d66 r = N, plus a reference model.
+
+    omega_n [rad/s] and zeta set the closed-loop poles (figures.md: 1.5-2.5 rad/s, zeta 1
+    for the Otter). The defaults of this file are scripts/tune_controller.py's result for
+    LOS from hand-tuned gains, rounded (docs/notes/issue-4.md).
+    ki_ratio: integral pole as a fraction of omega_n (Fossen's omega_n/10 rule).
+    rate_limit_deg_s / accel_limit_deg_s2: the reference model's yaw-rate and -acceleration limits.
+    reference_omega [rad/s]: bandwidth of the critically damped reference model.
+    """
+
+    omega_n: float = field(default=2.6, metadata=bounds(gt=0, le=20))
+    zeta: float = field(default=1.0, metadata=bounds(gt=0, le=5))
+    ki_ratio: float = field(default=0.1, metadata=bounds(ge=0, le=1))
+    rate_limit_deg_s: float = field(default=25.0, metadata=bounds(gt=0, le=180))
+    accel_limit_deg_s2: float = field(default=20.0, metadata=bounds(gt=0, le=720))
+    reference_omega: float = field(default=1.9, metadata=bounds(gt=0, le=20))
+
+    def __post_init__(self) -> None:
+        check_bounds(self, "heading.")
+
+    @property
+    def rate_limit_rad_s(self) -> float:
+        return math.radians(self.rate_limit_deg_s)
+
+    @property
+    def accel_limit_rad_s2(self) -> float:
+        return math.radians(self.accel_limit_deg_s2)
+
+
+@dataclass(frozen=True)
+class SpeedGains:
+    """Surge-speed loop: model feed-forward (damping + acceleration) plus PI on surge speed error.
+
+    bandwidth [rad/s]: the PI's proportional gain is m11 * bandwidth [N per m/s].
+    ki_ratio: integral gain as a fraction of bandwidth (Ki = Kp * bandwidth * ki_ratio).
+    accel_limit [m/s^2]: the speed reference ramps at most this fast.
+    """
+
+    bandwidth: float = field(default=1.4, metadata=bounds(gt=0, le=20))
+    ki_ratio: float = field(default=0.3, metadata=bounds(ge=0, le=5))
+    accel_limit: float = field(default=0.3, metadata=bounds(gt=0, le=10))
+
+    def __post_init__(self) -> None:
+        check_bounds(self, "speed_loop.")
+
+
+@dataclass(frozen=True)
+class LosGains:
+    """Integral line-of-sight path following (Fossen's ILOS) with crab-angle compensation.
+
+    lookahead [m]: Delta in chi_d = alpha - atan((e + sigma*e_i)/Delta) (figures.md: 5-20 m).
+    integral_gain sigma [-]: weight of the integral state (0 disables ILOS).
+    crab_compensation: subtract the measured crab angle (course - heading, from the EKF's
+    ground velocity) so that a steady current is cancelled on every leg at once.
+    crab_filter_s [s]: time constant of the low-pass on that crab angle.
+    """
+
+    lookahead: float = field(default=4.0, metadata=bounds(gt=0, le=200))
+    integral_gain: float = field(default=0.03, metadata=bounds(ge=0, le=10))
+    crab_compensation: bool = True
+    crab_filter_s: float = field(default=10.0, metadata=bounds(gt=0, le=100))
+
+    def __post_init__(self) -> None:
+        check_bounds(self, "los.")
+
+
+@dataclass(frozen=True)
+class ParkGains:
+    """Station keeping at a point with an underactuated boat.
+
+    The bow is aimed at the point from the moment the boat is farther than reaim_radius [m]
+    until it is back inside aim_radius [m], then that heading is held (with this hysteresis
+    the boat ends up facing into the disturbance); the surge-speed reference is
+    speed_gain [1/s] times the along-bow distance, capped at max_speed [m/s] (reverse
+    allowed, at reverse_fraction of it because the thrusters are weaker astern).
+    """
+
+    speed_gain: float = field(default=0.35, metadata=bounds(gt=0, le=10))
+    max_speed: float = field(default=0.8, metadata=bounds(gt=0, le=5))
+    reverse_fraction: float = field(default=0.5, metadata=bounds(ge=0, le=1))
+    aim_radius: float = field(default=1.0, metadata=bounds(gt=0, le=50))
+    reaim_radius: float = field(default=1.5, metadata=bounds(gt=0, le=100))
+
+    def __post_init__(self) -> None:
+        check_bounds(self, "park.")
+        if not self.reaim_radius > self.aim_radius:
+            raise ConfigError(f"park.reaim_radius: {self.reaim_radius!r} must be > park.aim_radius "
+                              f"({self.aim_radius!r})")
+
+
+@dataclass(frozen=True)
+class NmpcGains:
+    """Nonlinear MPC tracking a reference moving along the path at the commanded speed.
+
+    horizon_s [s] over intervals shooting intervals (multiple shooting, RK4 with
+    rk4_substeps per interval); weights on position error [1/m^2], surge-speed error,
+    yaw rate and thrust rate (normalised thrust units), of which the position or the speed
+    weight must be > 0 (else nothing drives the boat along the path); max_iter SQP iterations per solve
+    (warm-started, so 1-2 is a real-time iteration). The weights are scripts/tune_controller.py's
+    result for the NMPC (16 evaluations, 3 + 3 scenarios), rounded.
+    """
+
+    horizon_s: float = field(default=4.0, metadata=bounds(gt=0, le=60))
+    intervals: int = field(default=8, metadata=bounds(ge=2, le=100))
+    rk4_substeps: int = field(default=1, metadata=bounds(ge=1, le=20))
+    weight_position: float = field(default=1.0, metadata=bounds(ge=0))
+    weight_speed: float = field(default=2.2, metadata=bounds(ge=0))
+    weight_yaw_rate: float = field(default=0.45, metadata=bounds(ge=0))
+    weight_thrust_rate: float = field(default=0.01, metadata=bounds(ge=0))
+    max_iter: int = field(default=2, metadata=bounds(ge=1, le=100))
+
+    def __post_init__(self) -> None:
+        check_bounds(self, "nmpc.")
+        if not (self.weight_position > 0 or self.weight_speed > 0):
+            # With neither, nothing in the cost asks the boat to move: it would just sit.
+            raise ConfigError("nmpc.weight_position / nmpc.weight_speed: at least one must be > 0 "
+                              f"(got {self.weight_position!r} and {self.weight_speed!r})")
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Everything the waypoint controller needs; the gains TOML file trials accept.
+
+    guidance: "pursuit" (the paper's: point the bow at the waypoint, hold speed),
+    "los" (integral line-of-sight along the leg from the previous waypoint), or
+    "nmpc" (casadi NMPC tracking the same legs).
+    speed [m/s]: commanded surge speed on the legs. hit_radius [m]: a waypoint counts as
+    reached inside it (figures.md).
+    """
+
+    guidance: Literal["pursuit", "los", "nmpc"] = "los"
+    speed: float = field(default=1.5, metadata=bounds(gt=0, le=5))
+    hit_radius: float = field(default=3.0, metadata=bounds(gt=0, le=100))
+    heading: HeadingGains = HeadingGains()
+    speed_loop: SpeedGains = SpeedGains()
+    los: LosGains = LosGains()
+    park: ParkGains = ParkGains()
+    nmpc: NmpcGains = NmpcGains()
+
+    def __post_init__(self) -> None:
+        check_bounds(self, "")  # also the guidance name (a Literal)

@@ -1,0 +1,123 @@
+"""The controllers' 3-DOF manoeuvring model (surge, sway, yaw) of a twin-thruster boat.
+
+Body frame FLU (x forward, y left, z up); nu = [u, v, r] in m/s, m/s, rad/s. With a
+diagonal mass matrix M = diag(m11, m22, m66) (rigid body + added mass) the equations
+of motion on the velocity relative to the water are (Fossen 2021, ch. 6, CG on the
+centreline; the form is the same in FLU and FRD because y and r both flip sign):
+
+    m11 u' =  X + m22 v r - d11 u - d11q |u| u
+    m22 v' =     - m11 u r - d22 v - d22q |v| v
+    m66 r' =  N + (m11 - m22) u v - d66 r - d66q |r| r
+
+The two stern thrusters sit at y = +l (left) and y = -l (right) and push along x, so
+X = T_left + T_right and N = l (T_right - T_left).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class ManeuveringModel:
+    """Parameters [SI] of the 3-DOF model above, plus the thrusters' limits.
+
+    m11, m22, m66: surge/sway mass [kg] and yaw inertia [kg m^2] including added mass.
+    d11, d22, d66: linear damping [N s/m, N s/m, N m s]; d11q, d22q, d66q quadratic.
+    lever: lateral distance of each thruster from the centreline [m].
+    max_forward, max_reverse: thrust limits of one thruster [N, both positive].
+    Commands follow the vessel's thruster law (``asvsim.physics.thrusters``): a command c in [-1, 1]
+    is the normalised shaft speed, and the steady thrust is max_forward c^2 ahead and
+    -max_reverse c^2 astern. Written here in plain floats because it runs every control step.
+    """
+
+    m11: float
+    m22: float
+    m66: float
+    d11: float
+    d22: float
+    d66: float
+    d11q: float
+    d22q: float
+    d66q: float
+    lever: float
+    max_forward: float
+    max_reverse: float
+
+    def __post_init__(self) -> None:
+        for name in ("m11", "m22", "m66", "lever", "max_forward", "max_reverse"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"ManeuveringModel.{name} must be finite and > 0, got {value!r}")
+        for name in ("d11", "d22", "d66", "d11q", "d22q", "d66q"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ValueError(f"ManeuveringModel.{name} must be finite and >= 0, got {value!r}")
+
+    def command(self, thrust: float) -> float:
+        """The command in [-1, 1] whose steady thrust is ``thrust`` [N] (clipped to the limits)."""
+        frac = thrust / self.max_forward if thrust >= 0.0 else thrust / self.max_reverse
+        frac = min(max(frac, -1.0), 1.0)
+        return math.copysign(math.sqrt(abs(frac)), frac)
+
+    def thrust(self, command: float) -> float:
+        """Steady thrust [N] of one thruster at ``command`` in [-1, 1] (inverse of :meth:`command`)."""
+        c = min(max(command, -1.0), 1.0)
+        frac = c * abs(c)
+        return frac * (self.max_forward if frac >= 0.0 else self.max_reverse)
+
+    @classmethod
+    def from_vessel_params(cls, params) -> "ManeuveringModel":
+        """The model of ``asvsim.physics.vessel_params.VesselParams`` (``sim.params``).
+
+        Keeps the diagonal of its 3x3 mass matrix: the off-diagonal sway-yaw coupling
+        m x_g of a centre of mass off the origin is small for our boats and a diagonal
+        model keeps the controllers' algebra (and the NMPC's) simple. The thrusters must sit
+        symmetrically about the centreline (both boats do); lever is half their spacing.
+        """
+        y_left, y_right = (float(v) for v in params.thruster_y)
+        if not math.isclose(y_left, -y_right, rel_tol=1e-6, abs_tol=1e-9):
+            raise ValueError(f"thrusters must be symmetric about the centreline, got y = {y_left}, {y_right} m")
+        M, D, q = params.M, params.D, params.quadratic_damping
+        return cls(m11=float(M[0, 0]), m22=float(M[1, 1]), m66=float(M[2, 2]),
+                   d11=float(D[0, 0]), d22=float(D[1, 1]), d66=float(D[2, 2]),
+                   d11q=float(q[0]), d22q=float(q[1]), d66q=float(q[2]),
+                   lever=0.5 * (y_left - y_right), max_forward=float(params.max_forward_thrust),
+                   max_reverse=float(params.max_reverse_thrust))
+
+    def surge_drag(self, u: float) -> float:
+        """Surge damping force [N] at surge speed u [m/s] (what the thrusters must supply)."""
+        return self.d11 * u + self.d11q * abs(u) * u
+
+    def yaw_drag(self, r: float) -> float:
+        """Yaw damping moment [N m] at yaw rate r [rad/s]."""
+        return self.d66 * r + self.d66q * abs(r) * r
+
+    @property
+    def max_yaw_moment(self) -> float:
+        """Largest yaw moment [N m]: one thruster full ahead, the other full astern."""
+        return self.lever * (self.max_forward + self.max_reverse)
+
+
+def dynamics(model: ManeuveringModel, state, thrust_left, thrust_right, current=(0.0, 0.0),
+             cos=math.cos, sin=math.sin) -> list:
+    """Time derivative of state = [x, y, psi, u_r, v_r, r] (ENU position [m], yaw [rad],
+    velocity relative to the water in FLU [m/s], yaw rate [rad/s]) under the two thrusts [N]
+    and a uniform constant current (2,) ENU [m/s] (irrotational, so it enters only the
+    kinematics). Written with operators that floats and casadi symbols share, so the NMPC's
+    model and a numeric plant are one definition; pass casadi's cos/sin for symbols.
+    """
+    m = model
+    _, _, psi, u, v, r = (state[i] for i in range(6))
+    c, s = cos(psi), sin(psi)
+    x_force = thrust_left + thrust_right
+    n_moment = m.lever * (thrust_right - thrust_left)
+    return [
+        c * u - s * v + current[0],
+        s * u + c * v + current[1],
+        r,
+        (x_force + m.m22 * v * r - m.d11 * u - m.d11q * abs(u) * u) / m.m11,
+        (-m.m11 * u * r - m.d22 * v - m.d22q * abs(v) * v) / m.m22,
+        (n_moment + (m.m11 - m.m22) * u * v - m.d66 * r - m.d66q * abs(r) * r) / m.m66,
+    ]

@@ -1,0 +1,233 @@
+"""Frozen-dataclass configuration loaded from TOML, with errors that name the key.
+
+Every configurable part of asvsim declares a frozen dataclass whose fields carry
+documented defaults. :func:`from_mapping` builds one from a (possibly nested)
+mapping, as read from TOML, and rejects unknown keys, wrong types and
+out-of-range values with a :class:`ConfigError` naming the dotted key.
+
+Range checks are declared next to the field::
+
+    @dataclass(frozen=True)
+    class ThrusterConfig:
+        time_constant_s: float = field(default=0.1, metadata=bounds(gt=0))
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import numbers
+import tomllib
+import types
+import typing
+from pathlib import Path
+from typing import Any, Mapping, TypeVar
+from asvsim.errors import ConfigError
+
+T = TypeVar("T")
+
+
+def bounds(*, gt: float | None = None, ge: float | None = None,
+           lt: float | None = None, le: float | None = None,
+           choices: tuple | None = None) -> dict:
+    """Field metadata declaring the allowed range (or set) of a config value."""
+    return {"bounds": {"gt": gt, "ge": ge, "lt": lt, "le": le, "choices": choices}}
+
+
+def _check_bounds(key: str, value: Any, spec: Mapping[str, Any]) -> None:
+    choices = spec.get("choices")
+    if choices is not None and value not in choices:
+        raise ConfigError(f"{key}: {value!r} is not one of {list(choices)}")
+    values = value if isinstance(value, tuple) else (value,)
+    for v in values:
+        if not isinstance(v, (int, float)) or isinstance(v, bool):
+            continue
+        if isinstance(v, float) and not math.isfinite(v):
+            raise ConfigError(f"{key}: {v!r} is not finite")
+        for name, ok in (("gt", lambda a, b: a > b), ("ge", lambda a, b: a >= b),
+                         ("lt", lambda a, b: a < b), ("le", lambda a, b: a <= b)):
+            limit = spec.get(name)
+            if limit is not None and not ok(v, limit):
+                op = {"gt": ">", "ge": ">=", "lt": "<", "le": "<="}[name]
+                raise ConfigError(f"{key}: {v!r} must be {op} {limit}")
+
+
+def check_bounds(obj: Any, prefix: str = "") -> None:
+    """Check a config built directly in Python: every number finite, each field within its :func:`bounds`.
+
+    ``from_mapping`` checks values read from TOML; a dataclass's ``__post_init__``
+    calls this so that a NaN or out-of-range value given in code is caught the
+    same way. Raises ConfigError naming ``prefix + field``.
+    """
+    hints = _type_hints(type(obj))
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        key = prefix + f.name
+        if f.name in hints and not dataclasses.is_dataclass(value):
+            _coerce(key, value, hints[f.name])  # a str or bool where a number belongs is an error
+        _check_finite(key, value)
+        spec = f.metadata.get("bounds")
+        if spec:
+            _check_bounds(key, value, spec)
+
+
+def _type_hints(cls: type) -> dict:
+    """The resolved field annotations of ``cls`` ({} if some cannot be resolved: then types go unchecked)."""
+    try:
+        return typing.get_type_hints(cls)
+    except (NameError, TypeError):
+        return {}
+
+
+def _check_finite(key: str, value: Any) -> None:
+    """No config number is meaningful as NaN or infinity: reject them wherever they appear."""
+    values = value if isinstance(value, tuple) else (value,)
+    for v in values:
+        if isinstance(v, numbers.Real) and not isinstance(v, bool) and not math.isfinite(v):
+            raise ConfigError(f"{key}: {v!r} is not finite")
+
+
+def _coerce(key: str, value: Any, annotation: Any) -> Any:
+    """Convert a TOML value to the field's annotated type, or raise ConfigError."""
+    origin = typing.get_origin(annotation)
+    args = typing.get_args(annotation)
+    if dataclasses.is_dataclass(annotation):
+        if isinstance(value, annotation):
+            return value
+        if not isinstance(value, Mapping):
+            raise ConfigError(f"{key}: expected a table, got {type(value).__name__}")
+        return _build(annotation, value, key + ".")
+    if origin in (typing.Union, types.UnionType):
+        if value is None and type(None) in args:
+            return None
+        errors = []
+        for arg in args:
+            if arg is type(None):
+                continue
+            try:
+                return _coerce(key, value, arg)
+            except ConfigError as exc:
+                errors.append(str(exc))
+        raise ConfigError(errors[0] if errors else f"{key}: invalid value {value!r}")
+    if origin is typing.Literal:
+        if value not in args:
+            raise ConfigError(f"{key}: {value!r} is not one of {list(args)}")
+        return value
+    if origin is tuple:
+        if not isinstance(value, (list, tuple)):
+            raise ConfigError(f"{key}: expected a list, got {type(value).__name__}")
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(_coerce(f"{key}[{i}]", v, args[0]) for i, v in enumerate(value))
+        if len(value) != len(args):
+            raise ConfigError(f"{key}: expected {len(args)} values, got {len(value)}")
+        return tuple(_coerce(f"{key}[{i}]", v, a) for i, (v, a) in enumerate(zip(value, args)))
+    if annotation is float:
+        if isinstance(value, bool) or not isinstance(value, numbers.Real):
+            raise ConfigError(f"{key}: expected a number, got {value!r}")
+        _check_finite(key, float(value))
+        return float(value)
+    if annotation is int:
+        if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+            raise ConfigError(f"{key}: expected an integer, got {value!r}")
+        return value
+    if annotation is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{key}: expected true or false, got {value!r}")
+        return value
+    if annotation is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"{key}: expected a string, got {value!r}")
+        return value
+    return value
+
+
+def _build(cls: type[T], data: Mapping[str, Any], prefix: str) -> T:
+    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
+    unknown = sorted(set(data) - set(fields))
+    if unknown:
+        raise ConfigError(
+            f"unknown key {prefix}{unknown[0]!s} (allowed in [{prefix.rstrip('.') or 'top level'}]: "
+            f"{', '.join(sorted(fields))})")
+    hints = typing.get_type_hints(cls)
+    kwargs = {}
+    for name, value in data.items():
+        key = prefix + name
+        coerced = _coerce(key, value, hints[name])
+        spec = fields[name].metadata.get("bounds")
+        if spec:
+            _check_bounds(key, coerced, spec)
+        kwargs[name] = coerced
+    try:
+        return cls(**kwargs)
+    except ConfigError:
+        raise
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"{prefix.rstrip('.') or cls.__name__}: {exc}") from exc
+
+
+def from_mapping(cls: type[T], data: Mapping[str, Any], prefix: str = "") -> T:
+    """Build the frozen dataclass ``cls`` from a nested mapping.
+
+    Raises ConfigError naming the dotted key for unknown keys, wrong types and
+    values outside the ranges declared with :func:`bounds`.
+    """
+    if not isinstance(data, Mapping):
+        raise ConfigError(f"{prefix or cls.__name__}: expected a table, got {type(data).__name__}")
+    return _build(cls, data, prefix + "." if prefix and not prefix.endswith(".") else prefix)
+
+
+def load_toml(cls: type[T], path: str | Path) -> T:
+    """Read ``path`` (TOML) into ``cls``; errors name the file and the key."""
+    path = Path(path)
+    try:
+        with path.open("rb") as fh:
+            data = tomllib.load(fh)
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: config file not found") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: not valid TOML: {exc}") from None
+    try:
+        return from_mapping(cls, data)
+    except ConfigError as exc:
+        raise ConfigError(f"{path}: {exc}") from None
+
+
+def to_mapping(obj: Any) -> dict:
+    """The nested plain-dict form of a config dataclass (tuples as lists, None dropped) for TOML."""
+    out = {}
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        if value is None:
+            continue
+        if dataclasses.is_dataclass(value):
+            value = to_mapping(value)
+        elif isinstance(value, tuple):
+            value = [to_mapping(v) if dataclasses.is_dataclass(v) else v for v in value]
+        out[f.name] = value
+    return out
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, float)):
+        return repr(value)
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    raise TypeError(f"cannot write {type(value).__name__} to TOML")
+
+
+def dumps_toml(data: Mapping[str, Any], _prefix: str = "") -> str:
+    """Serialise a nested mapping of scalars, lists and tables as TOML (enough for our configs)."""
+    scalars = [(k, v) for k, v in data.items() if not isinstance(v, Mapping)]
+    tables = [(k, v) for k, v in data.items() if isinstance(v, Mapping)]
+    lines = [f"{k} = {_toml_value(v)}" for k, v in scalars]
+    for k, v in tables:
+        name = f"{_prefix}{k}"
+        body = dumps_toml(v, name + ".")
+        lines.append("")
+        lines.append(f"[{name}]")
+        lines.append(body.strip("\n"))
+    return "\n".join(lines).strip("\n") + "\n"

@@ -1,0 +1,166 @@
+"""The ``asvsim sweep`` and ``asvsim plot`` subcommands.
+
+``asvsim.cli`` calls :func:`register` with its subparsers; each subcommand sets
+``func(args) -> int`` (the exit status) as its parser default.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from datetime import datetime, timezone
+from pathlib import Path
+
+from asvsim.errors import ConfigError
+from asvsim.core.config import load_toml
+from asvsim.errors import ExecutorError
+from asvsim.experiments.executors import default_workers, make_executor
+from asvsim.errors import SweepError
+from asvsim.experiments.sweep import (DEFAULT_CONFIG_CLS, DEFAULT_RUNNER, replace_axes,
+                                      resolve, run_sweep, sweep_from_dir)
+from asvsim.experiments.config import SweepConfig, check_worlds, expand
+
+
+def parse_seeds(text: str) -> list[int]:
+    """Seeds from "0-9" (inclusive range), "0,3,5" or a mix ("0-4,10")."""
+    seeds = []
+    for part in text.split(","):
+        part = part.strip()
+        lo, dash, hi = part.partition("-")
+        try:
+            seeds.extend(range(int(lo), int(hi) + 1) if dash else [int(part)])
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"--seeds: {part!r} is not an integer or a range like 0-9") from None
+    return seeds
+
+
+def _listed(values: list[str] | None, kind=str) -> list | None:
+    """Repeated and comma-separated flag values, flattened; None if the flag was not given."""
+    if not values:
+        return None
+    try:
+        return [kind(v.strip()) for value in values for v in value.split(",") if v.strip()]
+    except ValueError as exc:
+        raise ConfigError(f"bad flag value: {exc}") from None
+
+
+def register(subparsers) -> None:
+    """Add the ``sweep`` and ``plot`` subcommands to an argparse subparsers object."""
+    p = subparsers.add_parser(
+        "sweep", help="run worlds x planners x platforms x rho0 x seeds, resumably",
+        description="Run the product of worlds, planners, platforms, rho0 values and seeds. "
+                    "Flags replace the corresponding lists of --config. Rerunning with the "
+                    "same --out skips finished trials and reruns interrupted ones. Trial "
+                    "settings not given keep the trial defaults; note that duration_s "
+                    "(1200 s) also ends kinematic trials: pass --duration 0 with --samples.")
+    p.add_argument("--config", type=Path, help="sweep TOML file (see experiments/)")
+    p.add_argument("--out", type=Path,
+                   help="sweep directory (default runs/sweep-<UTC timestamp>); if it holds "
+                        "a sweep.toml and --config is not given, that sweep is resumed")
+    p.add_argument("--world", action="append", help="world(s), repeat or comma-separate")
+    p.add_argument("--planner", action="append", help="planner(s)")
+    p.add_argument("--platform", action="append", help="platform(s): kinematic, mujoco")
+    p.add_argument("--rho0", action="append", help="re-estimation threshold(s) in (0, 1]")
+    p.add_argument("--seeds", type=parse_seeds, help="seeds: 0-9, 0,3,5 or a mix")
+    p.add_argument("--samples", type=int, help="trial override: samples per trial")
+    p.add_argument("--duration", type=float, help="trial override: duration per trial [s]")
+    p.add_argument("--capacity", type=int, help="trial override: SOGP capacity (BV count)")
+    p.add_argument("--figures", action="store_true", default=None,
+                   help="let every trial draw its own figures (slow)")
+    p.add_argument("--workers", type=int, default=None,
+                   help=f"local worker processes (default {default_workers()})")
+    p.add_argument("--scheduler", help="dask.distributed scheduler address (tcp://host:port); "
+                                       "workers need the --out directory on a shared disk")
+    p.add_argument("--connect-timeout", type=float, default=10.0, metavar="SECONDS",
+                   help="how long to try reaching --scheduler (default 10)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_sweep)
+
+    q = subparsers.add_parser(
+        "plot", help="figures of a sweep: error curves per planner, rho0 sweep, maps",
+        description="Draw PNG figures of a sweep directory: mean and spread of MSE and NMSE "
+                    "vs samples per planner, final NMSE vs rho0, and maps of chosen trials.")
+    q.add_argument("sweepdir", type=Path, help="a directory written by `asvsim sweep`")
+    q.add_argument("--maps", nargs="*", default=[], metavar="TRIAL_ID",
+                   help="trial folders to draw maps of (truth, mean, variance, path)")
+    q.add_argument("--pool-worlds", action="store_true",
+                   help="pool the worlds (e.g. lake:0..lake:9) as repetitions in each figure")
+    q.add_argument("--out", type=Path, help="figure directory (default SWEEPDIR/figures)")
+    q.set_defaults(func=cmd_plot)
+
+
+def _error(command: str, exc: Exception) -> int:
+    print(f"asvsim {command}: error: {exc}", file=sys.stderr)
+    return 2
+
+
+def build_sweep(args: argparse.Namespace) -> tuple[SweepConfig, Path]:
+    """The sweep configuration and directory that the flags ask for."""
+    out = args.out
+    if args.config is not None:
+        sweep = load_toml(SweepConfig, args.config)
+    elif out is not None and (out / "sweep.toml").is_file():
+        sweep = sweep_from_dir(out)
+    else:
+        sweep = SweepConfig()
+    if out is None:
+        out = Path("runs") / datetime.now(timezone.utc).strftime("sweep-%Y%m%dT%H%M%SZ")
+    overrides = {k: v for k, v in (("samples", args.samples), ("duration_s", args.duration),
+                                   ("capacity", args.capacity)) if v is not None}
+    try:
+        sweep = replace_axes(sweep, worlds=_listed(args.world), planners=_listed(args.planner),
+                             platforms=_listed(args.platform), rho0=_listed(args.rho0, float),
+                             seeds=args.seeds, figures=args.figures, trial=overrides)
+    except ConfigError as exc:
+        raise ConfigError(f"flags: {exc}") from None
+    return sweep, out
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """``asvsim sweep``: validate everything, connect the executor, then run the trials."""
+    try:
+        sweep, out = build_sweep(args)
+        config_cls = resolve(DEFAULT_CONFIG_CLS)
+        n = len(expand(sweep, config_cls))
+        check_worlds(sweep.worlds)
+        executor = make_executor(args.workers, args.scheduler, args.connect_timeout)
+    except (ConfigError, ExecutorError, SweepError) as exc:
+        return _error("sweep", exc)
+    print(f"sweep: {n} trials into {out} on {executor.description}")
+    try:
+        outcome = run_sweep(sweep, out, executor, runner=DEFAULT_RUNNER,
+                            config_cls=config_cls, progress=not args.no_progress)
+    except (ConfigError, SweepError) as exc:
+        return _error("sweep", exc)
+    finally:
+        executor.close()
+    print(f"sweep: {outcome.ran} ran, {outcome.reused} already finished, "
+          f"{outcome.failed} failed; results in {out / 'results.csv'}")
+    return 1 if outcome.failed else 0
+
+
+def cmd_plot(args: argparse.Namespace) -> int:
+    """``asvsim plot``: write the sweep's figures and list them."""
+    from asvsim.experiments.plots import plot_sweep
+
+    try:
+        paths = plot_sweep(args.sweepdir, args.out, maps=args.maps, pool_worlds=args.pool_worlds)
+    except (SweepError, ConfigError, FileNotFoundError, ValueError) as exc:
+        return _error("plot", exc)
+    for path in paths:
+        print(path)
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Stand-alone entry (``python -m asvsim.experiments.commands sweep ...``) until ``asvsim.cli`` calls
+    :func:`register`."""
+    parser = argparse.ArgumentParser(prog="asvsim")
+    register(parser.add_subparsers(dest="command", required=True))
+    args = parser.parse_args(argv)
+    return args.func(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,141 @@
+"""What a sweep runs: the product worlds x planners x platforms x rho0 x seeds.
+
+A :class:`SweepConfig` is a frozen dataclass loadable from TOML::
+
+    worlds    = ["lake"]
+    planners  = ["informative", "lawnmower-high", "lawnmower-low", "random"]
+    platforms = ["kinematic"]
+    rho0      = [0.6]
+    seeds     = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
+    figures   = false           # per-trial figures (slow; the sweep plots do not need them)
+
+    [trial]                     # shared overrides of every trial's configuration
+    samples = 2000
+
+:func:`expand` turns it into one :class:`TrialSpec` per trial, each with a
+stable folder name and a fully validated trial configuration, so that a typo
+in ``[trial]``, a duplicate entry or an empty list is an error naming the key
+before any trial starts; :func:`check_worlds` does the same for world names (``run_sweep``
+and ``asvsim sweep`` call it before making any folder).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import re
+from dataclasses import dataclass, field
+from pathlib import PurePath
+from typing import Any, Mapping
+
+from asvsim.errors import ConfigError
+from asvsim.core.config import bounds, from_mapping
+
+#: The trial-configuration keys a sweep varies; ``[trial]`` may not set them.
+SWEPT_KEYS = ("world", "planner", "platform", "rho0", "seed")
+
+
+@dataclass(frozen=True)
+class SweepConfig:
+    """The axes of a sweep and the overrides every trial shares.
+
+    worlds: world names as ``asvsim trial --world`` takes them ("lake", "lake:3", a file, ...).
+    planners: planner names ("informative", "lawnmower-high", "lawnmower-low", "random").
+    platforms: "kinematic" and/or "mujoco".
+    rho0: re-estimation thresholds (fraction of BV entries replaced, 0 < rho0 <= 1).
+    seeds: trial seeds (non-negative integers).
+    figures: whether each trial draws its own figures (the sweep's plots do not need them).
+    trial: overrides of the trial configuration shared by every trial (e.g. samples, duration_s).
+    """
+
+    worlds: tuple[str, ...] = ("lake",)
+    planners: tuple[str, ...] = ("informative", "lawnmower-high", "lawnmower-low", "random")
+    platforms: tuple[str, ...] = ("kinematic",)
+    rho0: tuple[float, ...] = field(default=(0.6,), metadata=bounds(gt=0.0, le=1.0))
+    seeds: tuple[int, ...] = field(default=(0,), metadata=bounds(ge=0))
+    figures: bool = False
+    trial: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        for name in ("worlds", "planners", "platforms", "rho0", "seeds"):
+            values = getattr(self, name)
+            if len(values) == 0:
+                raise ConfigError(f"{name}: empty list, so the sweep has no trials")
+            dupes = sorted({repr(v) for v in values if values.count(v) > 1})
+            if dupes:
+                raise ConfigError(f"{name}: duplicate entries {', '.join(dupes)}")
+        if not isinstance(self.trial, Mapping):
+            raise ConfigError(f"trial: expected a table, got {type(self.trial).__name__}")
+        swept = sorted(set(self.trial) & set(SWEPT_KEYS))
+        if swept:
+            raise ConfigError(f"trial.{swept[0]}: set by the sweep's axes "
+                              f"({', '.join(SWEPT_KEYS)}), not in [trial]")
+        # A plain dict would make the frozen config mutable and unhashable.
+        object.__setattr__(self, "trial", dict(sorted(self.trial.items())))
+
+    @property
+    def n_trials(self) -> int:
+        """Size of the product."""
+        return (len(self.worlds) * len(self.planners) * len(self.platforms)
+                * len(self.rho0) * len(self.seeds))
+
+
+@dataclass(frozen=True)
+class TrialSpec:
+    """One trial of a sweep: its folder name, its axis values, and its resolved configuration."""
+
+    trial_id: str
+    world: str
+    planner: str
+    platform: str
+    rho0: float
+    seed: int
+    config: Any  # an instance of the trial-configuration dataclass
+
+
+def slug(text: str) -> str:
+    """A filesystem-safe token for a world name; file paths keep their stem plus a short hash."""
+    if "/" in text or "\\" in text or "." in PurePath(text).suffix:
+        digest = hashlib.sha1(text.encode("utf-8")).hexdigest()[:6]
+        text = f"{PurePath(text).stem}-{digest}"
+    return re.sub(r"[^A-Za-z0-9_.-]+", "-", text).strip("-") or "world"
+
+
+def trial_id(world: str, planner: str, platform: str, rho0: float, seed: int) -> str:
+    """Stable folder name of a trial; depends only on its axis values, not on list order."""
+    return f"{slug(world)}__{planner}__{platform}__rho{rho0:g}__seed{seed}"
+
+
+def check_worlds(worlds) -> None:
+    """Raise ConfigError naming the first world that does not load (unknown name, bad seed
+    as in ``lake:x``, missing or malformed file); each distinct name is loaded once."""
+    from asvsim.errors import WorldError
+    from asvsim.world.catalogue import load_world
+
+    for world in dict.fromkeys(worlds):
+        try:
+            load_world(world)
+        except (WorldError, OSError, ValueError) as exc:
+            raise ConfigError(f"worlds: {exc}") from None
+
+
+def expand(sweep: SweepConfig, config_cls: type) -> list[TrialSpec]:
+    """Every trial of ``sweep`` in a fixed order, each config built and validated as ``config_cls``.
+
+    Raises ConfigError (naming the key, prefixed ``trial.``) if the shared overrides or an
+    axis value are not valid for the trial configuration.
+    """
+    specs = []
+    for world, planner, platform, rho0, seed in itertools.product(
+            sweep.worlds, sweep.planners, sweep.platforms, sweep.rho0, sweep.seeds):
+        data = dict(sweep.trial, world=world, planner=planner, platform=platform,
+                    rho0=rho0, seed=seed)
+        cfg = from_mapping(config_cls, data, prefix="trial")
+        specs.append(TrialSpec(trial_id(world, planner, platform, rho0, seed),
+                               world, planner, platform, float(rho0), int(seed), cfg))
+    ids = [s.trial_id for s in specs]
+    if len(set(ids)) != len(ids):
+        clash = next(i for i in ids if ids.count(i) > 1)
+        raise ConfigError(f"worlds: two worlds map to the same folder name {clash!r}")
+    return specs
+

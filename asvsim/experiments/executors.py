@@ -1,0 +1,164 @@
+"""Where a sweep's trials run: a local process pool (or this process), or a dask cluster.
+
+Every executor offers ``map_unordered(fn, items, on_crash)``, yielding ``fn(item)`` for
+each item in the order the results arrive (``on_crash(item, message)`` instead for an item
+whose worker process died), and ``close()``. ``fn`` and the items must be picklable
+(module-level functions, plain data). A dask cluster's workers write the trial folders
+themselves, so they need the sweep's output directory on a shared filesystem.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import multiprocessing
+import os
+from typing import Any, Callable, Iterable, Iterator
+from asvsim.errors import ExecutorError
+
+
+def default_workers() -> int:
+    """min(2, CPU count): the testbed's machines are small and shared."""
+    return max(1, min(2, os.cpu_count() or 1))
+
+
+def _died(fut: cf.Future) -> bool:
+    """Whether a finished future failed because its pool's worker process died."""
+    return isinstance(fut.exception(), cf.process.BrokenProcessPool)
+
+
+class LocalExecutor:
+    """``workers`` worker processes on this machine.
+
+    Trials always run in spawned worker processes, also with one worker, so that a trial
+    that crashes its process (a native-code fault) cannot take the sweep down, and one
+    worker behaves as N do. The workers inherit the single-threaded BLAS setting that
+    importing asvsim makes. ``in_process=True`` runs the items here, one after the other
+    (for tests and debugging; ``workers`` is then ignored).
+    """
+
+    def __init__(self, workers: int | None = None, *, in_process: bool = False) -> None:
+        workers = default_workers() if workers is None else workers
+        if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+            raise ExecutorError(f"--workers: must be a positive integer, got {workers!r}")
+        self.workers = workers
+        self.in_process = in_process
+        self.description = ("this process" if in_process
+                            else f"{workers} local worker{'s' if workers > 1 else ''}")
+
+    def map_unordered(self, fn: Callable[[Any], Any], items: Iterable[Any],
+                      on_crash: Callable[[Any, str], Any]) -> Iterator[Any]:
+        """``fn(item)`` per item as they finish; ``on_crash(item, message)`` for an item whose
+        worker process died.
+
+        At most ``workers`` items are in flight, so when a worker dies the suspects are
+        exactly those: each is rerun alone in a fresh one-worker pool (the one that kills
+        its process again gets ``on_crash``; the others were only bystanders), and the
+        rest continue in a fresh pool.
+        """
+        queue = list(items)
+        if self.in_process:
+            for item in queue:
+                yield fn(item)
+            return
+        queue.reverse()  # pop() from the end takes the items in their order
+        while queue:
+            suspects = yield from self._run_pool(fn, queue, self.workers)
+            for item in suspects:
+                if (yield from self._run_pool(fn, [item], 1)):
+                    yield on_crash(item, "worker process died (e.g. os._exit or a native "
+                                         "fault) while running this trial")
+
+    @staticmethod
+    def _run_pool(fn, queue: list, workers: int):
+        """Run items popped from ``queue`` in a fresh spawned pool, yielding results; returns
+        the items that were in flight when a worker died (empty if none did)."""
+        # spawn, not fork: MuJoCo, OpenBLAS and tqdm threads do not survive a fork safely.
+        ctx = multiprocessing.get_context("spawn")
+        pool = cf.ProcessPoolExecutor(max_workers=min(workers, len(queue)), mp_context=ctx)
+        running: dict[cf.Future, Any] = {}
+        try:
+            while queue or running:
+                broken = False
+                while queue and len(running) < workers:
+                    try:
+                        future = pool.submit(fn, queue[-1])
+                    except cf.process.BrokenProcessPool:
+                        # A worker died since the last wait: the item was never started,
+                        # so it stays queued; the ones in flight are the suspects.
+                        broken = True
+                        break
+                    running[future] = queue.pop()
+                done, _ = cf.wait(running, return_when=cf.FIRST_COMPLETED)
+                broken = broken or any(_died(fut) for fut in done)
+                if broken:
+                    cf.wait(running)  # a broken pool fails every other pending item at once
+                    done = list(running)
+                for fut in done:
+                    if not _died(fut):
+                        del running[fut]
+                        yield fut.result()
+                if broken:
+                    return list(running.values())
+            return []
+        finally:
+            # On an interrupt, an error or a dead worker, do not start the queued items.
+            pool.shutdown(wait=True, cancel_futures=True)
+
+    def close(self) -> None:
+        """Nothing to release: the pool lives only inside ``map_unordered``."""
+
+
+class DaskExecutor:
+    """The trials as tasks on a running dask.distributed scheduler at ``address``.
+
+    Connecting happens here, so an unreachable scheduler is an :class:`ExecutorError`
+    before any trial starts.
+    """
+
+    def __init__(self, address: str, timeout_s: float = 10.0) -> None:
+        try:
+            from distributed import Client
+        except ImportError as exc:
+            raise ExecutorError("--scheduler needs dask.distributed: "
+                                "pip install 'asvsim[dask]'") from exc
+        try:
+            self._client = Client(address, timeout=f"{timeout_s}s", set_as_default=False)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise ExecutorError(f"--scheduler: cannot reach the dask scheduler at {address!r} "
+                                f"within {timeout_s:g} s ({exc})") from None
+        n = len(self._client.scheduler_info().get("workers", {}))
+        self.description = f"dask scheduler {address} ({n} worker{'s' if n != 1 else ''})"
+
+    def map_unordered(self, fn: Callable[[Any], Any], items: Iterable[Any],
+                      on_crash: Callable[[Any, str], Any]) -> Iterator[Any]:
+        """``fn(item)`` per item as they finish; ``on_crash(item, message)`` for an item the
+        cluster could not run (e.g. dask's KilledWorker after its workers died on it)."""
+        from distributed import as_completed
+
+        items = list(items)
+        # pure=False: a trial has side effects (its folder), so never deduplicate or cache it.
+        futures = self._client.map(fn, items, pure=False)
+        item_of = {fut.key: item for fut, item in zip(futures, items)}
+        try:
+            # as_completed looks up "the current client"; ours is not the global default.
+            with self._client.as_current():
+                completed = as_completed(futures)
+            for fut in completed:
+                if fut.status == "error":
+                    exc = fut.exception()
+                    yield on_crash(item_of[fut.key], f"{type(exc).__name__}: {exc}")
+                else:
+                    yield fut.result()
+        finally:
+            self._client.cancel(futures)
+
+    def close(self) -> None:
+        self._client.close()
+
+
+def make_executor(workers: int | None = None, scheduler: str | None = None,
+                  timeout_s: float = 10.0):
+    """A :class:`DaskExecutor` if ``scheduler`` is given, else a :class:`LocalExecutor`."""
+    if scheduler:
+        return DaskExecutor(scheduler, timeout_s)
+    return LocalExecutor(workers)

@@ -1,0 +1,163 @@
+"""Worlds by name: the truth field, its datum, the evaluation grid and the default start.
+
+World specifications (``load_world``):
+
+========================  ====================================================
+``lake``                  the default lake (``asvsim.world.lake``), the paper's site
+``lake:SEED``             a seeded variant of it (features jittered)
+``dynamic``, ``dynamic:SEED``  the lake with drifting features, piecewise static:
+                          a new frame every ``dynamic_period_samples`` samples
+``topobathy``             matplotlib's Salish Sea sample, scaled to lake size
+``PATH.npz``, ``PATH.csv``  the user's grid or soundings (``asvsim.world.files``)
+========================  ====================================================
+
+Metrics are computed on the *evaluation grid*: the truth grid's nodes taken
+every ``stride``-th row and column, with the smallest stride that keeps at most
+``eval_max_nodes`` nodes, and only the nodes over water. (The lake's 1.5 m grid
+becomes a 4.5 m one; the GP lengthscales are about 30 m, so nothing is lost.)
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from asvsim.world import lake
+from asvsim.world.bathymetry import Bathymetry
+from asvsim.errors import WorldError
+from asvsim.world.files import load_csv, load_npz, load_topobathy
+from asvsim.world.fields import PiecewiseStaticField, StaticField
+from asvsim.core.geo import Datum
+
+#: Names accepted by ``load_world`` besides file paths, for help texts.
+WORLD_CHOICES = ("lake", "lake:SEED", "dynamic", "dynamic:SEED", "topobathy", "FILE.npz", "FILE.csv")
+
+
+@dataclass(frozen=True, eq=False)
+class EvalGrid:
+    """The nodes the MSE is computed over.
+
+    x (nx,), y (ny,): axes [m]; stride: of the truth grid; mask (ny, nx): water;
+    points (n, 2): the water nodes [m], row-major (south to north, west to east).
+    """
+
+    x: np.ndarray
+    y: np.ndarray
+    stride: int
+    mask: np.ndarray
+    points: np.ndarray
+
+    @classmethod
+    def of(cls, bathymetry: Bathymetry, max_nodes: int) -> "EvalGrid":
+        """The sub-sampled grid of ``bathymetry`` with at most ``max_nodes`` nodes."""
+        ny, nx = bathymetry.depth.shape
+        stride = max(1, math.ceil(math.sqrt(nx * ny / max_nodes)))
+        while math.ceil(nx / stride) * math.ceil(ny / stride) > max_nodes:
+            stride += 1
+        x, y = bathymetry.x[::stride], bathymetry.y[::stride]
+        mask = np.isfinite(bathymetry.depth[::stride, ::stride])
+        gx, gy = np.meshgrid(x, y)
+        return cls(x, y, stride, mask, np.column_stack([gx[mask], gy[mask]]))
+
+    def values(self, bathymetry: Bathymetry) -> np.ndarray:
+        """Depths (n,) of ``bathymetry`` at the water nodes (exact node values, no interpolation)."""
+        return bathymetry.depth[::self.stride, ::self.stride][self.mask]
+
+    def to_map(self, values: np.ndarray) -> np.ndarray:
+        """(ny, nx) map with ``values`` at the water nodes and NaN on land."""
+        out = np.full(self.mask.shape, np.nan)
+        out[self.mask] = values
+        return out
+
+
+@dataclass(frozen=True, eq=False)
+class World:
+    """A loaded world. ``field`` gives the truth frame per sample; frame 0 is ``bathymetry``."""
+
+    name: str
+    field: StaticField | PiecewiseStaticField
+    datum: Datum
+    eval_grid: EvalGrid
+    default_start: np.ndarray
+
+    @property
+    def bathymetry(self) -> Bathymetry:
+        """Frame 0 of the truth (the only frame of a static world)."""
+        return self.field.bathymetry
+
+    @property
+    def dynamic(self) -> bool:
+        return self.field.period_samples is not None
+
+    def truth(self, sample: int) -> Bathymetry:
+        """The truth frame in force after ``sample`` samples."""
+        return self.field.frame(self.field.frame_index(sample))
+
+    def check_start(self, xy) -> np.ndarray:
+        """``xy`` as a (2,) array [m], or WorldError if it is on land or outside the world."""
+        p = np.asarray(xy, dtype=float)
+        if p.shape != (2,) or not np.all(np.isfinite(p)):
+            raise WorldError(f"start_xy must be two finite numbers (x, y) [m], got {xy!r}")
+        if not bool(self.bathymetry.in_water(p[0], p[1])):
+            xmin, xmax, ymin, ymax = self.bathymetry.bounds
+            raise WorldError(f"start_xy ({p[0]:g}, {p[1]:g}) m is on land or outside world {self.name!r} "
+                             f"(x {xmin:g}..{xmax:g}, y {ymin:g}..{ymax:g})")
+        return p
+
+
+def _default_start(bathymetry: Bathymetry) -> np.ndarray:
+    """The grid centre if it is water (the paper starts the boat mid-lake), else the nearest water node."""
+    xmin, xmax, ymin, ymax = bathymetry.bounds
+    centre = np.array([0.5 * (xmin + xmax), 0.5 * (ymin + ymax)])
+    if bool(bathymetry.in_water(*centre)):
+        return centre
+    gx, gy = np.meshgrid(bathymetry.x, bathymetry.y)
+    wet = bathymetry.in_water(gx, gy)
+    if not wet.any():
+        raise WorldError(f"{bathymetry.name}: no grid node has water all around it (too little water)")
+    d2 = np.where(wet, (gx - centre[0]) ** 2 + (gy - centre[1]) ** 2, np.inf)
+    j, i = np.unravel_index(int(np.argmin(d2)), d2.shape)
+    return np.array([gx[j, i], gy[j, i]])
+
+
+def _seed_of(spec: str, prefix: str) -> int | None:
+    if spec == prefix:
+        return None
+    text = spec[len(prefix) + 1:]
+    if not text.isdigit():
+        raise WorldError(f"world {spec!r}: the seed after '{prefix}:' must be a non-negative integer")
+    return int(text)
+
+
+def load_world(spec: str, eval_max_nodes: int = 2048, dynamic_period_samples: int = 200) -> World:
+    """The world named by ``spec`` (see the module docstring); WorldError names a bad one."""
+    if not isinstance(spec, str) or not spec:
+        raise WorldError(f"world must be a non-empty string, got {spec!r}")
+    if eval_max_nodes < 4:
+        raise WorldError(f"eval_max_nodes must be >= 4, got {eval_max_nodes}")
+    if spec == "lake" or spec.startswith("lake:"):
+        field, datum = StaticField(lake.make_lake(_seed_of(spec, "lake"))), lake.DATUM
+    elif spec == "dynamic" or spec.startswith("dynamic:"):
+        seed = _seed_of(spec, "dynamic")
+        field = PiecewiseStaticField(lambda k: lake.make_dynamic_frame(seed, k), dynamic_period_samples)
+        datum = lake.DATUM
+    elif spec == "topobathy":
+        bathy, datum = load_topobathy()
+        field = StaticField(bathy)
+    elif spec.lower().endswith(".npz"):
+        bathy, datum = load_npz(spec)
+        field = StaticField(bathy)
+    elif spec.lower().endswith(".csv"):
+        bathy, datum = load_csv(spec)
+        field = StaticField(bathy)
+    else:
+        hint = " (no such file)" if not Path(spec).exists() else ""
+        raise WorldError(f"unknown world {spec!r}{hint}; expected one of {', '.join(WORLD_CHOICES)}")
+    eval_grid = EvalGrid.of(field.bathymetry, eval_max_nodes)
+    if eval_grid.points.shape[0] == 0:
+        raise WorldError(f"world {spec!r}: no water node on the evaluation grid")
+    return World(name=spec, field=field, datum=datum, eval_grid=eval_grid,
+                 default_start=_default_start(field.bathymetry))

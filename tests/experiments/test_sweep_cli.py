@@ -1,0 +1,85 @@
+"""`asvsim sweep` / `asvsim plot` command lines: bad input fails clearly before any trial starts."""
+
+import argparse
+import re
+
+import pytest
+
+from asvsim.experiments.commands import main, parse_seeds
+
+
+def _no_trials_started(out):
+    return not out.exists() or not any(p.is_dir() for p in out.iterdir())
+
+
+def test_parse_seeds_ranges_and_lists():
+    assert parse_seeds("0-4") == [0, 1, 2, 3, 4]
+    assert parse_seeds("3,1,7-8") == [3, 1, 7, 8]
+    with pytest.raises(argparse.ArgumentTypeError, match="--seeds: 'x'"):
+        parse_seeds("1,x")
+
+
+@pytest.mark.parametrize("toml, key", [
+    ('planers = ["random"]\n', "unknown key planers"),
+    ("seeds = []\n", "seeds: empty list"),
+    ('[trial]\ncapacty = 10\n', r"unknown key trial\.capacty"),
+    ('[trial]\nseed = 3\n', r"trial\.seed: set by the sweep"),
+    ('planners = ["greedy"]\n', r"trial\.planner: 'greedy'"),
+    ('[trial.gp]\nnoise_var = -1.0\n', r"trial\.gp\.noise_var"),
+    ('worlds = ["lake", "lake:x"]\n', r"worlds: world 'lake:x': the seed after 'lake:'"),
+    ('worlds = ["lak"]\n', r"worlds: unknown world 'lak'"),
+    ('worlds = ["no/such/survey.npz"]\n', r"worlds: no/such/survey\.npz: .*not found"),
+])
+def test_bad_sweep_config_is_an_error_naming_the_key(tmp_path, capsys, toml, key):
+    cfg = tmp_path / "sweep.toml"
+    cfg.write_text(toml)
+    out = tmp_path / "out"
+    assert main(["sweep", "--config", str(cfg), "--out", str(out), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("asvsim sweep: error:")
+    assert re.search(key, err), err
+    assert _no_trials_started(out) and not (out / "results.csv").exists()
+
+
+def test_bad_flags_are_errors(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["sweep", "--rho0", "1.5", "--out", str(out)]) == 2
+    assert "rho0" in capsys.readouterr().err
+    assert main(["sweep", "--workers", "0", "--out", str(out)]) == 2
+    assert "--workers" in capsys.readouterr().err
+    assert _no_trials_started(out)
+
+
+def test_unreachable_scheduler_fails_before_any_trial(tmp_path, capsys):
+    pytest.importorskip("distributed")
+    out = tmp_path / "out"
+    code = main(["sweep", "--planner", "random", "--seeds", "0", "--samples", "5",
+                 "--platform", "kinematic", "--scheduler", "tcp://127.0.0.1:9",
+                 "--connect-timeout", "1", "--out", str(out)])
+    assert code == 2
+    assert "cannot reach the dask scheduler at 'tcp://127.0.0.1:9'" in capsys.readouterr().err
+    assert _no_trials_started(out) and not (out / "results.csv").exists()
+
+
+def test_plot_of_a_non_sweep_directory_is_an_error(tmp_path, capsys):
+    assert main(["plot", str(tmp_path)]) == 2
+    assert "no results.csv" in capsys.readouterr().err
+
+
+def test_real_sweep_runs_resumes_and_plots(tmp_path, capsys):
+    """End to end through the command line with the real trials (kinematic, short)."""
+    out = tmp_path / "sweep"
+    args = ["sweep", "--planner", "informative,random", "--platform", "kinematic",
+            "--seeds", "0", "--samples", "40", "--duration", "0", "--workers", "1",
+            "--out", str(out), "--no-progress"]
+    assert main(args) == 0
+    assert "2 ran, 0 already finished, 0 failed" in capsys.readouterr().out
+    rows = (out / "results.csv").read_text().splitlines()
+    assert len(rows) == 3 and all(",done,40," in r for r in rows[1:])
+    assert main(["sweep", "--out", str(out), "--no-progress"]) == 0  # resumes sweep.toml
+    assert "0 ran, 2 already finished" in capsys.readouterr().out
+    tid = "lake__informative__kinematic__rho0.6__seed0"
+    assert main(["plot", str(out), "--maps", tid]) == 0
+    printed = capsys.readouterr().out.split()
+    assert [p.rsplit("/", 1)[-1] for p in printed] == ["curves_lake_kinematic_rho0.6.png",
+                                                       f"map_{tid}.png"]
