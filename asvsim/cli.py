@@ -32,7 +32,7 @@ OVERRIDES = {"world": "world", "planner": "planner", "platform": "platform", "sa
 
 
 def _add_trial(subparsers) -> None:
-    from asvsim.mission.loop import PLANNER_NAMES, PLATFORM_NAMES
+    from asvsim.mission.config import PLANNER_NAMES, PLATFORM_NAMES
 
     p = subparsers.add_parser(
         "trial", help="run one closed-loop mapping trial (the paper's Algorithm 2)",
@@ -58,7 +58,7 @@ def _add_trial(subparsers) -> None:
 
 def resolve_config(args: argparse.Namespace):
     """The TrialConfig of ``--config`` with the command-line overrides applied and validated."""
-    from asvsim.mission.loop import TrialConfig
+    from asvsim.mission.config import TrialConfig
 
     cfg = load_toml(TrialConfig, args.config) if args.config is not None else TrialConfig()
     data = to_mapping(cfg)
@@ -94,7 +94,7 @@ def format_summary(summary: dict, out: Path) -> str:
 
 
 def _trial(args: argparse.Namespace) -> int:
-    from asvsim.mission.loop import run_trial
+    from asvsim.mission.run import run_trial
 
     cfg = resolve_config(args)
     out = args.out if args.out is not None else default_out_dir()

@@ -20,7 +20,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from asvsim.mission.loop import TrialConfig, run_trial  # importing asvsim pins BLAS to one thread
+from asvsim.mission.config import TrialConfig  # importing asvsim pins BLAS to one thread
+from asvsim.mission.run import run_trial
 
 
 def _measure(cfg: TrialConfig, folder: Path) -> dict:

@@ -8,7 +8,7 @@ import pytest
 
 from asvsim.cli import build_parser, default_out_dir, main, resolve_config
 from asvsim.core.config import load_toml
-from asvsim.mission.loop import TrialConfig
+from asvsim.mission.config import TrialConfig
 
 
 def _args(*argv):

@@ -35,7 +35,9 @@ def first_pass_samples(folder: str | Path) -> int:
     """
     from asvsim.core.config import load_toml
     from asvsim.world.geofence import Geofence
-    from asvsim.mission.loop import TrialConfig, build_planner, load_trial_world
+    from asvsim.mission.config import TrialConfig
+    from asvsim.mission.run import load_trial_world
+    from asvsim.mission.loop import build_planner
 
     folder = Path(folder)
     cfg = load_toml(TrialConfig, folder / "config.toml")

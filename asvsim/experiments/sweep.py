@@ -38,8 +38,8 @@ from asvsim.core.fingerprint import code_fingerprint
 from asvsim.core.io import atomic_write_csv, atomic_write_text
 from asvsim.experiments.config import SweepConfig, TrialSpec, check_worlds, expand
 
-DEFAULT_RUNNER = "asvsim.mission.loop:run_trial"
-DEFAULT_CONFIG_CLS = "asvsim.mission.loop:TrialConfig"
+DEFAULT_RUNNER = "asvsim.mission.run:run_trial"
+DEFAULT_CONFIG_CLS = "asvsim.mission.config:TrialConfig"
 
 #: Summary keys a finished trial's summary.json must hold.
 REQUIRED_SUMMARY_KEYS = ("samples", "final_mse", "final_nmse")

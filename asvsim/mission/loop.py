@@ -29,140 +29,20 @@ from __future__ import annotations
 import logging
 import math
 import time
-from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
-from tqdm import tqdm
 
 from learning import SparseOnlineGP, SquaredExponentialARD
 from planning import make_planner
 
 from asvsim.core import rng
-from asvsim.errors import ConfigError
-from asvsim.core.config import bounds, check_bounds
 from asvsim.core.geo import Datum, LocalFrame
 from asvsim.world.geofence import Geofence
-from asvsim.platforms.carriers import KinematicPlatform, MujocoConfig, MujocoPlatform
-from asvsim.mission.trial import Recorder, RunFolder, write_outputs
-from asvsim.world.catalogue import World, load_world
+from asvsim.platforms.carriers import KinematicPlatform, MujocoPlatform
+from asvsim.mission.config import GPConfig, TrialConfig
+from asvsim.world.catalogue import World
 
 log = logging.getLogger(__name__)
-
-PLANNER_NAMES = ("informative", "lawnmower-high", "lawnmower-low", "random")
-PLATFORM_NAMES = ("kinematic", "mujoco")
-
-
-@dataclass(frozen=True)
-class GPConfig:
-    """Initial SOGP hyperparameters: the paper's lake trial.
-
-    signal_var sf2 [m^2] = e^4, noise_var sn2 [m^2] = e^-2, and the lengthscale
-    e^-8 degrees, converted to metres at the world's datum (east: along a
-    parallel, north: along a meridian; 31 m and 37 m at the paper's site).
-    ``lengthscales_m`` (east, north) replaces the conversion when given.
-    novelty_tol: a ping joins the BV set when its novelty exceeds this fraction
-    of sf2. refit_method: the LOO-CV optimiser ("lbfgs" or the paper's
-    "gradient_ascent"). min_refit_bv: no re-estimation on a BV set smaller than
-    this (LOO-CV on a handful of points is noise); rho then keeps growing until
-    it is allowed.
-
-    Re-estimation box (see :func:`refit_bounds`), with v the variance [m^2] of
-    the depths sampled so far, floored at ``refit_min_var`` [m^2]:
-    sf2 in ``refit_signal_var_factors`` x v; each lengthscale between
-    ``refit_min_lengthscale_m`` [m] and the world's larger side; sn2 between
-    ``refit_min_noise_var`` [m^2] and v.
-    """
-
-    signal_var: float = field(default=math.exp(4.0), metadata=bounds(gt=0))
-    noise_var: float = field(default=math.exp(-2.0), metadata=bounds(gt=0))
-    lengthscale_deg: float = field(default=math.exp(-8.0), metadata=bounds(gt=0, lt=1))
-    lengthscales_m: tuple[float, float] | None = field(default=None, metadata=bounds(gt=0))
-    novelty_tol: float = field(default=1e-6, metadata=bounds(ge=0, lt=1))
-    refit_method: str = field(default="lbfgs", metadata=bounds(choices=("lbfgs", "gradient_ascent")))
-    min_refit_bv: int = field(default=10, metadata=bounds(ge=2))
-    refit_signal_var_factors: tuple[float, float] = field(default=(0.1, 4.0), metadata=bounds(gt=0))
-    refit_min_var: float = field(default=1.0, metadata=bounds(gt=0))
-    refit_min_lengthscale_m: float = field(default=5.0, metadata=bounds(gt=0))
-    refit_min_noise_var: float = field(default=1e-4, metadata=bounds(gt=0))
-
-    def __post_init__(self) -> None:
-        low, high = self.refit_signal_var_factors
-        if low >= high:
-            raise ConfigError(f"gp.refit_signal_var_factors: need low < high, got {self.refit_signal_var_factors}")
-        if self.refit_min_noise_var >= self.refit_min_var:
-            raise ConfigError(f"gp.refit_min_noise_var ({self.refit_min_noise_var:g}) must be below "
-                              f"gp.refit_min_var ({self.refit_min_var:g})")
-
-
-@dataclass(frozen=True)
-class PlanningConfig:
-    """Planner options.
-
-    n_waypoints: sampling locations per plan (informative, random);
-    grid_shape: (ny, nx) candidate grid of the informative planner (the paper's 12 x 12);
-    replan_charge: how long the boat parks per re-plan (MuJoCo platform), charged
-    as simulated time. "fixed" (default) charges ``replan_fixed_s`` per re-plan,
-    which keeps the run independent of the machine (same seed and config,
-    identical files); "wall" charges the measured wall time of re-estimation plus
-    planning, which is realistic for this computer but not reproducible.
-    lawnmower_margin_m: the lawnmower's lines stop this far [m] short of the
-    shore (or the world's edge) at both ends. The boat overshoots its turns by
-    a metre or two and its sounder, which reports the shallowest return in its
-    cone, then echoes off the edge: pings several metres too shallow.
-    """
-
-    n_waypoints: int = field(default=10, metadata=bounds(ge=1))
-    grid_shape: tuple[int, int] = field(default=(12, 12), metadata=bounds(ge=1))
-    replan_charge: str = field(default="fixed", metadata=bounds(choices=("wall", "fixed")))
-    replan_fixed_s: float = field(default=1.0, metadata=bounds(ge=0))
-    lawnmower_margin_m: float = field(default=5.0, metadata=bounds(ge=0))
-
-
-@dataclass(frozen=True)
-class KinematicConfig:
-    """The ideal platform: one ping per ``step_m`` [m]; None = one cell of the world's grid."""
-
-    step_m: float | None = field(default=None, metadata=bounds(gt=0))
-
-
-@dataclass(frozen=True)
-class TrialConfig:
-    """One closed-loop trial. Defaults: the paper's lake trial on the MuJoCo boat, 1200 s.
-
-    world: see asvsim.world.catalogue; planner: one of PLANNER_NAMES; platform: one of
-    PLATFORM_NAMES; samples: stop after this many SOGP updates (None: no limit);
-    duration_s: stop after this much simulated time (0: no limit); seed: the one
-    integer every random stream derives from; rho0: re-estimation threshold on
-    rho = BV replacements / capacity; capacity: BV set size m; speed_mps,
-    ping_hz: cruise speed and sounder rate; start_xy: start [m, ENU] (None: the
-    world's default, mid-lake); eval_max_nodes: evaluation grid size limit;
-    dynamic_period_samples: samples per frame of a dynamic world.
-    """
-
-    world: str = "lake"
-    planner: str = field(default="informative", metadata=bounds(choices=PLANNER_NAMES))
-    platform: str = field(default="mujoco", metadata=bounds(choices=PLATFORM_NAMES))
-    samples: int | None = field(default=None, metadata=bounds(ge=1))
-    duration_s: float = field(default=1200.0, metadata=bounds(ge=0))
-    seed: int = field(default=0, metadata=bounds(ge=0))
-    rho0: float = field(default=0.6, metadata=bounds(gt=0, le=1))
-    capacity: int = field(default=100, metadata=bounds(ge=2))
-    speed_mps: float = field(default=1.5, metadata=bounds(gt=0))
-    ping_hz: float = field(default=1.0, metadata=bounds(gt=0))
-    start_xy: tuple[float, float] | None = None
-    eval_max_nodes: int = field(default=2048, metadata=bounds(ge=4))
-    dynamic_period_samples: int = field(default=200, metadata=bounds(ge=1))
-    gp: GPConfig = field(default_factory=GPConfig)
-    planning: PlanningConfig = field(default_factory=PlanningConfig)
-    kinematic: KinematicConfig = field(default_factory=KinematicConfig)
-    mujoco: MujocoConfig = field(default_factory=MujocoConfig)
-
-    def __post_init__(self) -> None:
-        if self.samples is None and self.duration_s == 0:
-            raise ConfigError("samples / duration_s: give a sample count or a duration > 0 (the trial must end)")
-        check_bounds(self)  # names, types and ranges, also for a TrialConfig built in code
-
 
 def lengthscales_m(gp: GPConfig, datum: Datum) -> np.ndarray:
     """The SE lengthscales (east, north) [m]: ``gp.lengthscales_m`` or e^-8 degrees at ``datum``."""
@@ -345,40 +225,3 @@ def run_mission(cfg: TrialConfig, world: World, recorder, progress=None) -> Spar
     finally:
         platform.close()
     return model
-
-
-def run_trial(cfg: TrialConfig, out_dir: str | Path, progress: bool = True, figures: bool = True) -> dict:
-    """Run the trial ``cfg`` and write its folder ``out_dir`` (see asvsim.mission.trial); returns summary.json's dict.
-
-    The world is loaded (and the start checked) before any folder exists; the
-    folder is assembled under a temporary sibling name and renamed into place
-    only when every file is written, so a failed run leaves no folder that
-    looks complete.
-    """
-    if not isinstance(cfg, TrialConfig):
-        raise TypeError(f"cfg must be a TrialConfig, got {type(cfg).__name__}")
-    world = load_trial_world(cfg)
-    world.check_start(cfg.start_xy if cfg.start_xy is not None else world.default_start)
-    # The bar counts samples when they are the budget, else simulated seconds.
-    by_samples = cfg.samples is not None
-    total = cfg.samples if by_samples else cfg.duration_s
-    with RunFolder(out_dir) as folder:
-        recorder = Recorder(world)
-        wall0 = time.perf_counter()
-        with tqdm(total=total, disable=not progress, unit="sample" if by_samples else "sim s",
-                  desc=f"trial {cfg.planner}/{cfg.platform}", leave=False) as bar:
-            def advance(samples: int, sim_time: float) -> None:
-                # Whole simulated seconds keep the bar's counter readable.
-                bar.update((samples if by_samples else int(min(sim_time, total))) - bar.n)
-
-            model = run_mission(cfg, world, recorder, progress=advance)
-        wall = time.perf_counter() - wall0
-        summary = recorder.summary(cfg, model, wall_time_s=wall)
-        write_outputs(folder.path, cfg, world, recorder, model, summary, figures=figures)
-    return summary
-
-
-def load_trial_world(cfg: TrialConfig) -> World:
-    """The world of ``cfg`` with its evaluation-grid and dynamic-frame options."""
-    return load_world(cfg.world, eval_max_nodes=cfg.eval_max_nodes,
-                      dynamic_period_samples=cfg.dynamic_period_samples)

@@ -142,7 +142,9 @@ def test_first_pass_samples_is_transit_plus_sweep_length_over_step(tmp_path):
     """Real lawnmower-low trials (kinematic): the sweep's end read off the record equals
     (start-to-first-waypoint + sweep length) / step, computed from the planner itself."""
     from asvsim.world.geofence import Geofence
-    from asvsim.mission.loop import TrialConfig, build_planner, load_trial_world
+    from asvsim.mission.config import TrialConfig
+    from asvsim.mission.run import load_trial_world
+    from asvsim.mission.loop import build_planner
 
     # Through a one-worker pool: its process runs single-threaded BLAS (see asvsim.experiments.executors).
     sweep = SweepConfig(planners=("lawnmower-low",), platforms=("kinematic",),

@@ -1,12 +1,11 @@
 """Running sweeps: results.csv, resumability, failures, process pool and dask executors.
 
-The trials here are a fake of ``asvsim.mission.loop.run_trial`` with the same contract (writes
+The trials here are a fake of ``asvsim.mission.run.run_trial`` with the same contract (writes
 config.toml, metrics.csv, then summary.json; logs each run), so these tests check the
 sweep machinery alone, in a fraction of a second per trial.
 """
 
 import csv
-import importlib.resources
 import json
 import math
 import os

@@ -13,8 +13,9 @@ import numpy as np
 import pytest
 
 from asvsim.world.geofence import Geofence
-from asvsim.mission.loop import (GPConfig, KinematicConfig, TrialConfig, build_planner, initial_model, load_trial_world,
-                            planning_start, run_mission)
+from asvsim.mission.config import GPConfig, KinematicConfig, TrialConfig
+from asvsim.mission.run import load_trial_world
+from asvsim.mission.loop import build_planner, initial_model, planning_start, run_mission
 from asvsim.errors import ConfigError
 from asvsim.mission.trial import Recorder
 from asvsim.world.catalogue import load_world

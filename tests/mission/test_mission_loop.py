@@ -8,7 +8,9 @@ from pyproj import Geod
 
 from asvsim.world import lake
 from asvsim.core.geo import Datum
-from asvsim.mission.loop import GPConfig, TrialConfig, lengthscales_m, load_trial_world, run_mission
+from asvsim.mission.config import GPConfig, TrialConfig
+from asvsim.mission.run import load_trial_world
+from asvsim.mission.loop import lengthscales_m, run_mission
 from asvsim.platforms.carriers import KinematicPlatform
 from asvsim.mission.scoring import MapScorer
 from asvsim.mission.trial import Recorder

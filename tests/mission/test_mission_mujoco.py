@@ -6,7 +6,8 @@ import json
 import numpy as np
 import pytest
 
-from asvsim.mission.loop import PlanningConfig, TrialConfig, run_trial
+from asvsim.mission.config import PlanningConfig, TrialConfig
+from asvsim.mission.run import run_trial
 from asvsim.mission.trial import FIGURE_FILES, TRIAL_FILES
 
 

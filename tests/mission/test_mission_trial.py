@@ -10,7 +10,8 @@ import asvsim.mission.loop as mission
 from asvsim.errors import WorldError
 from asvsim.errors import ConfigError
 from asvsim.core.config import load_toml
-from asvsim.mission.loop import TrialConfig, run_trial
+from asvsim.mission.config import TrialConfig
+from asvsim.mission.run import run_trial
 from asvsim.mission.trial import FIGURE_FILES, METRICS_COLUMNS, SAMPLES_COLUMNS, SUMMARY_VARYING, TRIAL_FILES
 from asvsim.world.catalogue import load_world
 

@@ -11,7 +11,7 @@ import pytest
 from asvsim.errors import ConfigError
 from asvsim.core.config import load_toml
 from asvsim.control.config import ControllerConfig, HeadingGains
-from asvsim.mission.loop import TrialConfig
+from asvsim.mission.config import TrialConfig
 from asvsim.platforms.tuning import TUNABLE, Tuner, TuningCost, draw_scenarios, get_gain, with_gains
 
 SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "tune_controller.py"

@@ -1,0 +1,128 @@
+"""A trial's configuration: TrialConfig and the tables it holds (GP, planning, kinematic platform).
+
+Every field has a documented default; TOML tables of the same names load through
+:func:`asvsim.core.config.load_toml`, and a config built in Python is checked the same way.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from asvsim.core.config import bounds, check_bounds
+from asvsim.errors import ConfigError
+from asvsim.platforms.carriers import MujocoConfig
+
+PLANNER_NAMES = ("informative", "lawnmower-high", "lawnmower-low", "random")
+PLATFORM_NAMES = ("kinematic", "mujoco")
+
+
+@dataclass(frozen=True)
+class GPConfig:
+    """Initial SOGP hyperparameters: the paper's lake trial.
+
+    signal_var sf2 [m^2] = e^4, noise_var sn2 [m^2] = e^-2, and the lengthscale
+    e^-8 degrees, converted to metres at the world's datum (east: along a
+    parallel, north: along a meridian; 31 m and 37 m at the paper's site).
+    ``lengthscales_m`` (east, north) replaces the conversion when given.
+    novelty_tol: a ping joins the BV set when its novelty exceeds this fraction
+    of sf2. refit_method: the LOO-CV optimiser ("lbfgs" or the paper's
+    "gradient_ascent"). min_refit_bv: no re-estimation on a BV set smaller than
+    this (LOO-CV on a handful of points is noise); rho then keeps growing until
+    it is allowed.
+
+    Re-estimation box (see :func:`refit_bounds`), with v the variance [m^2] of
+    the depths sampled so far, floored at ``refit_min_var`` [m^2]:
+    sf2 in ``refit_signal_var_factors`` x v; each lengthscale between
+    ``refit_min_lengthscale_m`` [m] and the world's larger side; sn2 between
+    ``refit_min_noise_var`` [m^2] and v.
+    """
+
+    signal_var: float = field(default=math.exp(4.0), metadata=bounds(gt=0))
+    noise_var: float = field(default=math.exp(-2.0), metadata=bounds(gt=0))
+    lengthscale_deg: float = field(default=math.exp(-8.0), metadata=bounds(gt=0, lt=1))
+    lengthscales_m: tuple[float, float] | None = field(default=None, metadata=bounds(gt=0))
+    novelty_tol: float = field(default=1e-6, metadata=bounds(ge=0, lt=1))
+    refit_method: str = field(default="lbfgs", metadata=bounds(choices=("lbfgs", "gradient_ascent")))
+    min_refit_bv: int = field(default=10, metadata=bounds(ge=2))
+    refit_signal_var_factors: tuple[float, float] = field(default=(0.1, 4.0), metadata=bounds(gt=0))
+    refit_min_var: float = field(default=1.0, metadata=bounds(gt=0))
+    refit_min_lengthscale_m: float = field(default=5.0, metadata=bounds(gt=0))
+    refit_min_noise_var: float = field(default=1e-4, metadata=bounds(gt=0))
+
+    def __post_init__(self) -> None:
+        low, high = self.refit_signal_var_factors
+        if low >= high:
+            raise ConfigError(f"gp.refit_signal_var_factors: need low < high, got {self.refit_signal_var_factors}")
+        if self.refit_min_noise_var >= self.refit_min_var:
+            raise ConfigError(f"gp.refit_min_noise_var ({self.refit_min_noise_var:g}) must be below "
+                              f"gp.refit_min_var ({self.refit_min_var:g})")
+
+
+@dataclass(frozen=True)
+class PlanningConfig:
+    """Planner options.
+
+    n_waypoints: sampling locations per plan (informative, random);
+    grid_shape: (ny, nx) candidate grid of the informative planner (the paper's 12 x 12);
+    replan_charge: how long the boat parks per re-plan (MuJoCo platform), charged
+    as simulated time. "fixed" (default) charges ``replan_fixed_s`` per re-plan,
+    which keeps the run independent of the machine (same seed and config,
+    identical files); "wall" charges the measured wall time of re-estimation plus
+    planning, which is realistic for this computer but not reproducible.
+    lawnmower_margin_m: the lawnmower's lines stop this far [m] short of the
+    shore (or the world's edge) at both ends. The boat overshoots its turns by
+    a metre or two and its sounder, which reports the shallowest return in its
+    cone, then echoes off the edge: pings several metres too shallow.
+    """
+
+    n_waypoints: int = field(default=10, metadata=bounds(ge=1))
+    grid_shape: tuple[int, int] = field(default=(12, 12), metadata=bounds(ge=1))
+    replan_charge: str = field(default="fixed", metadata=bounds(choices=("wall", "fixed")))
+    replan_fixed_s: float = field(default=1.0, metadata=bounds(ge=0))
+    lawnmower_margin_m: float = field(default=5.0, metadata=bounds(ge=0))
+
+
+@dataclass(frozen=True)
+class KinematicConfig:
+    """The ideal platform: one ping per ``step_m`` [m]; None = one cell of the world's grid."""
+
+    step_m: float | None = field(default=None, metadata=bounds(gt=0))
+
+
+@dataclass(frozen=True)
+class TrialConfig:
+    """One closed-loop trial. Defaults: the paper's lake trial on the MuJoCo boat, 1200 s.
+
+    world: see asvsim.world.catalogue; planner: one of PLANNER_NAMES; platform: one of
+    PLATFORM_NAMES; samples: stop after this many SOGP updates (None: no limit);
+    duration_s: stop after this much simulated time (0: no limit); seed: the one
+    integer every random stream derives from; rho0: re-estimation threshold on
+    rho = BV replacements / capacity; capacity: BV set size m; speed_mps,
+    ping_hz: cruise speed and sounder rate; start_xy: start [m, ENU] (None: the
+    world's default, mid-lake); eval_max_nodes: evaluation grid size limit;
+    dynamic_period_samples: samples per frame of a dynamic world.
+    """
+
+    world: str = "lake"
+    planner: str = field(default="informative", metadata=bounds(choices=PLANNER_NAMES))
+    platform: str = field(default="mujoco", metadata=bounds(choices=PLATFORM_NAMES))
+    samples: int | None = field(default=None, metadata=bounds(ge=1))
+    duration_s: float = field(default=1200.0, metadata=bounds(ge=0))
+    seed: int = field(default=0, metadata=bounds(ge=0))
+    rho0: float = field(default=0.6, metadata=bounds(gt=0, le=1))
+    capacity: int = field(default=100, metadata=bounds(ge=2))
+    speed_mps: float = field(default=1.5, metadata=bounds(gt=0))
+    ping_hz: float = field(default=1.0, metadata=bounds(gt=0))
+    start_xy: tuple[float, float] | None = None
+    eval_max_nodes: int = field(default=2048, metadata=bounds(ge=4))
+    dynamic_period_samples: int = field(default=200, metadata=bounds(ge=1))
+    gp: GPConfig = field(default_factory=GPConfig)
+    planning: PlanningConfig = field(default_factory=PlanningConfig)
+    kinematic: KinematicConfig = field(default_factory=KinematicConfig)
+    mujoco: MujocoConfig = field(default_factory=MujocoConfig)
+
+    def __post_init__(self) -> None:
+        if self.samples is None and self.duration_s == 0:
+            raise ConfigError("samples / duration_s: give a sample count or a duration > 0 (the trial must end)")
+        check_bounds(self)  # names, types and ranges, also for a TrialConfig built in code
