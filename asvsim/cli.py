@@ -19,11 +19,9 @@ from pathlib import Path
 
 from tqdm.contrib.logging import logging_redirect_tqdm
 
-from asvsim.errors import WorldError
-from asvsim.errors import ConfigError
-from asvsim.core.config import from_mapping, load_toml, to_mapping
-from asvsim.errors import SimulationDiverged
-from asvsim.errors import ModelError
+from asvsim._version import __version__
+from asvsim.errors import ConfigError, ModelError, SimulationDiverged, WorldError
+from asvsim.core.config import from_mapping, load_toml
 from asvsim.world.catalogue import WORLD_CHOICES
 
 #: Flag -> TrialConfig field, for the options that override the config file.
@@ -44,9 +42,11 @@ def _add_trial(subparsers) -> None:
     p.add_argument("--planner", choices=PLANNER_NAMES, help="planner (default informative)")
     p.add_argument("--platform", choices=PLATFORM_NAMES, help="platform (default mujoco)")
     p.add_argument("--samples", type=int,
-                   help="stop after N samples; alone, it lifts the time limit (add --duration to keep one)")
+                   help="stop after N samples; with no duration given (here or in --config) "
+                        "there is no time limit")
     p.add_argument("--duration", type=float, metavar="SECONDS",
-                   help="stop after this much simulated time (default 1200; 0 = no limit)")
+                   help="stop after this much simulated time (default 1200 without --samples, "
+                        "none with it; 0 = no limit)")
     p.add_argument("--seed", type=int, help="trial seed (default 0)")
     p.add_argument("--rho0", type=float, help="re-estimation threshold in (0, 1] (default 0.6)")
     p.add_argument("--capacity", type=int, help="SOGP basis-vector capacity (default 100)")
@@ -60,15 +60,11 @@ def resolve_config(args: argparse.Namespace):
     """The TrialConfig of ``--config`` with the command-line overrides applied and validated."""
     from asvsim.mission.config import TrialConfig
 
-    cfg = load_toml(TrialConfig, args.config) if args.config is not None else TrialConfig()
-    data = to_mapping(cfg)
-    for flag, key in OVERRIDES.items():
-        value = getattr(args, flag)
-        if value is not None:
-            data[key] = value
-    if args.samples is not None and args.duration is None:
-        data["duration_s"] = 0.0
-    return from_mapping(TrialConfig, data)
+    overrides = {key: getattr(args, flag) for flag, key in OVERRIDES.items()
+                 if getattr(args, flag) is not None}
+    if args.config is not None:
+        return load_toml(TrialConfig, args.config, overrides)
+    return from_mapping(TrialConfig, overrides)
 
 
 def default_out_dir(root: Path = Path("runs")) -> Path:
@@ -122,6 +118,7 @@ USER_ERRORS = (ConfigError, WorldError, ModelError, FileExistsError, FileNotFoun
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="asvsim", description="Closed-loop bathymetry mapping with a simulated twin-thruster ASV.")
+    parser.add_argument("--version", action="version", version=f"asvsim {__version__}")
     parser.add_argument("-v", "--verbose", action="store_true",
                         help="also log routine events (e.g. EKF outlier gating) at INFO level")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")

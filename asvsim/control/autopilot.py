@@ -23,6 +23,7 @@ from __future__ import annotations
 
 from asvsim.errors import ConfigError
 from asvsim.control.config import HeadingGains, SpeedGains
+from asvsim.core.config import dotted_key
 from asvsim.control.model import ManeuveringModel
 from asvsim.core.frames import wrap_angle
 
@@ -37,7 +38,7 @@ def pid_gains(m: float, d: float, omega_n: float, zeta: float, ki_ratio: float) 
     a = ki_ratio * omega_n
     kd = m * (2.0 * zeta * omega_n + a) - d
     if kd < 0.0:
-        raise ConfigError(f"heading.omega_n: {omega_n!r} rad/s is slower than the boat's yaw damping allows "
+        raise ConfigError(f"{dotted_key(HeadingGains, 'omega_n')}: {omega_n!r} rad/s is slower than the boat's yaw damping allows "
                           f"(Kd = {kd:.3g} < 0); it must be >= {d / (m * (2.0 * zeta + ki_ratio)):.3g} rad/s "
                           f"for zeta {zeta!r} and ki_ratio {ki_ratio!r}")
     kp = m * (omega_n * omega_n + 2.0 * zeta * omega_n * a)

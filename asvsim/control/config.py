@@ -10,14 +10,14 @@ constructing directly in Python, so a NaN or negative gain never reaches the loo
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import field
 from typing import Literal
 
 from asvsim.errors import ConfigError
-from asvsim.core.config import bounds, check_bounds
+from asvsim.core.config import bounds, config_class, dotted_key
 
 
-@dataclass(frozen=True)
+@config_class
 class HeadingGains:
     """Heading autopilot: PID placed on the yaw model m66 r' + d66 r = N, plus a reference model.
 
@@ -36,9 +36,6 @@ class HeadingGains:
     accel_limit_deg_s2: float = field(default=20.0, metadata=bounds(gt=0, le=720))
     reference_omega: float = field(default=1.9, metadata=bounds(gt=0, le=20))
 
-    def __post_init__(self) -> None:
-        check_bounds(self, "heading.")
-
     @property
     def rate_limit_rad_s(self) -> float:
         return math.radians(self.rate_limit_deg_s)
@@ -48,7 +45,7 @@ class HeadingGains:
         return math.radians(self.accel_limit_deg_s2)
 
 
-@dataclass(frozen=True)
+@config_class
 class SpeedGains:
     """Surge-speed loop: model feed-forward (damping + acceleration) plus PI on surge speed error.
 
@@ -61,11 +58,8 @@ class SpeedGains:
     ki_ratio: float = field(default=0.3, metadata=bounds(ge=0, le=5))
     accel_limit: float = field(default=0.3, metadata=bounds(gt=0, le=10))
 
-    def __post_init__(self) -> None:
-        check_bounds(self, "speed_loop.")
 
-
-@dataclass(frozen=True)
+@config_class
 class LosGains:
     """Integral line-of-sight path following (Fossen's ILOS) with crab-angle compensation.
 
@@ -81,11 +75,8 @@ class LosGains:
     crab_compensation: bool = True
     crab_filter_s: float = field(default=10.0, metadata=bounds(gt=0, le=100))
 
-    def __post_init__(self) -> None:
-        check_bounds(self, "los.")
 
-
-@dataclass(frozen=True)
+@config_class
 class ParkGains:
     """Station keeping at a point with an underactuated boat.
 
@@ -103,13 +94,13 @@ class ParkGains:
     reaim_radius: float = field(default=1.5, metadata=bounds(gt=0, le=100))
 
     def __post_init__(self) -> None:
-        check_bounds(self, "park.")
         if not self.reaim_radius > self.aim_radius:
-            raise ConfigError(f"park.reaim_radius: {self.reaim_radius!r} must be > park.aim_radius "
+            raise ConfigError(f"{dotted_key(self, 'reaim_radius')}: {self.reaim_radius!r} must be > "
+                              f"{dotted_key(self, 'aim_radius')} "
                               f"({self.aim_radius!r})")
 
 
-@dataclass(frozen=True)
+@config_class
 class NmpcGains:
     """Nonlinear MPC tracking a reference moving along the path at the commanded speed.
 
@@ -131,14 +122,14 @@ class NmpcGains:
     max_iter: int = field(default=2, metadata=bounds(ge=1, le=100))
 
     def __post_init__(self) -> None:
-        check_bounds(self, "nmpc.")
         if not (self.weight_position > 0 or self.weight_speed > 0):
             # With neither, nothing in the cost asks the boat to move: it would just sit.
-            raise ConfigError("nmpc.weight_position / nmpc.weight_speed: at least one must be > 0 "
+            raise ConfigError(f"{dotted_key(self, 'weight_position')} / {dotted_key(self, 'weight_speed')}: "
+                              "at least one must be > 0 "
                               f"(got {self.weight_position!r} and {self.weight_speed!r})")
 
 
-@dataclass(frozen=True)
+@config_class
 class ControllerConfig:
     """Everything the waypoint controller needs; the gains TOML file trials accept.
 
@@ -157,6 +148,3 @@ class ControllerConfig:
     los: LosGains = LosGains()
     park: ParkGains = ParkGains()
     nmpc: NmpcGains = NmpcGains()
-
-    def __post_init__(self) -> None:
-        check_bounds(self, "")  # also the guidance name (a Literal)

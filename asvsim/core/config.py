@@ -5,16 +5,22 @@ documented defaults. :func:`from_mapping` builds one from a (possibly nested)
 mapping, as read from TOML, and rejects unknown keys, wrong types and
 out-of-range values with a :class:`ConfigError` naming the dotted key.
 
-Range checks are declared next to the field::
+Config classes are declared with :func:`config_class` (a frozen dataclass that checks
+itself when built, also in Python), and range checks next to the field::
 
-    @dataclass(frozen=True)
+    @config_class
     class ThrusterConfig:
         time_constant_s: float = field(default=0.1, metadata=bounds(gt=0))
+
+Error messages name the full dotted key from the root config class
+(``mujoco.loop.sensors.sounder.rate_hz``), found by walking the config tree
+(:func:`dotted_key`), so a class never hard-codes where it sits.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import numbers
 import tomllib
@@ -52,25 +58,102 @@ def _check_bounds(key: str, value: Any, spec: Mapping[str, Any]) -> None:
                 raise ConfigError(f"{key}: {v!r} must be {op} {limit}")
 
 
-def check_bounds(obj: Any, prefix: str = "") -> None:
-    """Check a config built directly in Python: every number finite, each field within its :func:`bounds`.
+#: Config classes whose instances are whole configuration files (TrialConfig, SweepConfig, ...):
+#: the dotted key of any field is its path from one of these (:func:`dotted_key`).
+_ROOTS: list[type] = []
 
-    ``from_mapping`` checks values read from TOML; a dataclass's ``__post_init__``
-    calls this so that a NaN or out-of-range value given in code is caught the
-    same way. Raises ConfigError naming ``prefix + field``.
+
+def config_class(cls: type[T] | None = None, /, *, root: bool = False):
+    """Decorator: ``cls`` becomes a frozen dataclass that checks itself like TOML when built in Python.
+
+    Every instance, however it is made (``Cls(...)``, ``dataclasses.replace``, :func:`from_mapping`),
+    runs :func:`check_bounds` (types, finiteness, declared :func:`bounds`) and then the class's
+    own ``__post_init__`` (cross-field rules), so a NaN or an out-of-range value given in code
+    is a ConfigError naming its full dotted key, as it would be in a TOML file. ``root=True``
+    marks a class whose instances are whole configuration files: keys are named from it.
+    """
+    def wrap(klass: type[T]) -> type[T]:
+        own = klass.__dict__.get("__post_init__")
+
+        def __post_init__(self) -> None:
+            check_bounds(self)
+            if own is not None:
+                own(self)
+
+        klass.__post_init__ = __post_init__
+        klass = dataclasses.dataclass(frozen=True)(klass)
+        if root:
+            _ROOTS.append(klass)
+            _config_paths.cache_clear()
+        return klass
+
+    return wrap if cls is None else wrap(cls)
+
+
+@functools.lru_cache(maxsize=None)
+def _config_paths(cls: type) -> tuple[str, ...]:
+    """Every dotted path (``"mujoco.loop.vessel"``) at which ``cls`` sits below a root config class."""
+    found: list[str] = []
+
+    def walk(node: type, path: str, seen: tuple[type, ...]) -> None:
+        if node is cls:
+            found.append(path)
+        for name, annotation in _type_hints(node).items():
+            for child in _dataclass_types(annotation):
+                if child not in seen:
+                    walk(child, f"{path}{name}.", seen + (child,))
+
+    for root in _ROOTS:
+        walk(root, "", (root,))
+    return tuple(dict.fromkeys(found))
+
+
+def _dataclass_types(annotation: Any) -> list[type]:
+    """The dataclass types an annotation admits (``X``, ``X | None``)."""
+    if dataclasses.is_dataclass(annotation) and isinstance(annotation, type):
+        return [annotation]
+    return [a for arg in typing.get_args(annotation) for a in _dataclass_types(arg)]
+
+
+def dotted_key(obj_or_cls: Any, name: str) -> str:
+    """The full dotted key of field ``name`` of a config class, as a TOML file would spell it.
+
+    The key is the field's path from the root config class (``gp.signal_var`` in a
+    TrialConfig); a class reachable along several paths names them all (``a.x | b.x``); a
+    class under no root is named by itself (``SounderConfig.rate_hz``).
+    """
+    cls = obj_or_cls if isinstance(obj_or_cls, type) else type(obj_or_cls)
+    paths = _config_paths(cls)
+    if not paths:
+        return name if cls in _ROOTS else f"{cls.__name__}.{name}"
+    return " | ".join(f"{path}{name}" for path in paths)
+
+
+def check_bounds(obj: Any) -> None:
+    """Check a config built directly in Python: types, every number finite, each field within its :func:`bounds`.
+
+    ``from_mapping`` checks values read from TOML; :func:`config_class` runs this on
+    every instance so that a NaN or out-of-range value given in code is caught the
+    same way. Raises ConfigError naming the field's :func:`dotted_key`.
     """
     hints = _type_hints(type(obj))
     for f in dataclasses.fields(obj):
         value = getattr(obj, f.name)
-        key = prefix + f.name
-        if f.name in hints and not dataclasses.is_dataclass(value):
-            _coerce(key, value, hints[f.name])  # a str or bool where a number belongs is an error
+        key = dotted_key(obj, f.name)
+        if f.name in hints:
+            expected = _dataclass_types(hints[f.name])
+            if expected and not (isinstance(value, tuple(expected)) or
+                                 (value is None and type(None) in typing.get_args(hints[f.name]))):
+                raise ConfigError(f"{key}: expected a {expected[0].__name__}, got {type(value).__name__}")
+            if not dataclasses.is_dataclass(value):
+                _coerce(key, value, hints[f.name])  # a str or bool where a number belongs is an error
         _check_finite(key, value)
         spec = f.metadata.get("bounds")
         if spec:
             _check_bounds(key, value, spec)
 
 
+@functools.lru_cache(maxsize=None)
 def _type_hints(cls: type) -> dict:
     """The resolved field annotations of ``cls`` ({} if some cannot be resolved: then types go unchecked)."""
     try:
@@ -159,10 +242,18 @@ def _build(cls: type[T], data: Mapping[str, Any], prefix: str) -> T:
         kwargs[name] = coerced
     try:
         return cls(**kwargs)
-    except ConfigError:
-        raise
+    except ConfigError as exc:
+        raise ConfigError(_as_read(str(exc), cls, prefix)) from None
     except (TypeError, ValueError) as exc:
         raise ConfigError(f"{prefix.rstrip('.') or cls.__name__}: {exc}") from exc
+
+
+def _as_read(message: str, cls: type, prefix: str) -> str:
+    """``message`` with ``cls``'s tree-derived keys spelled as this mapping's keys (``prefix``)."""
+    for path in (*_config_paths(cls), f"{cls.__name__}."):
+        if path and path != prefix:
+            message = message.replace(path, prefix)
+    return message
 
 
 def from_mapping(cls: type[T], data: Mapping[str, Any], prefix: str = "") -> T:
@@ -176,8 +267,13 @@ def from_mapping(cls: type[T], data: Mapping[str, Any], prefix: str = "") -> T:
     return _build(cls, data, prefix + "." if prefix and not prefix.endswith(".") else prefix)
 
 
-def load_toml(cls: type[T], path: str | Path) -> T:
-    """Read ``path`` (TOML) into ``cls``; errors name the file and the key."""
+def load_toml(cls: type[T], path: str | Path, overrides: Mapping[str, Any] | None = None) -> T:
+    """Read ``path`` (TOML) into ``cls``, top-level ``overrides`` replacing the file's keys.
+
+    The file and the overrides are merged before anything is built, so defaults that depend
+    on which keys are given (TrialConfig's time limit) see them together. Errors name the
+    file and the key.
+    """
     path = Path(path)
     try:
         with path.open("rb") as fh:
@@ -186,6 +282,7 @@ def load_toml(cls: type[T], path: str | Path) -> T:
         raise ConfigError(f"{path}: config file not found") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path}: not valid TOML: {exc}") from None
+    data.update(overrides or {})
     try:
         return from_mapping(cls, data)
     except ConfigError as exc:

@@ -29,13 +29,13 @@ from pathlib import PurePath
 from typing import Any, Mapping
 
 from asvsim.errors import ConfigError
-from asvsim.core.config import bounds, from_mapping
+from asvsim.core.config import bounds, config_class, from_mapping
 
 #: The trial-configuration keys a sweep varies; ``[trial]`` may not set them.
 SWEPT_KEYS = ("world", "planner", "platform", "rho0", "seed")
 
 
-@dataclass(frozen=True)
+@config_class(root=True)
 class SweepConfig:
     """The axes of a sweep and the overrides every trial shares.
 

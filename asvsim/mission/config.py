@@ -6,10 +6,11 @@ Every field has a documented default; TOML tables of the same names load through
 
 from __future__ import annotations
 
+import dataclasses
 import math
-from dataclasses import dataclass, field
+from dataclasses import field
 
-from asvsim.core.config import bounds, check_bounds
+from asvsim.core.config import bounds, config_class, dotted_key, load_toml
 from asvsim.errors import ConfigError
 from asvsim.platforms.carriers import MujocoConfig
 
@@ -17,7 +18,7 @@ PLANNER_NAMES = ("informative", "lawnmower-high", "lawnmower-low", "random")
 PLATFORM_NAMES = ("kinematic", "mujoco")
 
 
-@dataclass(frozen=True)
+@config_class
 class GPConfig:
     """Initial SOGP hyperparameters: the paper's lake trial.
 
@@ -53,13 +54,14 @@ class GPConfig:
     def __post_init__(self) -> None:
         low, high = self.refit_signal_var_factors
         if low >= high:
-            raise ConfigError(f"gp.refit_signal_var_factors: need low < high, got {self.refit_signal_var_factors}")
+            raise ConfigError(f"{dotted_key(self, 'refit_signal_var_factors')}: need low < high, "
+                              f"got {self.refit_signal_var_factors}")
         if self.refit_min_noise_var >= self.refit_min_var:
-            raise ConfigError(f"gp.refit_min_noise_var ({self.refit_min_noise_var:g}) must be below "
-                              f"gp.refit_min_var ({self.refit_min_var:g})")
+            raise ConfigError(f"{dotted_key(self, 'refit_min_noise_var')} ({self.refit_min_noise_var:g}) "
+                              f"must be below {dotted_key(self, 'refit_min_var')} ({self.refit_min_var:g})")
 
 
-@dataclass(frozen=True)
+@config_class
 class PlanningConfig:
     """Planner options.
 
@@ -83,20 +85,33 @@ class PlanningConfig:
     lawnmower_margin_m: float = field(default=5.0, metadata=bounds(ge=0))
 
 
-@dataclass(frozen=True)
+@config_class
 class KinematicConfig:
     """The ideal platform: one ping per ``step_m`` [m]; None = one cell of the world's grid."""
 
     step_m: float | None = field(default=None, metadata=bounds(gt=0))
 
 
-@dataclass(frozen=True)
+#: Simulated seconds a trial runs when neither samples nor duration_s is given (the paper's lake trial).
+DEFAULT_DURATION_S = 1200.0
+
+
+def _default(cls: type, name: str):
+    """The declared default of field ``name`` of the dataclass ``cls``."""
+    f = next(f for f in dataclasses.fields(cls) if f.name == name)
+    return f.default_factory() if f.default is dataclasses.MISSING else f.default
+
+
+@config_class(root=True)
 class TrialConfig:
     """One closed-loop trial. Defaults: the paper's lake trial on the MuJoCo boat, 1200 s.
 
     world: see asvsim.world.catalogue; planner: one of PLANNER_NAMES; platform: one of
     PLATFORM_NAMES; samples: stop after this many SOGP updates (None: no limit);
-    duration_s: stop after this much simulated time (0: no limit); seed: the one
+    duration_s: stop after this much simulated time (0: no limit). The budget means the
+    same in Python, TOML and on the command line: with duration_s not given, a trial
+    with ``samples`` has no time limit and one without runs DEFAULT_DURATION_S (the
+    resolved value is what the instance, and config.toml, hold). seed: the one
     integer every random stream derives from; rho0: re-estimation threshold on
     rho = BV replacements / capacity; capacity: BV set size m; speed_mps,
     ping_hz: cruise speed and sounder rate; start_xy: start [m, ENU] (None: the
@@ -108,7 +123,7 @@ class TrialConfig:
     planner: str = field(default="informative", metadata=bounds(choices=PLANNER_NAMES))
     platform: str = field(default="mujoco", metadata=bounds(choices=PLATFORM_NAMES))
     samples: int | None = field(default=None, metadata=bounds(ge=1))
-    duration_s: float = field(default=1200.0, metadata=bounds(ge=0))
+    duration_s: float | None = field(default=None, metadata=bounds(ge=0))
     seed: int = field(default=0, metadata=bounds(ge=0))
     rho0: float = field(default=0.6, metadata=bounds(gt=0, le=1))
     capacity: int = field(default=100, metadata=bounds(ge=2))
@@ -123,6 +138,36 @@ class TrialConfig:
     mujoco: MujocoConfig = field(default_factory=MujocoConfig)
 
     def __post_init__(self) -> None:
+        if self.duration_s is None:  # the budget's default depends on whether samples is given
+            object.__setattr__(self, "duration_s", 0.0 if self.samples is not None else DEFAULT_DURATION_S)
         if self.samples is None and self.duration_s == 0:
             raise ConfigError("samples / duration_s: give a sample count or a duration > 0 (the trial must end)")
-        check_bounds(self)  # names, types and ranges, also for a TrialConfig built in code
+        self._check_set_at_top_level()
+
+    def _check_set_at_top_level(self) -> None:
+        """Refuse nested keys that the trial's top-level keys set (one source per figure).
+
+        The MuJoCo platform replaces the controller's speed with ``speed_mps``, the
+        sounder's rate with ``ping_hz`` and the vessel's initial position with the start.
+        A nested value left at its default is simply replaced; any other value that
+        differs from the top-level one would be silently dropped, so it is an error.
+        """
+        loop, controller = self.mujoco.loop, self.mujoco.controller
+        nested = (
+            ("mujoco.controller.speed", controller.speed, _default(type(controller), "speed"),
+             "speed_mps", self.speed_mps),
+            ("mujoco.loop.sensors.sounder.rate_hz", loop.sensors.sounder.rate_hz,
+             _default(type(loop.sensors.sounder), "rate_hz"), "ping_hz", self.ping_hz),
+            ("mujoco.loop.vessel.initial_xy", tuple(loop.vessel.initial_xy),
+             _default(type(loop.vessel), "initial_xy"), "start_xy",
+             None if self.start_xy is None else tuple(self.start_xy)),
+        )
+        for key, value, default, top, top_value in nested:
+            if value != default and value != top_value:
+                raise ConfigError(f"{key}: {value!r} would be overwritten; the trial's top-level key "
+                                  f"{top} sets it (give {top} instead)")
+
+
+def load_config(path) -> TrialConfig:
+    """The TrialConfig of the TOML file ``path`` (a run folder's config.toml loads back equal)."""
+    return load_toml(TrialConfig, path)

@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from asvsim import __version__
+from asvsim._version import __version__
 from asvsim.core.config import dumps_toml, to_mapping
 from asvsim.core.fingerprint import code_fingerprint
 from asvsim.core.io import atomic_write_csv, atomic_write_json, atomic_write_npz, atomic_write_text

@@ -66,7 +66,7 @@ from filterpy.kalman import ExtendedKalmanFilter
 from scipy.stats import chi2
 
 from asvsim.core.frames import wrap_angle
-from asvsim.core.config import bounds
+from asvsim.core.config import bounds, config_class
 from asvsim.core.geo import WGS84, LocalFrame
 from asvsim.sensors.gnss import FixType, GnssFix
 from asvsim.sensors.imu import HeadingMeasurement, ImuConfig, ImuSample
@@ -77,7 +77,7 @@ X, Y, VX, VY, ROLL, PITCH, YAW, BGX, BGY, BGZ, BAX, BAY, HOFF = range(13)
 N_STATES = 13
 
 
-@dataclass(frozen=True)
+@config_class
 class EkfConfig:
     """The filter's beliefs and safeguards.
 

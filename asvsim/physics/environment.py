@@ -29,11 +29,11 @@ from pathlib import Path
 import numpy as np
 
 from asvsim.errors import ConfigError
-from asvsim.core.config import bounds, check_bounds
+from asvsim.core.config import bounds, config_class
 from asvsim.core.rng import stream
 
 
-@dataclass(frozen=True)
+@config_class
 class WindConfig:
     """Wind at the boat: mean + Ornstein-Uhlenbeck gusts (TOML table ``[vessel.wind]``)."""
 
@@ -45,11 +45,8 @@ class WindConfig:
     direction_time_constant_s: float = field(default=30.0, metadata=bounds(gt=0))
     update_period_s: float = field(default=0.1, metadata=bounds(gt=0, le=10))  # gust sampling [s]
 
-    def __post_init__(self) -> None:
-        check_bounds(self, "vessel.wind.")
 
-
-@dataclass(frozen=True)
+@config_class
 class CurrentConfig:
     """Water current: uniform + gyre + optional grid, slowly modulated in time (TOML ``[vessel.current]``)."""
 
@@ -62,9 +59,6 @@ class CurrentConfig:
     variation_amplitude: float = field(default=0.0, metadata=bounds(ge=0, le=1))
     variation_period_s: float = field(default=600.0, metadata=bounds(gt=0))
     update_period_s: float = field(default=0.1, metadata=bounds(gt=0, le=10))  # lookup rate [s]
-
-    def __post_init__(self) -> None:
-        check_bounds(self, "vessel.current.")
 
 
 class Wind:

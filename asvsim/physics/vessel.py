@@ -30,7 +30,7 @@ import mujoco
 import numpy as np
 
 from asvsim.errors import SimulationDiverged
-from asvsim.core.config import bounds, check_bounds
+from asvsim.core.config import bounds, config_class
 from asvsim.physics.environment import Current, CurrentConfig, Wind, WindConfig
 from asvsim.physics.hydrodynamics import crossflow, wind_constants, wind_loads
 from asvsim.physics.hydrostatics import build_table, trilinear
@@ -54,7 +54,7 @@ _BADQPOS, _BADQVEL, _BADQACC = (int(w) for w in (mujoco.mjtWarning.mjWARN_BADQPO
 _BAD_STATE_NAMES = {_BADQPOS: "qpos", _BADQVEL: "qvel", _BADQACC: "qacc"}
 
 
-@dataclass(frozen=True)
+@config_class
 class VesselConfig:
     """Simulator configuration (TOML table ``[vessel]``); checked when built, also in Python
     (non-finite or out-of-range values raise ConfigError naming ``vessel.<key>``)."""
@@ -66,9 +66,6 @@ class VesselConfig:
     initial_xy: tuple[float, float] = (0.0, 0.0)                           # body origin, ENU [m]
     initial_yaw: float = 0.0                                               # [rad], 0 = east, CCW
     capsize_tilt_deg: float = field(default=75.0, metadata=bounds(gt=0, le=85))
-
-    def __post_init__(self) -> None:
-        check_bounds(self, "vessel.")
 
 
 @dataclass(frozen=True, eq=False)

@@ -23,7 +23,7 @@ from typing import Iterator
 import numpy as np
 
 from asvsim.errors import WorldError
-from asvsim.core.config import bounds
+from asvsim.core.config import bounds, config_class
 from asvsim.control.waypoint import WaypointController
 from asvsim.control.config import ControllerConfig
 from asvsim.control.model import ManeuveringModel
@@ -111,7 +111,7 @@ class KinematicPlatform:
         """Nothing to release."""
 
 
-@dataclass(frozen=True)
+@config_class
 class MujocoConfig:
     """The full boat: the physical loop (vessel, sensors, EKF) and the waypoint controller.
 

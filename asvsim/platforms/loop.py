@@ -28,7 +28,7 @@ import numpy as np
 
 from asvsim.world.bathymetry import Bathymetry
 from asvsim.errors import ConfigError
-from asvsim.core.config import bounds
+from asvsim.core.config import bounds, config_class
 from asvsim.navigation.ekf import EkfConfig, NavEkf, NavEstimate, rotation_zyx
 from asvsim.core.geo import Datum, LocalFrame
 from asvsim.sensors.gnss import GnssReceiver
@@ -45,7 +45,7 @@ class Controller(Protocol):
     def command(self, estimate: NavEstimate, t: float) -> tuple[float, float]: ...
 
 
-@dataclass(frozen=True)
+@config_class
 class PhysicalLoopConfig:
     """The physical loop: the boat, its sensors, the EKF and the controller's rate."""
 

@@ -39,7 +39,8 @@ from enum import IntEnum
 
 import numpy as np
 
-from asvsim.core.config import bounds
+from asvsim.core.config import bounds, config_class, dotted_key
+from asvsim.errors import ConfigError
 from asvsim.core.geo import WGS84, LocalFrame
 from asvsim.sensors.noise import ErrorProcess
 
@@ -55,7 +56,7 @@ class FixType(IntEnum):
     FLOAT = 5
 
 
-@dataclass(frozen=True)
+@config_class
 class GnssConfig:
     """RTK GNSS receiver model; see the module doc for the state machine."""
 
@@ -85,11 +86,11 @@ class GnssConfig:
     def __post_init__(self) -> None:
         for i, (start, duration) in enumerate(self.scheduled_outages):
             if not (math.isfinite(start) and math.isfinite(duration) and start >= 0 and duration > 0):
-                raise ValueError(f"scheduled_outages[{i}]: need start >= 0 and duration > 0 s, "
+                raise ConfigError(f"{dotted_key(self, 'scheduled_outages')}[{i}]: need start >= 0 and duration > 0 s, "
                                   f"got {(start, duration)}")
         for i, glitch in enumerate(self.scheduled_glitches):
             if not all(math.isfinite(v) for v in glitch) or glitch[0] < 0:
-                raise ValueError(f"scheduled_glitches[{i}]: need finite (time >= 0, east, north), "
+                raise ConfigError(f"{dotted_key(self, 'scheduled_glitches')}[{i}]: need finite (time >= 0, east, north), "
                                   f"got {glitch}")
 
     @property

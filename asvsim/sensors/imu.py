@@ -20,13 +20,13 @@ Degrees appear only in the config fields that say so; everything past the constr
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import field
 from typing import NamedTuple
 
 import numpy as np
 
 from asvsim.core.frames import wrap_angle
-from asvsim.core.config import bounds
+from asvsim.core.config import bounds, config_class
 from asvsim.sensors.gnss import GnssConfig
 from asvsim.sensors.noise import ErrorProcess, white_sigma_from_density
 from asvsim.sensors.sounder import SounderConfig
@@ -34,7 +34,7 @@ from asvsim.sensors.sounder import SounderConfig
 G0 = 9.80665  # standard gravity [m/s^2], converts the datasheet's mg
 
 
-@dataclass(frozen=True)
+@config_class
 class ImuConfig:
     """IMU error model. Densities per sqrt(Hz); biases are 1-sigma Gauss-Markov with time constants."""
 
@@ -67,7 +67,7 @@ class ImuConfig:
         return self.accel_bias_sigma_mg * 1e-3 * G0
 
 
-@dataclass(frozen=True)
+@config_class
 class HeadingConfig:
     """Heading source: rate, white noise and fixed offset (degrees at this edge)."""
 
@@ -76,7 +76,7 @@ class HeadingConfig:
     offset_deg: float = field(default=0.5, metadata=bounds(ge=-180, le=180))
 
 
-@dataclass(frozen=True)
+@config_class
 class SensorsConfig:
     """The sensor suite: IMU, heading source, RTK GNSS and the depth sounder."""
 

@@ -26,16 +26,16 @@ install); a fixed number models a fixed keel offset. No return (NaN): slant rang
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import field
 from typing import NamedTuple
 
 import numpy as np
 
 from asvsim.world.bathymetry import Bathymetry
-from asvsim.core.config import bounds
+from asvsim.core.config import bounds, config_class
 
 
-@dataclass(frozen=True)
+@config_class
 class SounderConfig:
     """Depth sounder model (Furuno 235DST-PWE defaults: 1 Hz, 7 deg beam, 100 m, 0.1 m)."""
 

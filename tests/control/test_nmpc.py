@@ -82,7 +82,7 @@ def test_bad_nmpc_settings_are_refused_by_name(key, value):
 
 
 def test_all_zero_tracking_weights_are_refused_by_name():
-    with pytest.raises(ConfigError, match=r"nmpc\.weight_position / nmpc\.weight_speed"):
+    with pytest.raises(ConfigError, match=r"mujoco\.controller\.nmpc\.weight_position / mujoco\.controller\.nmpc\.weight_speed"):
         NmpcGains(weight_position=0.0, weight_speed=0.0)
     NmpcGains(weight_position=0.0)  # the speed weight alone still drives the boat
 

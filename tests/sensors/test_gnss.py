@@ -99,7 +99,7 @@ def test_config_errors_name_the_key():
         from_mapping(GnssConfig, {"fixed_cep_m": -1.0}, prefix="gnss")
     with pytest.raises(ValueError, match="scheduled_outages"):
         GnssConfig(scheduled_outages=((5.0, -1.0),))
-    with pytest.raises(ConfigError, match=r"gnss: scheduled_glitches\[0\]"):
+    with pytest.raises(ConfigError, match=r"^gnss\.scheduled_glitches\[0\]"):
         from_mapping(GnssConfig, {"scheduled_glitches": [[-1.0, 5.0, 0.0]]}, prefix="gnss")
     with pytest.raises(ConfigError, match="unknown key gnss.rate"):
         from_mapping(GnssConfig, {"rate": 5}, prefix="gnss")
