@@ -5,6 +5,12 @@ group (same world, platform, rho0 and planner; different seeds) are combined per
 sample index: the mean and sample standard deviation (ddof=1, in figures and tables
 alike) over the seeds whose trial reached that sample (a lawnmower's path ends where it
 ends; its curve stops there).
+
+The comparison tables summarise one figure per world by its median and quartiles
+(:func:`spread`). A figure that a world does not reach within the budget (say, a sample
+count "more than 2000") is not dropped and not given a made-up value: it is a
+:class:`Bounded` interval, and a quantile that depends on it is reported as the interval
+it is known to lie in.
 """
 
 from __future__ import annotations
@@ -14,7 +20,7 @@ import math
 from collections import defaultdict
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterable
+from typing import Iterable, Sequence
 
 import numpy as np
 
@@ -129,3 +135,105 @@ def mean_sd(values: Iterable[float]) -> tuple[float, float, int]:
     if v.size == 0:
         return math.nan, math.nan, 0
     return float(v.mean()), float(v.std(ddof=1)) if v.size > 1 else math.nan, int(v.size)
+
+
+@dataclass(frozen=True)
+class Bounded:
+    """A figure known to lie in [lo, hi]: exact when lo == hi, else censored (e.g. a target
+    not reached within the budget: lo = the bound, hi = inf). lo may be -inf, hi +inf."""
+
+    lo: float
+    hi: float
+
+    def __post_init__(self) -> None:
+        if math.isnan(self.lo) or math.isnan(self.hi) or self.lo > self.hi:
+            raise ValueError(f"Bounded: need lo <= hi, got [{self.lo}, {self.hi}]")
+
+    @classmethod
+    def exact(cls, value: float) -> "Bounded":
+        """The known value ``value`` (finite)."""
+        if not math.isfinite(value):
+            raise ValueError(f"Bounded.exact: {value} is not a finite value")
+        return cls(float(value), float(value))
+
+    @property
+    def is_exact(self) -> bool:
+        return self.lo == self.hi
+
+    def at_most(self, limit: float) -> bool | None:
+        """Whether the figure is <= ``limit``: True/False if the interval decides it, else None."""
+        if self.hi <= limit:
+            return True
+        if self.lo > limit:
+            return False
+        return None
+
+    def text(self, digits: int = 3) -> str:
+        """"0.62", "<= 0.5", ">= 1.05", "0.4-0.5" or "unknown"."""
+        if self.is_exact:
+            return f"{self.lo:.{digits}g}"
+        if math.isinf(self.lo) and math.isinf(self.hi):
+            return "unknown"
+        if math.isinf(self.hi):
+            return f"≥ {self.lo:.{digits}g}"
+        if math.isinf(self.lo):
+            return f"≤ {self.hi:.{digits}g}"
+        return f"{self.lo:.{digits}g}–{self.hi:.{digits}g}"
+
+
+#: A figure about which nothing is known (e.g. measured at a sweep end the trial never reached).
+UNKNOWN = Bounded(-math.inf, math.inf)
+
+
+def quantile(values: Sequence[float], q: float) -> float:
+    """The ``q``-quantile (0 <= q <= 1) of ``values`` by linear interpolation between order
+    statistics (numpy's default "linear" method), also for infinite values: between
+    neighbours a and b at fraction t it is a when t = 0 and a + t (b - a) otherwise."""
+    x = np.sort(np.asarray(values, dtype=float))
+    if x.size == 0 or np.any(np.isnan(x)):
+        raise ValueError("quantile: need at least one value and no NaN")
+    if not 0.0 <= q <= 1.0:
+        raise ValueError(f"quantile: q = {q} outside [0, 1]")
+    h = (x.size - 1) * q
+    i = int(math.floor(h))
+    t = h - i
+    if t == 0.0:
+        return float(x[i])
+    a, b = x[i], x[i + 1]
+    if a == -math.inf and b == math.inf:
+        raise ValueError("quantile: undefined between -inf and +inf")
+    if math.isinf(a) or math.isinf(b):
+        return float(a if math.isinf(a) else b)  # one side is infinite: so is the interpolation
+    return float(a + t * (b - a))
+
+
+def bounded_quantile(values: Sequence[Bounded], q: float) -> Bounded:
+    """The ``q``-quantile of figures known only within intervals: a quantile is monotone in
+    every value, so it lies between the quantile of the lower ends and that of the upper."""
+    return Bounded(quantile([v.lo for v in values], q), quantile([v.hi for v in values], q))
+
+
+@dataclass(frozen=True)
+class Spread:
+    """Median and quartiles of one figure over worlds (each possibly censored); ``reached``:
+    how many of the ``n`` figures are exact (the world reached what the figure needs)."""
+
+    q25: Bounded
+    median: Bounded
+    q75: Bounded
+    reached: int
+    n: int
+
+    def text(self, digits: int = 3) -> str:
+        """"median [q25, q75]"."""
+        return (f"{self.median.text(digits)} [{self.q25.text(digits)}, "
+                f"{self.q75.text(digits)}]")
+
+
+def spread(values: Iterable[Bounded]) -> Spread:
+    """Median, quartiles and the count of exact figures among ``values`` (at least one)."""
+    values = list(values)
+    if not values:
+        raise ValueError("spread: no values")
+    return Spread(*(bounded_quantile(values, q) for q in (0.25, 0.5, 0.75)),
+                  reached=sum(v.is_exact for v in values), n=len(values))

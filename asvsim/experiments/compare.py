@@ -1,213 +1,681 @@
-"""The paper's comparisons, computed from sweep directories (issue 8's README table).
+"""The paper's comparisons and issue 12's acceptance checks, computed from sweep folders.
 
-``pass_end`` (folder -> sample) says where a lawnmower trial's sweep ends; the default,
-:func:`first_pass_samples`, reads it off the trial's record.
+A *family* is the trials of one kind of world (the lakes ``lake``, ``lake:0..9``; the
+oceans ``ocean:0..9``) on the kinematic platform with one sample budget. Every figure is
+computed per world first (a planner with several seeds, the random one, is reduced to
+its median over seeds, sample by sample) and then summarised over the worlds by its
+median and quartiles (:func:`asvsim.experiments.analysis.spread`) with the count of
+worlds that reached what the figure needs. "At sample n" always reads metrics.csv's row
+of that exact sample count. A world that does not reach a target within the budget is
+kept as an interval (:class:`~asvsim.experiments.analysis.Bounded`), never dropped and
+never given a made-up number.
 
-Every figure is per trial first and then summarised over the sweep's trials (mean,
-sample s.d., n), and a pairing such as "informative against lawnmower-high" compares
-trials of the same world and seed. Nothing is tuned here: each figure is a direct reading of the
-stored curves, and a claim that does not hold shows up as such.
+What each trial must have recorded, beyond ``sample`` and ``nmse``: lawnmower trials
+summary.json's ``sweep_end_sample`` (the sample at which the first pass ends; null if it
+did not within the budget); informative trials metrics.csv's ``reestimated`` and
+``coverage95`` and summary.json's ``flat_prior_nmse`` (the NMSE of the flat map of the
+initial prior mean the trial starts from). A missing one is a SweepError naming the file
+and the key; ``reestimations_attempted`` / ``reestimations_accepted`` are reported when
+present.
 """
 
 from __future__ import annotations
 
+import json
 import math
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
+from typing import Any, Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 
-from planning import polyline_length
+from asvsim.core.io import atomic_write_csv, atomic_write_json, atomic_write_text
+from asvsim.errors import SweepError
+from asvsim.experiments.analysis import (UNKNOWN, Bounded, Spread, load_curve, load_results,
+                                         samples_to_reach, spread)
 
-from asvsim.experiments.analysis import (group_rows, load_curve, load_results, mean_sd,
-                                   samples_to_reach, value_at)
+INFORMATIVE, LAWNMOWER_HIGH, LAWNMOWER_LOW, RANDOM = (
+    "informative", "lawnmower-high", "lawnmower-low", "random")
+#: The paper's claim 1 fixes the target at informative's NMSE after this many samples.
+CLAIM1_AT = 1000
 
 
-def first_pass_samples(folder: str | Path) -> int:
-    """The sample at which a lawnmower trial's first full sweep ends (kinematic platform).
+# --------------------------------------------------------------------------- trials
 
-    The mission restarts an exhausted sweep while its budget lasts, so a trial's last
-    sample is not its sweep's end. The end is found from the trial's own record: the
-    route of its first plan (the planner rebuilt from the trial's config.toml, routed
-    around land from the start as the mission does) has length L, and the sweep ends
-    at the last ping before the distance travelled exceeds L, i.e. the first sample
-    with distance > L - step. Raises ValueError if the trial never got that far.
+@dataclass(frozen=True)
+class Trial:
+    """One finished trial: its axis values, metrics.csv columns and summary.json."""
+
+    folder: Path
+    world: str
+    planner: str
+    platform: str
+    rho0: float
+    seed: int
+    curve: Mapping[str, np.ndarray] = field(repr=False)
+    summary: Mapping[str, Any] = field(repr=False)
+
+    def column(self, name: str) -> np.ndarray:
+        """metrics.csv's column ``name``; SweepError naming it if the trial did not record it."""
+        if name not in self.curve:
+            raise SweepError(f"{self.folder / 'metrics.csv'}: no column {name!r} (the trial ran "
+                             "on code that does not record it; rerun the sweep)")
+        return self.curve[name]
+
+    def key(self, name: str) -> Any:
+        """summary.json's ``name``; SweepError naming it if the trial did not record it."""
+        if name not in self.summary:
+            raise SweepError(f"{self.folder / 'summary.json'}: no key {name!r} (the trial ran "
+                             "on code that does not record it; rerun the sweep)")
+        return self.summary[name]
+
+    def sweep_end(self) -> int | None:
+        """The sample at which this sweeping planner's first pass ends; None if it did not
+        end within the trial's budget."""
+        end = self.key("sweep_end_sample")
+        if end is not None and (not isinstance(end, int) or isinstance(end, bool) or end < 1):
+            raise SweepError(f"{self.folder / 'summary.json'}: sweep_end_sample = {end!r}, "
+                             "expected a positive integer or null")
+        return end
+
+
+def load_trials(sweepdir: str | Path) -> list[Trial]:
+    """Every trial of the sweep folder ``sweepdir``; SweepError if any is not finished (a
+    table of part of a sweep would look like a table of all of it)."""
+    sweepdir = Path(sweepdir)
+    rows = load_results(sweepdir, done_only=False)
+    pending = [r["trial_id"] for r in rows if r.get("status") != "done"]
+    if pending:
+        raise SweepError(f"{sweepdir}: {len(pending)} of {len(rows)} trials not finished "
+                         f"(first: {pending[0]}); run or resume the sweep first")
+    trials = []
+    for r in rows:
+        folder = sweepdir / r["trial_id"]
+        summary = json.loads((folder / "summary.json").read_text(encoding="utf-8"))
+        trials.append(Trial(folder, r["world"], r["planner"], r["platform"], float(r["rho0"]),
+                            int(r["seed"]), load_curve(folder), summary))
+    return trials
+
+
+#: world -> planner -> its trials (one per seed), worlds and planners in first-seen order.
+Family = dict[str, dict[str, list[Trial]]]
+
+
+def group_family(trials: Iterable[Trial]) -> Family:
+    """Trials by world and planner; SweepError if two share world, planner and seed."""
+    family: Family = {}
+    for t in trials:
+        runs = family.setdefault(t.world, {}).setdefault(t.planner, [])
+        if any(other.seed == t.seed for other in runs):
+            raise SweepError(f"{t.world} / {t.planner} / seed {t.seed}: two trials "
+                             f"({runs[0].folder.parent} and {t.folder.parent}); read each "
+                             "configuration from one sweep only")
+        runs.append(t)
+    return family
+
+
+def runs_of(family: Family, world: str, planner: str) -> list[Trial]:
+    """The trials of ``planner`` on ``world``; SweepError if there are none."""
+    runs = family.get(world, {}).get(planner)
+    if not runs:
+        raise SweepError(f"{world}: no {planner} trials in the sweeps read")
+    return runs
+
+
+def budget_of(family: Family) -> int:
+    """The sample count every trial of the family ran; SweepError if they differ."""
+    ends = {int(t.column("sample")[-1]): t for runs in family.values() for ts in runs.values()
+            for t in ts}
+    if len(ends) != 1:
+        detail = ", ".join(f"{n} ({t.folder.name})" for n, t in sorted(ends.items()))
+        raise SweepError(f"trials of one family ran different sample counts: {detail}")
+    return next(iter(ends))
+
+
+# --------------------------------------------------------------------------- curves
+
+def at_sample(samples: np.ndarray, values: np.ndarray, n: int, what: str) -> float:
+    """``values`` in the row whose sample count is exactly ``n``; SweepError naming ``what``
+    if there is none."""
+    hit = np.flatnonzero(samples == n)
+    if hit.size == 0:
+        raise SweepError(f"{what}: no row for sample {n} (samples {int(samples[0])}.."
+                         f"{int(samples[-1])})")
+    return float(values[hit[0]])
+
+
+def median_curve(runs: Sequence[Trial], name: str) -> tuple[np.ndarray, np.ndarray]:
+    """(samples, per-sample median of column ``name`` over the trials); SweepError unless
+    they all recorded the same sample counts."""
+    samples = runs[0].column("sample")
+    for t in runs[1:]:
+        if not np.array_equal(t.column("sample"), samples):
+            raise SweepError(f"{t.folder} and {runs[0].folder}: different sample counts, "
+                             "cannot take their median sample by sample")
+    return samples, np.median(np.vstack([t.column(name) for t in runs]), axis=0)
+
+
+def first_reaching(samples: np.ndarray, values: np.ndarray, target: float,
+                   budget: int) -> int | None:
+    """The first sample count <= ``budget`` at which ``values`` <= ``target``; None if none."""
+    keep = samples <= budget
+    n = samples_to_reach(samples[keep], values[keep], target)
+    return None if math.isnan(n) else int(n)
+
+
+def first_not_below(samples: np.ndarray, values: np.ndarray, level: float,
+                    start: int) -> int | None:
+    """The first sample count >= ``start`` at which ``values`` is not below ``level`` (NaN,
+    a diverged map, counts as not below); None if it stays below."""
+    bad = np.flatnonzero((samples >= start) & ~(values < level))
+    return int(samples[bad[0]]) if bad.size else None
+
+
+def sweep_end_of(runs: Sequence[Trial]) -> int | None:
+    """The sweep end the trials of one sweeping planner on one world agree on."""
+    ends = {t.sweep_end() for t in runs}
+    if len(ends) != 1:
+        raise SweepError(f"{runs[0].world} / {runs[0].planner}: seeds disagree on "
+                         f"sweep_end_sample ({sorted(ends, key=str)})")
+    return ends.pop()
+
+
+# --------------------------------------------------------------------------- rows
+
+@dataclass(frozen=True)
+class Row:
+    """One comparison over a family: what it measures, what the paper says, a figure per
+    world, and per world the numbers it was computed from."""
+
+    key: str
+    what: str
+    paper: str
+    values: dict[str, Bounded]
+    details: dict[str, dict[str, Any]]
+
+    @property
+    def spread(self) -> Spread:
+        return spread(self.values.values())
+
+
+def _row(key: str, what: str, paper: str, family: Family,
+         per_world: Callable[[str], tuple[Bounded, dict]]) -> Row:
+    values, details = {}, {}
+    for world in family:
+        values[world], details[world] = per_world(world)
+    return Row(key, what, paper, values, details)
+
+
+def _nmse_at(family: Family, world: str, planner: str, n: int) -> float:
+    """``planner``'s NMSE on ``world`` at sample ``n`` (median over its seeds)."""
+    return at_sample(*median_curve(runs_of(family, world, planner), "nmse"), n,
+                     f"{world} / {planner}")
+
+
+def claim1_paper(family: Family, at: int = CLAIM1_AT) -> Row:
+    """Claim 1 as the paper measures it: T = informative's NMSE at sample ``at``; the figure
+    is ``at`` / the samples lawnmower-high needs to first reach NMSE <= T. Not reached
+    within the budget B: the ratio is <= at / (B + 1) (sample counts are whole)."""
+    budget = budget_of(family)
+
+    def per_world(world: str) -> tuple[Bounded, dict]:
+        target = _nmse_at(family, world, INFORMATIVE, at)
+        n = first_reaching(*median_curve(runs_of(family, world, LAWNMOWER_HIGH), "nmse"),
+                           target, budget)
+        value = Bounded.exact(at / n) if n else Bounded(-math.inf, at / (budget + 1))
+        return value, {"target_nmse": target, "lawnmower_high_samples": n}
+
+    return _row("claim1_paper", f"claim 1, the paper's way: {at} / samples lawnmower-high needs "
+                f"to reach informative's NMSE at sample {at}", "≈ 1000 / 1700 = 0.59",
+                family, per_world)
+
+
+def claim1_strict(family: Family) -> Row:
+    """Claim 1 strict: informative's samples to first reach lawnmower-high's NMSE at its sweep
+    end, over the sweep's samples. Not reached within the budget B: >= (B + 1) / sweep;
+    unknown if lawnmower-high's sweep did not end within B."""
+    budget = budget_of(family)
+
+    def per_world(world: str) -> tuple[Bounded, dict]:
+        end = sweep_end_of(runs_of(family, world, LAWNMOWER_HIGH))
+        if end is None:
+            return UNKNOWN, {"sweep_end_sample": None}
+        target = _nmse_at(family, world, LAWNMOWER_HIGH, end)
+        n = first_reaching(*median_curve(runs_of(family, world, INFORMATIVE), "nmse"),
+                           target, budget)
+        value = Bounded.exact(n / end) if n else Bounded((budget + 1) / end, math.inf)
+        return value, {"sweep_end_sample": end, "target_nmse": target, "informative_samples": n}
+
+    return _row("claim1_strict", "claim 1, strict: samples informative needs to reach "
+                f"lawnmower-high's NMSE at its sweep end (within {budget}) / the sweep's samples",
+                "≈ 0.59", family, per_world)
+
+
+def claim2(family: Family) -> Row:
+    """Claim 2: informative's NMSE over lawnmower-low's, both at the sample where
+    lawnmower-low's first pass ends; unknown where it did not end within the budget."""
+
+    def per_world(world: str) -> tuple[Bounded, dict]:
+        end = sweep_end_of(runs_of(family, world, LAWNMOWER_LOW))
+        if end is None:
+            return UNKNOWN, {"sweep_end_sample": None}
+        ours = _nmse_at(family, world, INFORMATIVE, end)
+        theirs = _nmse_at(family, world, LAWNMOWER_LOW, end)
+        return Bounded.exact(ours / theirs), {"sweep_end_sample": end, "informative_nmse": ours,
+                                              "lawnmower_low_nmse": theirs}
+
+    return _row("claim2", "claim 2: informative's NMSE / lawnmower-low's, at lawnmower-low's "
+                "sweep end", "≈ 0.5 (lawnmower-low ≈ 2x)", family, per_world)
+
+
+def own_sweep_end_nmse(family: Family, sweeper: str) -> Row:
+    """A sweeping planner's NMSE at its own sweep end: is the baseline's learner healthy?"""
+
+    def per_world(world: str) -> tuple[Bounded, dict]:
+        end = sweep_end_of(runs_of(family, world, sweeper))
+        if end is None:
+            return UNKNOWN, {"sweep_end_sample": None}
+        return Bounded.exact(_nmse_at(family, world, sweeper, end)), {"sweep_end_sample": end}
+
+    return _row(f"{sweeper}_at_sweep_end", f"{sweeper}'s NMSE at its sweep end", "—",
+                family, per_world)
+
+
+def versus_random(family: Family, at: int) -> Row:
+    """Informative's NMSE over random's (the median over random's seeds) at sample ``at``."""
+
+    def per_world(world: str) -> tuple[Bounded, dict]:
+        ours, theirs = _nmse_at(family, world, INFORMATIVE, at), _nmse_at(family, world, RANDOM, at)
+        return Bounded.exact(ours / theirs), {"informative_nmse": ours, "random_nmse": theirs}
+
+    return _row(f"vs_random_at_{at}", f"informative's NMSE / random's (median over seeds) at "
+                f"sample {at}", "informative lower", family, per_world)
+
+
+def versus_fixed(family: Family, fixed: Family) -> Row:
+    """Informative's final NMSE with re-estimation over the same learner's with its initial
+    hyperparameters kept (``fixed``: those trials, same worlds)."""
+    n = budget_of(family)
+
+    def per_world(world: str) -> tuple[Bounded, dict]:
+        for t in runs_of(fixed, world, INFORMATIVE):
+            if np.any(t.column("reestimated") != 0):
+                raise SweepError(f"{t.folder}: re-estimated, so it is no trial with fixed "
+                                 "hyperparameters")
+        ours, theirs = _nmse_at(family, world, INFORMATIVE, n), _nmse_at(fixed, world, INFORMATIVE, n)
+        return Bounded.exact(ours / theirs), {"reestimating_nmse": ours, "fixed_nmse": theirs}
+
+    return _row("vs_fixed", f"informative's NMSE at sample {n}: re-estimating / fixed initial "
+                "hyperparameters", "—", family, per_world)
+
+
+# --------------------------------------------------------------------------- checks
+
+@dataclass(frozen=True)
+class Check:
+    """One acceptance check of issue 12 over a family: whether it passed (None: what was run
+    cannot decide it), the measured figure as text, and per-world details."""
+
+    key: str
+    what: str
+    target: str
+    passed: bool | None
+    measured: str
+    details: dict[str, dict[str, Any]] = field(default_factory=dict)
+
+
+def check_below(family: Family, key: str, what: str, level: Callable[[Trial], float],
+                start: int) -> Check:
+    """Informative's NMSE below ``level(trial)`` at every sample >= ``start``, on every world
+    (and every seed of it)."""
+    details = {}
+    for world in family:
+        runs = runs_of(family, world, INFORMATIVE)
+        firsts = [first_not_below(t.column("sample"), t.column("nmse"), float(level(t)), start)
+                  for t in runs]
+        bad = [f for f in firsts if f is not None]
+        details[world] = {"level": float(level(runs[0])), "first_not_below": min(bad) if bad else None}
+    failing = [w for w, d in details.items() if d["first_not_below"] is not None]
+    measured = f"{len(family) - len(failing)}/{len(family)} worlds"
+    if failing:
+        measured += "; not " + ", ".join(
+            f"{w} (from sample {details[w]['first_not_below']})" for w in failing)
+    return Check(key, what, f"from sample {start} on, every world", not failing, measured,
+                 details)
+
+
+def check_below_flat_prior(family: Family, start: int = 20) -> Check:
+    """Informative below the flat map of its initial prior (summary.json ``flat_prior_nmse``)."""
+    return check_below(family, "below_flat_prior", "informative below its flat prior map",
+                       lambda t: t.key("flat_prior_nmse"), start)
+
+
+def check_below_one(family: Family, start: int = 100) -> Check:
+    """Informative below NMSE 1, the map of the true mean whatever the prior."""
+    return check_below(family, "below_nmse_1", "informative below NMSE 1 (the true-mean map)",
+                       lambda t: 1.0, start)
+
+
+def check_below_random_median(family: Family, start: int = 100) -> Check:
+    """The median over worlds of informative's NMSE below the median over worlds of random's
+    (each world's random curve the median over its seeds) at every sample >= ``start``."""
+    ours, theirs, samples = [], [], None
+    for world in family:
+        for curves, planner in ((ours, INFORMATIVE), (theirs, RANDOM)):
+            s, v = median_curve(runs_of(family, world, planner), "nmse")
+            samples = s if samples is None else samples
+            if not np.array_equal(s, samples):
+                raise SweepError(f"{world} / {planner}: other sample counts than the family's")
+            curves.append(v)
+    window = samples >= start
+    bad = window & ~(np.median(ours, axis=0) < np.median(theirs, axis=0))
+    n_window, n_bad = int(np.count_nonzero(window)), int(np.count_nonzero(bad))
+    measured = (f"at all {n_window} samples" if n_bad == 0 else
+                f"not at {n_bad} of {n_window} samples (first: {int(samples[bad][0])})")
+    return Check("below_random_median", "informative below random (medians over worlds)",
+                 f"from sample {start} on", n_bad == 0 if n_window else None, measured)
+
+
+def coverage_fraction(t: Trial, after: int, band: tuple[float, float]) -> float:
+    """The fraction of samples > ``after`` whose coverage95 lies in ``band`` (inclusive);
+    NaN if the trial has no sample after ``after``."""
+    samples, cov = t.column("sample"), t.column("coverage95")
+    window = samples > after
+    if not window.any():
+        return math.nan
+    return float(np.mean((cov[window] >= band[0]) & (cov[window] <= band[1])))
+
+
+def coverage(family: Family, after: int = 200, band: tuple[float, float] = (0.85, 0.99),
+             need: float = 0.9) -> tuple[Row, Check]:
+    """Honest uncertainty: per world, the fraction of informative's samples after ``after``
+    whose coverage95 lies in ``band`` (median over seeds); the check asks the median over
+    worlds to be >= ``need``."""
+    what = f"informative: fraction of samples after {after} with coverage95 in [{band[0]}, {band[1]}]"
+
+    def per_world(world: str) -> tuple[Bounded, dict]:
+        f = float(np.median([coverage_fraction(t, after, band)
+                             for t in runs_of(family, world, INFORMATIVE)]))
+        return (UNKNOWN if math.isnan(f) else Bounded.exact(f)), {}
+
+    row = _row("coverage95", what, "—", family, per_world)
+    median = row.spread.median
+    passed = median.lo >= need if median.is_exact else None
+    return row, Check("coverage95", f"coverage95 in [{band[0]}, {band[1]}]",
+                      f"≥ {need:.0%} of samples after {after} (median over worlds)", passed,
+                      f"median {row.spread.text()}")
+
+
+def reestimation_spikes(t: Trial, window: int = 20, factor: float = 1.5) -> list[int]:
+    """Samples s of the trial's re-estimations (metrics.csv ``reestimated`` != 0) after which
+    NMSE rises above ``factor`` x its value before the fit, within ``window`` samples.
+
+    Row s is scored after the fit made at sample s, so "before" is row s - 1 and the rise is
+    looked for in rows s .. s + window (fewer at the end of the trial): a fit that breaks the
+    map at once, or for a few samples only, is caught as well as one that drifts; a fit
+    that lowers NMSE and is followed by a modest rise is not.
     """
-    from asvsim.core.config import load_toml
-    from asvsim.world.geofence import Geofence
-    from asvsim.mission.config import TrialConfig
-    from asvsim.mission.run import load_trial_world
-    from asvsim.mission.loop import build_planner
-
-    folder = Path(folder)
-    cfg = load_toml(TrialConfig, folder / "config.toml")
-    if not cfg.planner.startswith("lawnmower") or cfg.platform != "kinematic":
-        raise ValueError(f"{folder}: first_pass_samples needs a kinematic lawnmower trial")
-    world = load_trial_world(cfg)
-    start = world.check_start(cfg.start_xy if cfg.start_xy is not None else world.default_start)
-    fence = Geofence(world.bathymetry, start)
-    waypoints = build_planner(cfg, world, fence).plan(None, start)
-    route = np.vstack([start, fence.route(start, waypoints)])
-    length = polyline_length(route)
-    step = cfg.kinematic.step_m or min(world.bathymetry.dx, world.bathymetry.dy)
-    curve = load_curve(folder)
-    beyond = np.flatnonzero(curve["distance_m"] > length - step)
-    if beyond.size == 0:
-        raise ValueError(f"{folder}: trial ended at {curve['distance_m'][-1]:.1f} m, before its "
-                         f"sweep ({length:.1f} m): raise its sample budget")
-    return int(curve["sample"][beyond[0]])
+    nmse, samples = t.column("nmse"), t.column("sample")
+    flagged = []
+    for i in np.flatnonzero(t.column("reestimated") != 0):
+        before = nmse[i - 1] if i > 0 else nmse[i]
+        if not np.all(nmse[i: i + window + 1] <= factor * before):  # NaN counts as a rise
+            flagged.append(int(samples[i]))
+    return flagged
 
 
-def _curves(sweepdir: Path, rows: list[dict]) -> dict[tuple, dict]:
-    """(world, seed) -> metrics curve of the given trials."""
-    return {(r["world"], r["seed"]): load_curve(sweepdir / r["trial_id"]) for r in rows}
+def _summed(runs: Iterable[Trial], key: str) -> int | None:
+    """The sum of summary.json's ``key`` over ``runs``; None unless every trial reports it."""
+    values = [t.summary.get(key) for t in runs]
+    return None if any(v is None for v in values) else int(sum(values))
 
 
-def _pass_ends(sweepdir: Path, rows: list[dict], pass_end: Callable) -> dict[tuple, int]:
-    """(world, seed) -> the sample at which the lawnmower trial's first sweep ends."""
-    return {(r["world"], r["seed"]): pass_end(sweepdir / r["trial_id"]) for r in rows}
+def check_reestimations(family: Family, window: int = 20, factor: float = 1.5) -> Check:
+    """No re-estimation that raises informative's NMSE by more than ``factor`` within
+    ``window`` samples (:func:`reestimation_spikes`), with the attempted / accepted counts
+    of summary.json when the trials report them."""
+    details = {}
+    for world in family:
+        runs = runs_of(family, world, INFORMATIVE)
+        spikes = sorted(s for t in runs for s in reestimation_spikes(t, window, factor))
+        details[world] = {
+            "reestimated_samples": int(sum(np.count_nonzero(t.column("reestimated")) for t in runs)),
+            "spikes": len(spikes), "spike_samples": " ".join(map(str, spikes)),
+            "attempted": _summed(runs, "reestimations_attempted"),
+            "accepted": _summed(runs, "reestimations_accepted")}
+    total = sum(d["spikes"] for d in details.values())
+    marked = sum(d["reestimated_samples"] for d in details.values())
+    measured = f"{total} of {marked} re-estimations"
+    counts = {k: [d[k] for d in details.values()] for k in ("accepted", "attempted")}
+    if all(None not in v for v in counts.values()):
+        measured += (f"; accepted / attempted fits: {sum(counts['accepted'])} / "
+                     f"{sum(counts['attempted'])}")
+    return Check("reestimation_spikes", f"re-estimations raising NMSE by more than x{factor} "
+                 f"within {window} samples", "0", total == 0, measured, details)
 
 
-def _by_planner(sweepdir: Path, platform: str, rho0: float | None) -> dict[str, list[dict]]:
-    """Finished trials of ``platform`` (and ``rho0``) grouped by planner."""
-    keep = [r for r in load_results(sweepdir) if r["platform"] == platform
-            and (rho0 is None or r["rho0"] == rho0)]
-    return {k[0]: v for k, v in group_rows(keep, ("planner",)).items()}
+def check_claim1(row: Row, median_max: float, unreached_max: int) -> Check:
+    """Claim 1 the paper's way holds: median ratio <= ``median_max`` with at most
+    ``unreached_max`` worlds where lawnmower-high never reaches the target."""
+    s = row.spread
+    median_ok, unreached = s.median.at_most(median_max), s.n - s.reached
+    passed = None if median_ok is None else (median_ok and unreached <= unreached_max)
+    return Check("claim1_paper", "claim 1, the paper's way",
+                 f"median ratio ≤ {median_max}, ≤ {unreached_max} worlds not reached", passed,
+                 f"median {s.median.text()}, {unreached} not reached")
 
 
-def samples_ratio_vs_lawnmower_high(sweepdir: str | Path, platform: str = "kinematic",
-                                    rho0: float = 0.6, informative_dir: str | Path | None = None,
-                                    informative_rho0: float | None = None,
-                                    pass_end: Callable = first_pass_samples) -> dict:
-    """Comparison 1: samples informative needs to reach the NMSE lawnmower-high has when its
-    sweep ends, and that count divided by the sweep's sample count, per (world, seed).
-
-    ``informative_dir``: a sweep with longer informative trials (same worlds and seeds) to
-    look in, for when informative does not get there within ``sweepdir``'s budget, or with
-    other settings; ``informative_rho0`` picks its trials of another rho0. NaN where it
-    never gets there; ``reached`` counts where it did.
-    """
-    sweepdir = Path(sweepdir)
-    planners = _by_planner(sweepdir, platform, rho0)
-    lh = _curves(sweepdir, planners["lawnmower-high"])
-    lh_end = _pass_ends(sweepdir, planners["lawnmower-high"], pass_end)
-    inf_dir = Path(informative_dir) if informative_dir is not None else sweepdir
-    inf_rho0 = rho0 if informative_rho0 is None else informative_rho0
-    inf = _curves(inf_dir, _by_planner(inf_dir, platform, inf_rho0)["informative"])
-    per_trial = {}
-    for key in sorted(set(lh) & set(inf)):
-        n_lh = float(lh_end[key])
-        target = value_at(lh[key]["sample"], lh[key]["nmse"], n_lh)
-        n_inf = samples_to_reach(inf[key]["sample"], inf[key]["nmse"], target)
-        per_trial[key] = {"lh_samples": n_lh, "lh_final_nmse": target,
-                          "informative_samples": n_inf, "ratio": n_inf / n_lh,
-                          "informative_budget": float(inf[key]["sample"][-1])}
-    values = per_trial.values()
-    return {"per_trial": per_trial,
-            "lh_samples": mean_sd(v["lh_samples"] for v in values),
-            "lh_final_nmse": mean_sd(v["lh_final_nmse"] for v in values),
-            "informative_samples": mean_sd(v["informative_samples"] for v in values),
-            "informative_budget": mean_sd(v["informative_budget"] for v in values),
-            "ratio": mean_sd(v["ratio"] for v in values),
-            "reached": sum(math.isfinite(v["ratio"]) for v in values),
-            "trials": len(per_trial)}
+def check_claim1_strict(row: Row, reached_min: int | None) -> Check:
+    """Claim 1 strict reached on at least ``reached_min`` worlds (None: reported, no target)."""
+    s = row.spread
+    return Check("claim1_strict", "claim 1, strict",
+                 "—" if reached_min is None else f"reached on ≥ {reached_min} worlds",
+                 None if reached_min is None else s.reached >= reached_min,
+                 f"reached on {s.reached}/{s.n}")
 
 
-def nmse_at_lawnmower_low_end(sweepdir: str | Path, platform: str = "kinematic",
-                              rho0: float = 0.6, pass_end: Callable = first_pass_samples) -> dict:
-    """Comparison 2: each planner's NMSE at the sample count where lawnmower-low (same world
-    and seed) finishes its sweep. Returns {"samples": mean_sd, planner: mean_sd of NMSE}."""
-    sweepdir = Path(sweepdir)
-    planners = _by_planner(sweepdir, platform, rho0)
-    ends = _pass_ends(sweepdir, planners["lawnmower-low"], pass_end)
-    out = {"samples": mean_sd(float(n) for n in ends.values())}
-    for planner, rows in planners.items():
-        out[planner] = mean_sd(value_at(c["sample"], c["nmse"], ends[key])
-                               for key, c in _curves(sweepdir, rows).items() if key in ends)
-    return out
+def check_reestimation_earns_its_place(row: Row) -> Check:
+    """Re-estimation beats fixed initial hyperparameters: over the worlds of ``row``
+    (:func:`versus_fixed`), the median final NMSE with re-estimation below the one without."""
+    ours = float(np.median([d["reestimating_nmse"] for d in row.details.values()]))
+    theirs = float(np.median([d["fixed_nmse"] for d in row.details.values()]))
+    return Check("reestimation_vs_fixed", "re-estimation beats fixed hyperparameters",
+                 "median final NMSE lower", ours < theirs,
+                 f"median final NMSE {ours:.3g} re-estimating, {theirs:.3g} fixed")
 
 
-def samples_to_reach_by_planner(sweepdir: str | Path, targets: tuple[float, ...],
-                                platform: str = "kinematic", rho0: float = 0.6) -> dict:
-    """Per planner and NMSE target: mean_sd of the samples each trial needs to get there,
-    over the trials that do, and how many of all do ({planner: {target: (stat, reached, n)}})."""
-    sweepdir = Path(sweepdir)
-    out = {}
-    for planner, rows in _by_planner(sweepdir, platform, rho0).items():
-        curves = _curves(sweepdir, rows).values()
-        out[planner] = {}
-        for target in targets:
-            hits = [samples_to_reach(c["sample"], c["nmse"], target) for c in curves]
-            out[planner][target] = (mean_sd(hits), sum(math.isfinite(h) for h in hits), len(hits))
-    return out
+# --------------------------------------------------------------------------- families
+
+@dataclass(frozen=True)
+class FamilySpec:
+    """A family of worlds and issue 12's thresholds for it."""
+
+    name: str
+    claim1_median_max: float
+    claim1_unreached_max: int = 2
+    strict_reached_min: int | None = None
 
 
-def platform_cost(physical_dir: str | Path, kinematic_dir: str | Path,
-                  physical: str = "mujoco") -> dict:
-    """What the physical platform costs against the ideal one, per planner: the physical
-    trials' final MSE, the kinematic trial's MSE (same world, seed, planner) at the same
-    sample count, and their ratio ({planner: {"physical", "kinematic", "ratio"}: mean_sd})."""
-    physical_dir, kinematic_dir = Path(physical_dir), Path(kinematic_dir)
-    phys = _by_planner(physical_dir, physical, None)
-    kin = _by_planner(kinematic_dir, "kinematic", None)
-    out = {}
-    for planner in sorted(set(phys) & set(kin)):
-        kin_curves = _curves(kinematic_dir, kin[planner])
-        pairs = []
-        for key, c in _curves(physical_dir, phys[planner]).items():
-            if key in kin_curves:
-                k = kin_curves[key]
-                at_same_count = value_at(k["sample"], k["mse"], c["sample"][-1])
-                pairs.append((float(c["mse"][-1]), at_same_count))
-        out[planner] = {"physical": mean_sd(a for a, _ in pairs),
-                        "kinematic": mean_sd(b for _, b in pairs),
-                        "ratio": mean_sd(a / b for a, b in pairs)}
-    return out
+LAKES = FamilySpec("lakes", claim1_median_max=0.55, strict_reached_min=8)
+OCEANS = FamilySpec("oceans", claim1_median_max=0.65)
 
 
-def ping_errors(sweepdir: str | Path, platform: str = "mujoco") -> dict:
-    """Per planner, mean_sd over trials of the RMS position error of the pings [m] (the EKF's
-    transducer position against the true one) and of the RMS depth error of the valid
-    soundings [m] (measured against the truth under the transducer), from samples.csv."""
-    sweepdir = Path(sweepdir)
-    out = {}
-    for planner, rows in _by_planner(sweepdir, platform, None).items():
-        pos, depth = [], []
-        for r in rows:
-            with (sweepdir / r["trial_id"] / "samples.csv").open(newline="") as fh:
-                table = np.genfromtxt(fh, delimiter=",", names=True)
-            err = np.hypot(table["x_est"] - table["x_true"], table["y_est"] - table["y_true"])
-            valid = np.isfinite(table["depth_measured"])
-            pos.append(float(np.sqrt(np.mean(err ** 2))))
-            depth.append(float(np.sqrt(np.mean(
-                (table["depth_measured"][valid] - table["depth_true"][valid]) ** 2))))
-        out[planner] = {"position_rms_m": mean_sd(pos), "depth_rms_m": mean_sd(depth)}
-    return out
+@dataclass(frozen=True)
+class FamilyReport:
+    """Every row and check of one family, keyed by their ``key``."""
+
+    spec: FamilySpec
+    worlds: tuple[str, ...]
+    budget: int
+    rows: dict[str, Row]
+    checks: dict[str, Check]
 
 
-def final_by(sweepdir: str | Path, key: str, metric: str = "final_nmse",
-             world: str | None = None, platform: str | None = None,
-             planner: str | None = None) -> dict:
-    """mean_sd of ``metric`` per value of ``key`` (e.g. "rho0", "planner") over the matching
-    finished trials; also the mean number of re-estimations per group."""
-    rows = [r for r in load_results(sweepdir)
-            if (world is None or r["world"] == world)
-            and (platform is None or r["platform"] == platform)
-            and (planner is None or r["planner"] == planner)]
-    out = {}
-    for (value,), group in sorted(group_rows(rows, (key,)).items()):
-        out[value] = {metric: mean_sd(r[metric] for r in group),
-                      "reestimations": mean_sd(r["reestimations"] for r in group),
-                      "samples": mean_sd(float(r["samples"]) for r in group)}
-    return out
+def family_report(spec: FamilySpec, family: Family, fixed: Family | None = None,
+                  at: int = CLAIM1_AT) -> FamilyReport:
+    """All comparisons and checks of ``family``; ``fixed``: informative trials of the same
+    worlds with re-estimation off (rho0 = 1), for the check that re-estimation earns its
+    place (skipped when None); ``at``: claim 1's sample."""
+    if not family:
+        raise SweepError(f"{spec.name}: no trials")
+    budget = budget_of(family)
+    cover_row, cover_check = coverage(family)
+    rows = [claim1_paper(family, at), claim1_strict(family), claim2(family),
+            own_sweep_end_nmse(family, LAWNMOWER_HIGH), own_sweep_end_nmse(family, LAWNMOWER_LOW),
+            versus_random(family, at), versus_random(family, budget), cover_row]
+    checks = [check_claim1(rows[0], spec.claim1_median_max, spec.claim1_unreached_max),
+              check_claim1_strict(rows[1], spec.strict_reached_min),
+              check_below_flat_prior(family), check_below_one(family),
+              check_below_random_median(family), cover_check, check_reestimations(family)]
+    if fixed is not None:
+        rows.append(versus_fixed(family, fixed))
+        checks.append(check_reestimation_earns_its_place(rows[-1]))
+    return FamilyReport(spec, tuple(family), budget, {r.key: r for r in rows},
+                        {c.key: c for c in checks})
 
 
-def fmt(stat: tuple[float, float, int], digits: int = 3) -> str:
-    """"mean +/- sd (n=...)" for a mean_sd tuple; "n/a" when there are no values."""
-    mean, sd, n = stat
-    if n == 0:
-        return "n/a"
-    if math.isfinite(sd) and sd <= 1e-9 * abs(mean):
-        sd = 0.0  # identical trials: float round-off of their mean, not a spread
-    sd_text = f" ± {sd:.{digits}g}" if math.isfinite(sd) else ""
-    return f"{mean:.{digits}g}{sd_text} (n={n})"
+# --------------------------------------------------------------------------- MuJoCo
+
+def paired_by_seed(trials: Iterable[Trial], a: str = INFORMATIVE, b: str = RANDOM) -> list[Row]:
+    """The boat comparison: planners ``a`` and ``b`` on the same world and seed; per
+    (world, seed) each one's final MSE [m^2] and sample count, and the paired difference
+    of final MSE, b - a."""
+    by: dict[tuple, dict[str, Trial]] = {}
+    for t in trials:
+        by.setdefault((t.world, t.seed), {})[t.planner] = t
+    pairs = {f"{w} seed {s}": v for (w, s), v in sorted(by.items()) if a in v and b in v}
+    if not pairs:
+        raise SweepError(f"no {a} and {b} trials of the same world and seed")
+
+    def row(key: str, what: str, paper: str, get: Callable[[dict], float]) -> Row:
+        values = {u: Bounded.exact(float(get(p))) for u, p in pairs.items()}
+        return Row(key, what, paper, values, {u: {} for u in values})
+
+    diff = row(f"{b}_minus_{a}", "", "informative lower",
+               lambda p: p[b].key("final_mse") - p[a].key("final_mse"))
+    wins = sum(v.lo > 0 for v in diff.values.values())
+    return [row(f"{a}_final_mse", f"{a}: final MSE [m²]",
+                "1.40 m² (real lake)" if a == INFORMATIVE else "—", lambda p: p[a].key("final_mse")),
+            row(f"{b}_final_mse", f"{b}: final MSE [m²]", "—", lambda p: p[b].key("final_mse")),
+            Row(diff.key, f"final MSE [m²], {b} − {a}, paired by seed ({a} lower on "
+                f"{wins}/{len(pairs)})", diff.paper, diff.values, diff.details),
+            row(f"{a}_samples", f"{a}: samples", "≈ 1128", lambda p: p[a].key("samples")),
+            row(f"{b}_samples", f"{b}: samples", "—", lambda p: p[b].key("samples"))]
+
+
+# --------------------------------------------------------------------------- output
+
+def world_list(worlds: Iterable[str]) -> str:
+    """World names with runs of consecutive seeds abridged: "lake, lake:0..9"."""
+    parts: list[list] = []  # [name] or [base, first seed, last seed]
+    for w in worlds:
+        base, sep, seed = w.partition(":")
+        last = parts[-1] if parts else None
+        if sep and seed.isdigit() and last and len(last) == 3 and last[0] == base \
+                and int(seed) == last[2] + 1:
+            last[2] = int(seed)
+        elif sep and seed.isdigit():
+            parts.append([base, int(seed), int(seed)])
+        else:
+            parts.append([w])
+    return ", ".join(p[0] if len(p) == 1 else f"{p[0]}:{p[1]}" if p[1] == p[2]
+                     else f"{p[0]}:{p[1]}..{p[2]}" for p in parts)
+
+
+def _cell(s: Spread) -> str:
+    return f"**{s.median.text()}** [{s.q25.text()}, {s.q75.text()}]; {s.reached}/{s.n}"
+
+
+def _verdict(c: Check) -> str:
+    return {True: "✅", False: "❌", None: "❓"}[c.passed] + " " + c.measured
+
+
+def _target(checks: Sequence[tuple[str, Check]]) -> str:
+    """One target text if the families share it, else each family's."""
+    targets = dict.fromkeys(c.target for _, c in checks)
+    if len(targets) == 1:
+        return next(iter(targets))
+    return "; ".join(f"{name}: {c.target}" for name, c in checks)
+
+
+def markdown(families: Sequence[FamilyReport], command: str,
+             mujoco: Sequence[Row] = ()) -> str:
+    """The README's comparison section: rows with the families side by side, issue 12's
+    acceptance checks, then the MuJoCo rows (:func:`paired_by_seed`) if given."""
+    lines = [f"<!-- generated by `{command}`; edit the code, not this table -->", "",
+             f"Regenerate with `{command}` (runs or resumes the sweeps of experiments/, then "
+             "tabulates them); per-world figures are in per_world.csv and per_world.json "
+             "beside this table.", ""]
+    if families:
+        lines += _family_tables(families)
+    if mujoco:
+        lines += ["", f"MuJoCo boat, 1200 s per trial, paired by seed ({mujoco[0].spread.n} "
+                  "pairs; median [IQR] over them):", "",
+                  "| figure | paper | measured |", "|---|---|---|"]
+        lines += [f"| {r.what} | {r.paper} | {r.spread.text()} |" for r in mujoco]
+    return "\n".join(lines) + "\n"
+
+
+def _family_tables(families: Sequence[FamilyReport]) -> list[str]:
+    """The families' rows side by side, then their acceptance checks (Markdown lines)."""
+    names = [f.spec.name for f in families]
+    lines = [f"- {f.spec.name}: {len(f.worlds)} worlds ({world_list(f.worlds)}), kinematic "
+              f"platform, {f.budget} samples per trial" for f in families]
+    lines += ["", "Each figure is a distribution over worlds and seeds, not one trial: it is "
+              "computed per world (the random planner's curve is the median over its seeds, "
+              "sample by sample) and shown as **median** [interquartile range] over the worlds "
+              "(linear interpolation between order statistics), then n reached / n worlds. "
+              "Where a world does not reach a target within the budget its figure is a bound "
+              "(≤, ≥) or unknown, and a quantile that depends on it is shown as such.", "",
+              "| comparison | paper | " + " | ".join(f"{n}: median [IQR]; reached" for n in names)
+              + " |", "|---|---|" + "---|" * len(families)]
+    for key in dict.fromkeys(k for f in families for k in f.rows):
+        row = next(f.rows[key] for f in families if key in f.rows)
+        cells = [_cell(f.rows[key].spread) if key in f.rows else "not run" for f in families]
+        lines.append(f"| {row.what} | {row.paper} | " + " | ".join(cells) + " |")
+    lines += ["", "Acceptance checks (issue 12):", "",
+              "| check | target | " + " | ".join(names) + " |", "|---|---|" + "---|" * len(families)]
+    for key in dict.fromkeys(k for f in families for k in f.checks):
+        present = [(f.spec.name, f.checks[key]) for f in families if key in f.checks]
+        cells = [_verdict(f.checks[key]) if key in f.checks else "not run" for f in families]
+        lines.append(f"| {present[0][1].what} | {_target(present)} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def per_world_records(families: Sequence[FamilyReport],
+                      mujoco: Sequence[Row] = ()) -> list[dict[str, Any]]:
+    """One flat record per (family, world) (for the boat: per world and seed): every row's
+    figure (as text, and its interval ``.lo`` / ``.hi``) and details, and every check's
+    per-world details, under ``<key>`` and ``<key>.<field>``."""
+    groups = [(f.spec.name, f.worlds, list(f.rows.values()), list(f.checks.values()))
+              for f in families]
+    if mujoco:
+        groups.append(("mujoco", tuple(mujoco[0].values), list(mujoco), []))
+    records = []
+    for name, units, rows, checks in groups:
+        for unit in units:
+            rec: dict[str, Any] = {"family": name, "world": unit}
+            for row in rows:
+                v = row.values[unit]
+                rec[row.key], rec[f"{row.key}.lo"], rec[f"{row.key}.hi"] = v.text(6), v.lo, v.hi
+                rec.update({f"{row.key}.{k}": x for k, x in row.details[unit].items()})
+            for check in checks:
+                rec.update({f"{check.key}.{k}": x for k, x in check.details.get(unit, {}).items()})
+            records.append(rec)
+    return records
+
+
+def write_report(out_dir: str | Path, families: Sequence[FamilyReport], command: str,
+                 mujoco: Sequence[Row] = ()) -> str:
+    """Write table.md, per_world.csv and per_world.json into ``out_dir`` (atomically);
+    returns the table."""
+    out_dir = Path(out_dir)
+    text = markdown(families, command, mujoco)
+    records = per_world_records(families, mujoco)
+    columns = list(dict.fromkeys(k for r in records for k in r))
+    atomic_write_csv(out_dir / "per_world.csv", columns,
+                     ([r.get(c, "") if r.get(c) is not None else "" for c in columns]
+                      for r in records))
+    atomic_write_json(out_dir / "per_world.json", {"command": command, "records": records})
+    atomic_write_text(out_dir / "table.md", text)
+    return text
