@@ -311,6 +311,10 @@ def versus_fixed(family: Family, fixed: Family) -> Row:
 
 # --------------------------------------------------------------------------- checks
 
+#: Check.target of a figure reported without a threshold (issue 12 sets none for it).
+NO_TARGET = "—"
+
+
 @dataclass(frozen=True)
 class Check:
     """One acceptance check of issue 12 over a family: whether it passed (None: what was run
@@ -469,7 +473,7 @@ def check_claim1_strict(row: Row, reached_min: int | None) -> Check:
     """Claim 1 strict reached on at least ``reached_min`` worlds (None: reported, no target)."""
     s = row.spread
     return Check("claim1_strict", "claim 1, strict",
-                 "—" if reached_min is None else f"reached on ≥ {reached_min} worlds",
+                 NO_TARGET if reached_min is None else f"reached on ≥ {reached_min} worlds",
                  None if reached_min is None else s.reached >= reached_min,
                  f"reached on {s.reached}/{s.n}")
 
@@ -566,7 +570,7 @@ def paired_by_seed(trials: Iterable[Trial], a: str = INFORMATIVE, b: str = RANDO
 # --------------------------------------------------------------------------- output
 
 def world_list(worlds: Iterable[str]) -> str:
-    """World names with runs of consecutive seeds abridged: "lake, lake:0..9"."""
+    """World names with runs of three or more consecutive seeds abridged: "lake, lake:0..9"."""
     parts: list[list] = []  # [name] or [base, first seed, last seed]
     for w in worlds:
         base, sep, seed = w.partition(":")
@@ -578,8 +582,8 @@ def world_list(worlds: Iterable[str]) -> str:
             parts.append([base, int(seed), int(seed)])
         else:
             parts.append([w])
-    return ", ".join(p[0] if len(p) == 1 else f"{p[0]}:{p[1]}" if p[1] == p[2]
-                     else f"{p[0]}:{p[1]}..{p[2]}" for p in parts)
+    return ", ".join(p[0] if len(p) == 1 else f"{p[0]}:{p[1]}..{p[2]}" if p[2] - p[1] >= 2
+                     else ", ".join(f"{p[0]}:{i}" for i in range(p[1], p[2] + 1)) for p in parts)
 
 
 def _cell(s: Spread) -> str:
@@ -587,6 +591,8 @@ def _cell(s: Spread) -> str:
 
 
 def _verdict(c: Check) -> str:
+    if c.target == NO_TARGET:
+        return c.measured
     return {True: "✅", False: "❌", None: "❓"}[c.passed] + " " + c.measured
 
 
@@ -645,8 +651,8 @@ def _family_tables(families: Sequence[FamilyReport]) -> list[str]:
 def per_world_records(families: Sequence[FamilyReport],
                       mujoco: Sequence[Row] = ()) -> list[dict[str, Any]]:
     """One flat record per (family, world) (for the boat: per world and seed): every row's
-    figure (as text, and its interval ``.lo`` / ``.hi``) and details, and every check's
-    per-world details, under ``<key>`` and ``<key>.<field>``."""
+    figure (as text, and its interval ``.lo`` / ``.hi``, None where unbounded) and details,
+    and every check's per-world details, under ``<key>`` and ``<key>.<field>``."""
     groups = [(f.spec.name, f.worlds, list(f.rows.values()), list(f.checks.values()))
               for f in families]
     if mujoco:
@@ -657,7 +663,9 @@ def per_world_records(families: Sequence[FamilyReport],
             rec: dict[str, Any] = {"family": name, "world": unit}
             for row in rows:
                 v = row.values[unit]
-                rec[row.key], rec[f"{row.key}.lo"], rec[f"{row.key}.hi"] = v.text(6), v.lo, v.hi
+                rec[row.key] = v.text(6)
+                rec[f"{row.key}.lo"] = v.lo if math.isfinite(v.lo) else None
+                rec[f"{row.key}.hi"] = v.hi if math.isfinite(v.hi) else None
                 rec.update({f"{row.key}.{k}": x for k, x in row.details[unit].items()})
             for check in checks:
                 rec.update({f"{check.key}.{k}": x for k, x in check.details.get(unit, {}).items()})
