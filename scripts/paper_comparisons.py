@@ -2,8 +2,10 @@
 
     python scripts/paper_comparisons.py --run --runs runs/paper
 
-runs (or resumes: finished trials are kept) the sweeps named below from experiments/ into
-``runs/paper/<name>/``, then writes ``table.md`` (the README section, verbatim),
+runs (or resumes: finished trials are kept) the sweeps of experiments/ the table reads
+(issue 12's lakes and oceans: informative and the lawnmowers, random's seeds, fixed
+hyperparameters; the boat and its decomposition; rho0; the dynamic field) into
+``runs/paper/<name>/`` (``--only NAME`` for some), then writes ``table.md`` (the README section, verbatim),
 ``per_world.csv`` and ``per_world.json`` into ``--out`` (default: the ``--runs`` folder)
 and prints the table. Without ``--run`` it only reads the sweep folders already there; a
 family none of whose sweeps exist is left out (said on stderr). Every figure is computed by
@@ -19,8 +21,9 @@ from pathlib import Path
 
 from asvsim.core.config import load_toml
 from asvsim.errors import SweepError
-from asvsim.experiments.compare import (CLAIM1_AT, LAKES, OCEANS, family_report, group_family,
-                                        load_trials, paired_by_seed, write_report)
+from asvsim.experiments.compare import (CLAIM1_AT, LAKES, OCEANS, Section, boat_rows,
+                                        dynamic_rows, family_report, group_family, load_trials,
+                                        platform_cost, rho0_rows, write_report)
 from asvsim.experiments.config import SweepConfig
 from asvsim.experiments.executors import LocalExecutor, default_workers
 from asvsim.experiments.sweep import run_sweep
@@ -30,8 +33,14 @@ EXPERIMENTS = Path(__file__).resolve().parent.parent / "experiments"
 FAMILIES = {LAKES: (("paper_lakes", "paper_lakes_random"), "paper_lakes_fixed"),
             OCEANS: (("paper_oceans", "paper_oceans_random"), "paper_oceans_fixed")}
 MUJOCO = "paper_mujoco"
+#: the boat's decomposition: (label, sweep), and the kinematic twin of the boat's sweeps
+BOAT_VARIANTS = (("full boat", MUJOCO), ("ideal sounder", "paper_mujoco_ideal_sounder"),
+                 ("ideal position", "paper_mujoco_ideal_position"))
+BOAT_KINEMATIC = "paper_mujoco_kinematic"
+RHO0, DYNAMIC = "paper_rho0", "paper_dynamic"
+#: every sweep the table reads, in the order --run runs them (issue 12's first)
 ALL_EXPERIMENTS = tuple(n for sweeps, fixed in FAMILIES.values() for n in (*sweeps, fixed)) \
-    + (MUJOCO,)
+    + tuple(n for _, n in BOAT_VARIANTS) + (BOAT_KINEMATIC, RHO0, DYNAMIC)
 
 
 def run_experiments(runs: Path, workers: int, names: list[str]) -> None:
@@ -57,6 +66,32 @@ def read_family(runs: Path, names: tuple[str, ...]):
     return group_family(t for folder in found for t in load_trials(folder))
 
 
+def other_sections(runs: Path) -> list[Section]:
+    """The tables of the other sweeps found under ``runs``: the boat (and what it costs
+    against the kinematic platform), rho0, the dynamic field."""
+    def have(name: str) -> bool:
+        return (runs / name / "results.csv").is_file()
+
+    sections = []
+    if have(MUJOCO):
+        rows = boat_rows(load_trials(runs / MUJOCO))
+        if have(BOAT_KINEMATIC):
+            kinematic = load_trials(runs / BOAT_KINEMATIC)
+            for label, name in BOAT_VARIANTS:
+                if have(name):
+                    rows += platform_cost(load_trials(runs / name), kinematic, label)
+        sections.append(Section("mujoco", "MuJoCo boat on `lake`, 1200 s per trial, informative "
+                                "and random paired by seed", tuple(rows)))
+    if have(RHO0):
+        sections.append(Section("rho0", "Re-estimation threshold rho0, kinematic, 2000 samples, "
+                                "one figure per world", tuple(rho0_rows(load_trials(runs / RHO0)))))
+    if have(DYNAMIC):
+        sections.append(Section("dynamic", "Dynamic field (a new frame every 200 samples), "
+                                "kinematic, 2000 samples, paired by world",
+                                tuple(dynamic_rows(load_trials(runs / DYNAMIC)))))
+    return sections
+
+
 def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=Path, default=Path("runs/paper"),
@@ -64,7 +99,7 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--run", action="store_true",
                         help="run (or resume) the sweeps first; otherwise only tabulate")
     parser.add_argument("--only", action="append", choices=ALL_EXPERIMENTS,
-                        help="with --run: only these sweeps (repeatable)")
+                        help="with --run: only these sweeps (repeatable; default: all)")
     parser.add_argument("--workers", type=int, default=default_workers())
     parser.add_argument("--out", type=Path, help="where table.md, per_world.csv and "
                                                  "per_world.json go (default: --runs)")
@@ -91,12 +126,10 @@ def main(argv: list[str]) -> int:
             print(f"{spec.name}: no {fixed_name} sweep; the fixed-hyperparameter check is "
                   "left out", file=sys.stderr)
         reports.append(family_report(spec, family, fixed, at=args.at))
-    mujoco = []
-    if (args.runs / MUJOCO / "results.csv").is_file():
-        mujoco = paired_by_seed(load_trials(args.runs / MUJOCO))
-    if not reports and not mujoco:
+    sections = other_sections(args.runs)
+    if not reports and not sections:
         raise SystemExit(f"{args.runs}: no sweep folders to tabulate (run with --run)")
-    text = write_report(args.out or args.runs, reports, shlex.join(command), mujoco)
+    text = write_report(args.out or args.runs, reports, shlex.join(command), sections)
     print(text, end="")
     return 0
 

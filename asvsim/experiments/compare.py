@@ -538,36 +538,106 @@ def family_report(spec: FamilySpec, family: Family, fixed: Family | None = None,
                         {c.key: c for c in checks})
 
 
-# --------------------------------------------------------------------------- MuJoCo
+# --------------------------------------------------------------------------- other sweeps
 
-def paired_by_seed(trials: Iterable[Trial], a: str = INFORMATIVE, b: str = RANDOM) -> list[Row]:
-    """The boat comparison: planners ``a`` and ``b`` on the same world and seed; per
-    (world, seed) each one's final MSE [m^2] and sample count, and the paired difference
-    of final MSE, b - a."""
+def _exact_row(key: str, what: str, paper: str, values: Mapping[str, float]) -> Row:
+    """A row of figures that are all known exactly."""
+    return Row(key, what, paper, {u: Bounded.exact(float(v)) for u, v in values.items()},
+               {u: {} for u in values})
+
+
+def _pairs(trials: Iterable[Trial], a: str, b: str) -> dict[str, dict[str, Trial]]:
+    """"<world> seed <seed>" -> {planner: trial} for the units where ``a`` and ``b`` both ran."""
     by: dict[tuple, dict[str, Trial]] = {}
     for t in trials:
         by.setdefault((t.world, t.seed), {})[t.planner] = t
     pairs = {f"{w} seed {s}": v for (w, s), v in sorted(by.items()) if a in v and b in v}
     if not pairs:
         raise SweepError(f"no {a} and {b} trials of the same world and seed")
+    return pairs
 
-    def row(key: str, what: str, paper: str, get: Callable[[dict], float]) -> Row:
-        values = {u: Bounded.exact(float(get(p))) for u, p in pairs.items()}
-        return Row(key, what, paper, values, {u: {} for u in values})
 
-    diff = row(f"{b}_minus_{a}", "", "informative lower",
-               lambda p: p[b].key("final_mse") - p[a].key("final_mse"))
-    wins = sum(v.lo > 0 for v in diff.values.values())
-    return [row(f"{a}_final_mse", f"{a}: final MSE [m²]",
-                "1.40 m² (real lake)" if a == INFORMATIVE else "—", lambda p: p[a].key("final_mse")),
-            row(f"{b}_final_mse", f"{b}: final MSE [m²]", "—", lambda p: p[b].key("final_mse")),
-            Row(diff.key, f"final MSE [m²], {b} − {a}, paired by seed ({a} lower on "
-                f"{wins}/{len(pairs)})", diff.paper, diff.values, diff.details),
-            row(f"{a}_samples", f"{a}: samples", "≈ 1128", lambda p: p[a].key("samples")),
-            row(f"{b}_samples", f"{b}: samples", "—", lambda p: p[b].key("samples"))]
+def paired(trials: Iterable[Trial], metric: str, label: str, papers: tuple[str, str, str],
+           a: str = INFORMATIVE, b: str = RANDOM) -> list[Row]:
+    """Planners ``a`` and ``b`` on the same world and seed: each one's summary ``metric``
+    (called ``label`` in the table), and the paired difference b - a, with how many pairs
+    ``a`` is lower in. ``papers``: what the paper says of a, b and the difference."""
+    pairs = _pairs(trials, a, b)
+    diff = {u: p[b].key(metric) - p[a].key(metric) for u, p in pairs.items()}
+    wins = sum(d > 0 for d in diff.values())
+    return [_exact_row(f"{a}_{metric}", f"{a}: {label}", papers[0],
+                       {u: p[a].key(metric) for u, p in pairs.items()}),
+            _exact_row(f"{b}_{metric}", f"{b}: {label}", papers[1],
+                       {u: p[b].key(metric) for u, p in pairs.items()}),
+            _exact_row(f"{b}_minus_{a}_{metric}", f"{label}, {b} − {a}, paired by seed ({a} "
+                       f"lower in {wins}/{len(pairs)})", papers[2], diff)]
+
+
+def boat_rows(trials: Iterable[Trial]) -> list[Row]:
+    """The MuJoCo comparison (informative against random, paired by seed): final MSE, the
+    paired difference, and the sample counts the boat took."""
+    trials = list(trials)
+    pairs = _pairs(trials, INFORMATIVE, RANDOM)
+    return paired(trials, "final_mse", "final MSE [m²]",
+                  ("1.40 m² (real lake)", "—", "informative lower")) + [
+        _exact_row(f"{p}_samples", f"{p}: samples", "≈ 1128" if p == INFORMATIVE else "—",
+                   {u: v[p].key("samples") for u, v in pairs.items()})
+        for p in (INFORMATIVE, RANDOM)]
+
+
+def platform_cost(boat: Iterable[Trial], kinematic: Iterable[Trial], label: str) -> list[Row]:
+    """What the boat costs against the ideal platform, per planner: its final MSE over the
+    kinematic trial's MSE (same world, seed, planner) at exactly the boat's sample count."""
+    kin = {(t.world, t.seed, t.planner): t for t in kinematic}
+    per_planner: dict[str, dict[str, float]] = {}
+    for t in boat:
+        k = kin.get((t.world, t.seed, t.planner))
+        if k is None:
+            continue
+        n = int(t.key("samples"))
+        at = at_sample(k.column("sample"), k.column("mse"), n, str(k.folder))
+        per_planner.setdefault(t.planner, {})[f"{t.world} seed {t.seed}"] = t.key("final_mse") / at
+    if not per_planner:
+        raise SweepError(f"{label}: no boat trial has a kinematic twin (same world, seed, planner)")
+    return [_exact_row(f"cost_{label}_{p}".replace(" ", "_"),
+                       f"{label}, {p}: boat MSE / kinematic MSE at the boat's sample count", "—",
+                       v) for p, v in sorted(per_planner.items())]
+
+
+def rho0_rows(trials: Iterable[Trial]) -> list[Row]:
+    """Informative's final NMSE per re-estimation threshold rho0, one figure per world (and
+    seed), with the median number of re-estimations."""
+    by: dict[float, dict[str, Trial]] = {}
+    for t in trials:
+        if t.planner == INFORMATIVE:
+            by.setdefault(t.rho0, {})[f"{t.world} seed {t.seed}"] = t
+    rows = []
+    for rho0, units in sorted(by.items()):
+        reest = float(np.median([len(t.key("reestimation_samples")) for t in units.values()]))
+        rows.append(_exact_row(f"rho0_{rho0:g}", f"informative final NMSE, rho0 = {rho0:g} "
+                               f"(median {reest:g} re-estimations)",
+                               "rho0 = 0.6" if rho0 == 0.6 else "—",
+                               {u: t.key("final_nmse") for u, t in units.items()}))
+    return rows
+
+
+def dynamic_rows(trials: Iterable[Trial]) -> list[Row]:
+    """The piecewise-static field: informative against random, final NMSE, paired."""
+    return paired(trials, "final_nmse", "final NMSE",
+                  ("converges ≈ 0.1 above static", "does not converge", "informative lower"))
 
 
 # --------------------------------------------------------------------------- output
+
+@dataclass(frozen=True)
+class Section:
+    """A table of rows from other sweeps (the boat, rho0, the dynamic field): its key in the
+    per-world files, its title, its rows."""
+
+    key: str
+    title: str
+    rows: tuple[Row, ...]
+
 
 def world_list(worlds: Iterable[str]) -> str:
     """World names with runs of three or more consecutive seeds abridged: "lake, lake:0..9"."""
@@ -605,20 +675,20 @@ def _target(checks: Sequence[tuple[str, Check]]) -> str:
 
 
 def markdown(families: Sequence[FamilyReport], command: str,
-             mujoco: Sequence[Row] = ()) -> str:
+             sections: Sequence[Section] = ()) -> str:
     """The README's comparison section: rows with the families side by side, issue 12's
-    acceptance checks, then the MuJoCo rows (:func:`paired_by_seed`) if given."""
+    acceptance checks, then one table per further section (e.g. the MuJoCo rows)."""
     lines = [f"<!-- generated by `{command}`; edit the code, not this table -->", "",
              f"Regenerate with `{command}` (runs or resumes the sweeps of experiments/, then "
              "tabulates them); per-world figures are in per_world.csv and per_world.json "
              "beside this table.", ""]
     if families:
         lines += _family_tables(families)
-    if mujoco:
-        lines += ["", f"MuJoCo boat, 1200 s per trial, paired by seed ({mujoco[0].spread.n} "
-                  "pairs; median [IQR] over them):", "",
+    for section in sections:
+        n = len({u for r in section.rows for u in r.values})
+        lines += ["", f"{section.title} (n = {n}; median [IQR]):", "",
                   "| figure | paper | measured |", "|---|---|---|"]
-        lines += [f"| {r.what} | {r.paper} | {r.spread.text()} |" for r in mujoco]
+        lines += [f"| {r.what} | {r.paper} | {r.spread.text()} |" for r in section.rows]
     return "\n".join(lines) + "\n"
 
 
@@ -649,19 +719,19 @@ def _family_tables(families: Sequence[FamilyReport]) -> list[str]:
 
 
 def per_world_records(families: Sequence[FamilyReport],
-                      mujoco: Sequence[Row] = ()) -> list[dict[str, Any]]:
-    """One flat record per (family, world) (for the boat: per world and seed): every row's
+                      sections: Sequence[Section] = ()) -> list[dict[str, Any]]:
+    """One flat record per (family or section, world; "world seed s" where seeds pair): every row's
     figure (as text, and its interval ``.lo`` / ``.hi``, None where unbounded) and details,
     and every check's per-world details, under ``<key>`` and ``<key>.<field>``."""
     groups = [(f.spec.name, f.worlds, list(f.rows.values()), list(f.checks.values()))
               for f in families]
-    if mujoco:
-        groups.append(("mujoco", tuple(mujoco[0].values), list(mujoco), []))
+    groups += [(sec.key, tuple(dict.fromkeys(u for r in sec.rows for u in r.values)),
+                list(sec.rows), []) for sec in sections]
     records = []
     for name, units, rows, checks in groups:
         for unit in units:
             rec: dict[str, Any] = {"family": name, "world": unit}
-            for row in rows:
+            for row in (r for r in rows if unit in r.values):
                 v = row.values[unit]
                 rec[row.key] = v.text(6)
                 rec[f"{row.key}.lo"] = v.lo if math.isfinite(v.lo) else None
@@ -674,12 +744,12 @@ def per_world_records(families: Sequence[FamilyReport],
 
 
 def write_report(out_dir: str | Path, families: Sequence[FamilyReport], command: str,
-                 mujoco: Sequence[Row] = ()) -> str:
+                 sections: Sequence[Section] = ()) -> str:
     """Write table.md, per_world.csv and per_world.json into ``out_dir`` (atomically);
     returns the table."""
     out_dir = Path(out_dir)
-    text = markdown(families, command, mujoco)
-    records = per_world_records(families, mujoco)
+    text = markdown(families, command, sections)
+    records = per_world_records(families, sections)
     columns = list(dict.fromkeys(k for r in records for k in r))
     atomic_write_csv(out_dir / "per_world.csv", columns,
                      ([r.get(c, "") if r.get(c) is not None else "" for c in columns]

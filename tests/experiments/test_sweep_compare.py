@@ -21,8 +21,9 @@ from asvsim.experiments.compare import (LAKES, budget_of, check_below_flat_prior
                                         check_below_one, check_below_random_median,
                                         check_reestimations, claim1_paper, claim1_strict, claim2,
                                         coverage, family_report, group_family, load_trials,
-                                        own_sweep_end_nmse, paired_by_seed,
-                                        per_world_records, reestimation_spikes, versus_fixed,
+                                        own_sweep_end_nmse, per_world_records, platform_cost,
+                                        reestimation_spikes, rho0_rows, boat_rows, dynamic_rows,
+                                        versus_fixed,
                                         versus_random, world_list, write_report)
 
 SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "paper_comparisons.py"
@@ -40,7 +41,7 @@ class FakeSweep:
             summary=None, status="done"):
         nmse = np.asarray(nmse, dtype=float)
         tid = f"{world.replace(':', '-')}__{planner}__{platform}__rho{rho0:g}__seed{seed}"
-        cols = {"sample": np.arange(1, nmse.size + 1), "nmse": nmse,
+        cols = {"sample": np.arange(1, nmse.size + 1), "mse": 4 * nmse, "nmse": nmse,
                 "reestimated": np.zeros(nmse.size, dtype=int),
                 "coverage95": np.full(nmse.size, 0.95)}
         cols.update(columns or {})
@@ -359,21 +360,56 @@ def test_world_list_abridges_runs_of_seeds():
     assert world_list(["ocean:0", "ocean:1", "ocean:2"]) == "ocean:0..2"
 
 
-def test_paired_by_seed_differences(tmp_path):
+def test_boat_rows_pair_by_seed(tmp_path):
     sweep = FakeSweep(tmp_path)
     inf, rnd = [0.3, 0.7, 0.3, 0.2, 0.3], [0.6, 0.5, 3.0, 5.7, 0.6]
     for seed, (a, b) in enumerate(zip(inf, rnd)):
         sweep.add("lake", "informative", [1.0, a / 4], seed=seed, platform="mujoco")
-        sweep.add("lake", "random", [1.0, b / 4], seed=seed, platform="mujoco")
-    rows = {r.key: r for r in paired_by_seed(load_trials(sweep.close()))}
-    diff = rows["random_minus_informative"]
+        sweep.add("lake", "random", [1.0, b / 4, b / 4], seed=seed, platform="mujoco")
+    sweep.add("lake", "random", [1.0, 9.0], seed=7, platform="mujoco")  # no partner: left out
+    rows = {r.key: r for r in boat_rows(load_trials(sweep.close()))}
+    diff = rows["random_minus_informative_final_mse"]
     expected = np.subtract(rnd, inf)
+    assert list(diff.values) == [f"lake seed {s}" for s in range(5)]
     assert [v.lo for v in diff.values.values()] == pytest.approx(expected)
     q25, q50, q75 = np.percentile(expected, [25, 50, 75])
     assert (diff.spread.q25.lo, diff.spread.median.lo, diff.spread.q75.lo) == pytest.approx(
         (q25, q50, q75))
-    assert "informative lower on 4/5" in diff.what
+    assert "informative lower in 4/5" in diff.what
     assert rows["informative_final_mse"].spread.median.lo == pytest.approx(0.3)
+    assert rows["random_samples"].spread.median == Bounded.exact(3)
+
+
+def test_platform_cost_reads_the_kinematic_mse_at_the_boats_sample_count(tmp_path):
+    boat, kin = FakeSweep(tmp_path / "boat"), FakeSweep(tmp_path / "kin")
+    kin_nmse = np.linspace(1.0, 0.1, 10)  # mse = 4 nmse; the boat took 6 samples
+    for seed in (0, 1):
+        boat.add("lake", "informative", [1.0, 0.9, 0.8, 0.7, 0.6, 0.5 + seed], seed=seed,
+                 platform="mujoco")
+        kin.add("lake", "informative", kin_nmse, seed=seed)
+    rows = platform_cost(load_trials(boat.close()), load_trials(kin.close()), "full boat")
+    assert [r.what for r in rows] == ["full boat, informative: boat MSE / kinematic MSE at the "
+                                      "boat's sample count"]
+    got = rows[0].values
+    assert got["lake seed 0"] == Bounded.exact(0.5 / kin_nmse[5])
+    assert got["lake seed 1"] == Bounded.exact(1.5 / kin_nmse[5])
+
+
+def test_rho0_rows_and_dynamic_rows(tmp_path):
+    sweep = FakeSweep(tmp_path)
+    for k, world in enumerate(("dynamic:1", "dynamic:2", "dynamic:3")):
+        for rho0 in (0.6, 1.0):
+            sweep.add(world, "informative", [1.0, 0.1 * (k + 1) * rho0], rho0=rho0,
+                      summary={"reestimation_samples": list(range(k + int(10 * rho0)))})
+        sweep.add(world, "random", [1.0, 0.5], rho0=0.6)
+    trials = load_trials(sweep.close())
+    rows = rho0_rows(trials)
+    assert [r.key for r in rows] == ["rho0_0.6", "rho0_1"]
+    assert rows[0].spread.median == Bounded.exact(0.12)  # 0.06, 0.12, 0.18
+    assert "median 7 re-estimations" in rows[0].what and rows[0].paper == "rho0 = 0.6"
+    diff = next(r for r in dynamic_rows([t for t in trials if t.rho0 == 0.6])
+                if r.key == "random_minus_informative_final_nmse")
+    assert [v.lo for v in diff.values.values()] == pytest.approx([0.44, 0.38, 0.32])
 
 
 def _family_sweeps(root: Path, worlds=("lake", "lake:0")):
@@ -426,11 +462,13 @@ def test_report_writes_the_table_and_per_world_files(tmp_path):
 
 def test_script_tabulates_existing_sweeps_and_leaves_missing_families_out(tmp_path, capsys):
     _family_sweeps(tmp_path)
-    mujoco = FakeSweep(tmp_path / "paper_mujoco")
+    mujoco, kin = FakeSweep(tmp_path / "paper_mujoco"), FakeSweep(tmp_path / "paper_mujoco_kinematic")
     for seed in range(2):
-        mujoco.add("lake", "informative", [1.0, 0.1], seed=seed, platform="mujoco")
-        mujoco.add("lake", "random", [1.0, 0.2], seed=seed, platform="mujoco")
+        for planner, final in (("informative", 0.1), ("random", 0.2)):
+            mujoco.add("lake", planner, [1.0, final], seed=seed, platform="mujoco")
+            kin.add("lake", planner, [1.0, final / 2, 0.01], seed=seed)
     mujoco.close()
+    kin.close()
     main = runpy.run_path(str(SCRIPT))["main"]
     assert main(["--runs", str(tmp_path), "--at", str(AT)]) == 0
     out = capsys.readouterr()
@@ -439,6 +477,10 @@ def test_script_tabulates_existing_sweeps_and_leaves_missing_families_out(tmp_pa
     assert table == out.out
     assert f"--run --runs {tmp_path} --at {AT}" in table
     assert "| lakes |" in table and "MuJoCo boat" in table
+    assert "| full boat, random: boat MSE / kinematic MSE at the boat's sample count | — | 2 [2, 2] |" in table
+    records = json.loads((tmp_path / "per_world.json").read_text())["records"]
+    assert {(r["family"], r["world"]) for r in records} == {
+        ("lakes", "lake"), ("lakes", "lake:0"), ("mujoco", "lake seed 0"), ("mujoco", "lake seed 1")}
     # A family with one of its sweeps missing is an error, not a smaller table.
     (tmp_path / "paper_lakes_random" / "results.csv").unlink()
     with pytest.raises(SweepError, match="paper_lakes_random missing"):
