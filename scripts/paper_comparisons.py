@@ -7,7 +7,8 @@ runs (or resumes: finished trials are kept) the sweeps of experiments/ the table
 hyperparameters; the boat and its decomposition; rho0; the dynamic field) into
 ``runs/paper/<name>/`` (``--only NAME`` for some), then writes ``table.md`` (the README section, verbatim),
 ``per_world.csv`` and ``per_world.json`` into ``--out`` (default: the ``--runs`` folder)
-and prints the table. Without ``--run`` it only reads the sweep folders already there; a
+and prints the table; ``--readme README.md`` also puts it into the README between its
+marker lines. Without ``--run`` it only reads the sweep folders already there; a
 family none of whose sweeps exist is left out (said on stderr). Every figure is computed by
 asvsim.experiments.compare; this script only runs the sweeps and names the folders.
 """
@@ -21,9 +22,10 @@ from pathlib import Path
 
 from asvsim.core.config import load_toml
 from asvsim.errors import SweepError
-from asvsim.experiments.compare import (CLAIM1_AT, LAKES, OCEANS, Section, boat_rows,
-                                        dynamic_rows, family_report, group_family, load_trials,
-                                        platform_cost, rho0_rows, write_report)
+from asvsim.experiments.compare import (BEGIN_MARK, CLAIM1_AT, END_MARK, LAKES, OCEANS, Section,
+                                        boat_rows, dynamic_rows, family_report, group_family,
+                                        load_trials, platform_cost, rho0_rows, splice_into,
+                                        write_report)
 from asvsim.experiments.config import SweepConfig
 from asvsim.experiments.executors import LocalExecutor, default_workers
 from asvsim.experiments.sweep import run_sweep
@@ -103,6 +105,9 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--workers", type=int, default=default_workers())
     parser.add_argument("--out", type=Path, help="where table.md, per_world.csv and "
                                                  "per_world.json go (default: --runs)")
+    parser.add_argument("--readme", type=Path,
+                        help="also put the table into this Markdown file, between its lines "
+                             f"{BEGIN_MARK} and {END_MARK}")
     parser.add_argument("--at", type=int, default=CLAIM1_AT,
                         help=f"claim 1's sample (default {CLAIM1_AT}, the paper's)")
     args = parser.parse_args(argv)
@@ -112,6 +117,8 @@ def main(argv: list[str]) -> int:
     command = ["python", "scripts/paper_comparisons.py", "--run", "--runs", str(args.runs)]
     if args.out is not None:
         command += ["--out", str(args.out)]
+    if args.readme is not None:
+        command += ["--readme", str(args.readme)]
     if args.at != CLAIM1_AT:
         command += ["--at", str(args.at)]
     reports = []
@@ -130,6 +137,8 @@ def main(argv: list[str]) -> int:
     if not reports and not sections:
         raise SystemExit(f"{args.runs}: no sweep folders to tabulate (run with --run)")
     text = write_report(args.out or args.runs, reports, shlex.join(command), sections)
+    if args.readme is not None:
+        splice_into(args.readme, text)
     print(text, end="")
     return 0
 

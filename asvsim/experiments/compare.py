@@ -757,3 +757,23 @@ def write_report(out_dir: str | Path, families: Sequence[FamilyReport], command:
     atomic_write_json(out_dir / "per_world.json", {"command": command, "records": records})
     atomic_write_text(out_dir / "table.md", text)
     return text
+
+
+#: The lines between which :func:`splice_into` puts the table in a Markdown file (the README).
+BEGIN_MARK, END_MARK = "<!-- paper-comparisons:begin -->", "<!-- paper-comparisons:end -->"
+
+
+def splice_into(path: str | Path, table: str) -> None:
+    """Replace what lies between the BEGIN_MARK and END_MARK lines of the Markdown file
+    ``path`` by ``table`` (atomically); SweepError unless each mark is there exactly once,
+    in that order."""
+    path = Path(path)
+    text = path.read_text(encoding="utf-8")
+    lines = text.splitlines(keepends=True)
+    begins = [i for i, line in enumerate(lines) if line.strip() == BEGIN_MARK]
+    ends = [i for i, line in enumerate(lines) if line.strip() == END_MARK]
+    if len(begins) != 1 or len(ends) != 1 or begins[0] > ends[0]:
+        raise SweepError(f"{path}: needs one line {BEGIN_MARK} and, after it, one line "
+                         f"{END_MARK} (found {len(begins)} and {len(ends)})")
+    kept = "".join(lines[: begins[0] + 1]) + table + "".join(lines[ends[0]:])
+    atomic_write_text(path, kept)

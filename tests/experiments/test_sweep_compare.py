@@ -17,7 +17,7 @@ import pytest
 from asvsim.core.io import atomic_write_csv, atomic_write_json
 from asvsim.errors import SweepError
 from asvsim.experiments.analysis import UNKNOWN, Bounded, bounded_quantile, quantile, spread
-from asvsim.experiments.compare import (LAKES, budget_of, check_below_flat_prior,
+from asvsim.experiments.compare import (BEGIN_MARK, END_MARK, LAKES, budget_of, check_below_flat_prior,
                                         check_below_one, check_below_random_median,
                                         check_reestimations, claim1_paper, claim1_strict, claim2,
                                         coverage, family_report, group_family, load_trials,
@@ -481,8 +481,45 @@ def test_script_tabulates_existing_sweeps_and_leaves_missing_families_out(tmp_pa
     records = json.loads((tmp_path / "per_world.json").read_text())["records"]
     assert {(r["family"], r["world"]) for r in records} == {
         ("lakes", "lake"), ("lakes", "lake:0"), ("mujoco", "lake seed 0"), ("mujoco", "lake seed 1")}
+    readme = tmp_path / "README.md"
+    readme.write_text(f"# x\n\nbefore\n{BEGIN_MARK}\nold table\n{END_MARK}\nafter\n")
+    main(["--runs", str(tmp_path), "--at", str(AT), "--readme", str(readme)])
+    table = (tmp_path / "table.md").read_text()
+    assert f"--readme {readme}" in table
+    assert readme.read_text() == f"# x\n\nbefore\n{BEGIN_MARK}\n{table}{END_MARK}\nafter\n"
+    readme.write_text("no marks\n")
+    with pytest.raises(SweepError, match="found 0 and 0"):
+        main(["--runs", str(tmp_path), "--at", str(AT), "--readme", str(readme)])
+    assert readme.read_text() == "no marks\n"
     # A family with one of its sweeps missing is an error, not a smaller table.
     (tmp_path / "paper_lakes_random" / "results.csv").unlink()
     with pytest.raises(SweepError, match="paper_lakes_random missing"):
         main(["--runs", str(tmp_path), "--at", str(AT)])
 
+
+
+def test_the_scripts_sweeps_are_valid_and_pair_up():
+    """Every sweep the script runs expands to valid trials; a family's sweeps share worlds
+    and budget (so trials pair by world), as issue 12 asks."""
+    from asvsim.core.config import load_toml
+    from asvsim.experiments.config import SweepConfig, expand
+    from asvsim.mission.config import TrialConfig
+
+    script = runpy.run_path(str(SCRIPT))
+    sweeps = {}
+    for name in script["ALL_EXPERIMENTS"]:
+        sweeps[name] = load_toml(SweepConfig, SCRIPT.parents[1] / "experiments" / f"{name}.toml")
+        expand(sweeps[name], TrialConfig)  # raises ConfigError naming a bad key
+    expected = {"lakes": ("lake",) + tuple(f"lake:{i}" for i in range(10)),
+                "oceans": tuple(f"ocean:{i}" for i in range(10))}
+    for spec, (names, fixed) in script["FAMILIES"].items():
+        main, rnd, fix = (sweeps[n] for n in (*names, fixed))
+        for s in (main, rnd, fix):
+            assert s.worlds == expected[spec.name] and s.platforms == ("kinematic",)
+            assert (s.trial["samples"], s.trial["duration_s"]) == (2000, 0.0)
+        assert set(main.planners) == {"informative", "lawnmower-high", "lawnmower-low"}
+        assert rnd.planners == ("random",) and rnd.seeds == (0, 1, 2, 3, 4)
+        assert fix.planners == ("informative",) and fix.rho0 == (1.0,)
+    boat = sweeps["paper_mujoco"]
+    assert boat.seeds == (0, 1, 2, 3, 4) and boat.trial["duration_s"] == 1200.0
+    assert boat.platforms == ("mujoco",) and set(boat.planners) == {"informative", "random"}
