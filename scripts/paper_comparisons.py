@@ -5,12 +5,12 @@
 runs (or resumes: finished trials are kept) the sweeps of experiments/ the table reads
 (issue 12's lakes and oceans: informative and the lawnmowers, random's seeds, fixed
 hyperparameters; the boat and its decomposition; rho0; the dynamic field) into
-``runs/paper/<name>/`` (``--only NAME`` for some), then writes ``table.md`` (the README section, verbatim),
-``per_world.csv`` and ``per_world.json`` into ``--out`` (default: the ``--runs`` folder)
-and prints the table; ``--readme README.md`` also puts it into the README between its
-marker lines. Without ``--run`` it only reads the sweep folders already there; a
-family none of whose sweeps exist is left out (said on stderr). Every figure is computed by
-asvsim.experiments.compare; this script only runs the sweeps and names the folders.
+``runs/paper/<name>/`` (``--only NAME`` for some), then writes ``table.md`` (the README
+section, verbatim), ``per_world.csv`` and ``per_world.json`` into ``--out`` (default: the
+``--runs`` folder) and prints the table; ``--readme README.md`` also puts it into the README
+between its marker lines. Without ``--run`` it only reads the sweep folders already there;
+a family none of whose sweeps exist is left out (said on stderr). Every figure is computed
+by asvsim.experiments.compare; this script only runs the sweeps and names the folders.
 """
 
 from __future__ import annotations

@@ -302,7 +302,8 @@ def versus_fixed(family: Family, fixed: Family) -> Row:
             if np.any(t.column("reestimated") != 0):
                 raise SweepError(f"{t.folder}: re-estimated, so it is no trial with fixed "
                                  "hyperparameters")
-        ours, theirs = _nmse_at(family, world, INFORMATIVE, n), _nmse_at(fixed, world, INFORMATIVE, n)
+        ours = _nmse_at(family, world, INFORMATIVE, n)
+        theirs = _nmse_at(fixed, world, INFORMATIVE, n)
         return Bounded.exact(ours / theirs), {"reestimating_nmse": ours, "fixed_nmse": theirs}
 
     return _row("vs_fixed", f"informative's NMSE at sample {n}: re-estimating / fixed initial "
@@ -338,7 +339,8 @@ def check_below(family: Family, key: str, what: str, level: Callable[[Trial], fl
         firsts = [first_not_below(t.column("sample"), t.column("nmse"), float(level(t)), start)
                   for t in runs]
         bad = [f for f in firsts if f is not None]
-        details[world] = {"level": float(level(runs[0])), "first_not_below": min(bad) if bad else None}
+        details[world] = {"level": float(level(runs[0])),
+                          "first_not_below": min(bad) if bad else None}
     failing = [w for w, d in details.items() if d["first_not_below"] is not None]
     measured = f"{len(family) - len(failing)}/{len(family)} worlds"
     if failing:
@@ -395,7 +397,8 @@ def coverage(family: Family, after: int = 200, band: tuple[float, float] = (0.85
     """Honest uncertainty: per world, the fraction of informative's samples after ``after``
     whose coverage95 lies in ``band`` (median over seeds); the check asks the median over
     worlds to be >= ``need``."""
-    what = f"informative: fraction of samples after {after} with coverage95 in [{band[0]}, {band[1]}]"
+    what = (f"informative: fraction of samples after {after} with coverage95 in "
+            f"[{band[0]}, {band[1]}]")
 
     def per_world(world: str) -> tuple[Bounded, dict]:
         f = float(np.median([coverage_fraction(t, after, band)
@@ -443,7 +446,8 @@ def check_reestimations(family: Family, window: int = 20, factor: float = 1.5) -
         runs = runs_of(family, world, INFORMATIVE)
         spikes = sorted(s for t in runs for s in reestimation_spikes(t, window, factor))
         details[world] = {
-            "reestimated_samples": int(sum(np.count_nonzero(t.column("reestimated")) for t in runs)),
+            "reestimated_samples": int(sum(np.count_nonzero(t.column("reestimated"))
+                                           for t in runs)),
             "spikes": len(spikes), "spike_samples": " ".join(map(str, spikes)),
             "attempted": _summed(runs, "reestimations_attempted"),
             "accepted": _summed(runs, "reestimations_accepted")}
@@ -710,7 +714,8 @@ def _family_tables(families: Sequence[FamilyReport]) -> list[str]:
         cells = [_cell(f.rows[key].spread) if key in f.rows else "not run" for f in families]
         lines.append(f"| {row.what} | {row.paper} | " + " | ".join(cells) + " |")
     lines += ["", "Acceptance checks (issue 12):", "",
-              "| check | target | " + " | ".join(names) + " |", "|---|---|" + "---|" * len(families)]
+              "| check | target | " + " | ".join(names) + " |",
+              "|---|---|" + "---|" * len(families)]
     for key in dict.fromkeys(k for f in families for k in f.checks):
         present = [(f.spec.name, f.checks[key]) for f in families if key in f.checks]
         cells = [_verdict(f.checks[key]) if key in f.checks else "not run" for f in families]
