@@ -445,6 +445,7 @@ def test_report_writes_the_table_and_per_world_files(tmp_path):
     text = write_report(tmp_path / "out", [report], "python scripts/paper_comparisons.py --run")
     assert (tmp_path / "out" / "table.md").read_text() == text
     assert "Regenerate with `python scripts/paper_comparisons.py --run`" in text
+    assert f"`{tmp_path / 'out' / 'per_world.csv'}`" in text
     assert "distribution over worlds and seeds" in text
     assert "| 1/2 |" not in text and "; 1/2 |" in text  # the claim-1 cell says 1 of 2 reached
     with open(tmp_path / "out" / "per_world.csv", newline="") as fh:
