@@ -8,6 +8,11 @@ World specifications (``load_world``):
 ``dynamic``, ``dynamic:SEED``  the lake with drifting features, piecewise static:
                           a new frame every ``dynamic_period_samples`` samples
 ``topobathy``             matplotlib's Salish Sea sample, scaled to lake size
+``ocean``, ``ocean:SEED``  the paper's simulation regime (``asvsim.world.ocean``): a
+                          synthetic mesoscale salinity map, 351 x 391 px (x east by y
+                          north), 1 px = 1 m, grey levels 0-255, land along a coast,
+                          a shore start, the paper's initial GP hyperparameters;
+                          ``ocean`` is ``ocean:2016``'s map under its own name
 ``PATH.npz``, ``PATH.csv``  the user's grid or soundings (``asvsim.world.files``)
 ========================  ====================================================
 
@@ -15,6 +20,8 @@ Metrics are computed on the *evaluation grid*: the truth grid's nodes taken
 every ``stride``-th row and column, with the smallest stride that keeps at most
 ``eval_max_nodes`` nodes, and only the nodes over water. (The lake's 1.5 m grid
 becomes a 4.5 m one; the GP lengthscales are about 30 m, so nothing is lost.)
+The full truth grid is scored with ``eval_max_nodes`` >= nx * ny (137 241 for
+the ocean, stride 1; its 90 k water nodes cost 1.4 MB of points).
 """
 
 from __future__ import annotations
@@ -25,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from asvsim.world import lake
+from asvsim.world import lake, ocean
 from asvsim.world.bathymetry import Bathymetry
 from asvsim.errors import WorldError
 from asvsim.world.files import load_csv, load_npz, load_topobathy
@@ -33,7 +40,8 @@ from asvsim.world.fields import PiecewiseStaticField, StaticField
 from asvsim.core.geo import Datum
 
 #: Names accepted by ``load_world`` besides file paths, for help texts.
-WORLD_CHOICES = ("lake", "lake:SEED", "dynamic", "dynamic:SEED", "topobathy", "FILE.npz", "FILE.csv")
+WORLD_CHOICES = ("lake", "lake:SEED", "dynamic", "dynamic:SEED", "topobathy", "ocean", "ocean:SEED",
+                 "FILE.npz", "FILE.csv")
 
 
 @dataclass(frozen=True, eq=False)
@@ -73,15 +81,47 @@ class EvalGrid:
         return out
 
 
+@dataclass(frozen=True)
+class GPDefaults:
+    """A world's own initial GP hyperparameters, in its value units and metres.
+
+    signal_var: sf2 [value^2]; noise_var: sn2 [value^2]; lengthscales_m: (east,
+    north) [m]. A world whose truth is not in metres of depth (the ocean's grey
+    levels) needs its own: the lake's e^4 m^2 and e^-8 degrees mean nothing there.
+    """
+
+    signal_var: float
+    noise_var: float
+    lengthscales_m: tuple[float, float]
+
+    def __post_init__(self) -> None:
+        for name in ("signal_var", "noise_var"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise WorldError(f"GPDefaults.{name} must be a finite number > 0, got {value!r}")
+        ls = self.lengthscales_m
+        if not (isinstance(ls, tuple) and len(ls) == 2
+                and all(isinstance(v, (int, float)) and math.isfinite(v) and v > 0 for v in ls)):
+            raise WorldError(f"GPDefaults.lengthscales_m must be a tuple of two finite numbers > 0 "
+                             f"(east, north) [m], got {ls!r}")
+
+
 @dataclass(frozen=True, eq=False)
 class World:
-    """A loaded world. ``field`` gives the truth frame per sample; frame 0 is ``bathymetry``."""
+    """A loaded world. ``field`` gives the truth frame per sample; frame 0 is ``bathymetry``.
+
+    default_start: (2,) [m], used when the trial names none. gp_defaults: the
+    world's own initial GP hyperparameters (the ocean: the paper's sn2 = e^-2,
+    sf2 = e^2, l = e^1 px), or None for worlds in metres of depth, which keep
+    ``GPConfig``'s defaults (the paper's lake trial).
+    """
 
     name: str
     field: StaticField | PiecewiseStaticField
     datum: Datum
     eval_grid: EvalGrid
     default_start: np.ndarray
+    gp_defaults: GPDefaults | None = None
 
     @property
     def bathymetry(self) -> Bathymetry:
@@ -138,8 +178,14 @@ def load_world(spec: str, eval_max_nodes: int = 2048, dynamic_period_samples: in
         raise WorldError(f"world must be a non-empty string, got {spec!r}")
     if eval_max_nodes < 4:
         raise WorldError(f"eval_max_nodes must be >= 4, got {eval_max_nodes}")
+    start, gp_defaults = None, None
     if spec == "lake" or spec.startswith("lake:"):
         field, datum = StaticField(lake.make_lake(_seed_of(spec, "lake"))), lake.DATUM
+    elif spec == "ocean" or spec.startswith("ocean:"):
+        made = ocean.make_ocean(_seed_of(spec, "ocean"))
+        field, datum, start = StaticField(made.bathymetry), ocean.DATUM, made.start
+        gp_defaults = GPDefaults(signal_var=ocean.SIGNAL_VAR, noise_var=ocean.NOISE_VAR,
+                                 lengthscales_m=(ocean.LENGTHSCALE_PX, ocean.LENGTHSCALE_PX))
     elif spec == "dynamic" or spec.startswith("dynamic:"):
         seed = _seed_of(spec, "dynamic")
         field = PiecewiseStaticField(lambda k: lake.make_dynamic_frame(seed, k), dynamic_period_samples)
@@ -160,4 +206,5 @@ def load_world(spec: str, eval_max_nodes: int = 2048, dynamic_period_samples: in
     if eval_grid.points.shape[0] == 0:
         raise WorldError(f"world {spec!r}: no water node on the evaluation grid")
     return World(name=spec, field=field, datum=datum, eval_grid=eval_grid,
-                 default_start=_default_start(field.bathymetry))
+                 default_start=_default_start(field.bathymetry) if start is None else start,
+                 gp_defaults=gp_defaults)

@@ -154,7 +154,7 @@ def test_bad_csv_names_the_problem(tmp_path, text, message):
 
 
 @pytest.mark.parametrize("spec, message", [
-    ("ocean", "unknown world"),
+    ("sea", "unknown world"),
     ("lake:abc", "seed"),
     ("dynamic:-1", "seed"),
     ("/no/such/file.npz", "not found"),
