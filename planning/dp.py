@@ -20,6 +20,14 @@ var(Z_y | Z_path(x)) = S[y, y] - sum_j G_x[j, y]^2 (an incremental Cholesky of
 S over its path), so all k^2 gains of a stage are one array operation, and
 extending the best predecessor's factor by the new row
 (S[:, x] - G^T G[:, x]) / sqrt(var(Z_x | path)) is one einsum over all x.
+
+Ties (values within :data:`~planning.ties.TIE_RTOL` relative, i.e. equal up to
+round-off; an empty model on a symmetric grid makes every mirror image of a
+plan tie): each stage's best predecessor is the lowest-indexed one of those that
+tie, and the result lists every distinct plan that ties with the best at the
+last stage (up to :data:`MAX_TIES`), so that the caller can choose among them
+on other grounds (the informative planner: the shortest route). Which plan wins
+never depends on round-off, hence not on the machine or the BLAS build.
 """
 
 from __future__ import annotations
@@ -30,28 +38,40 @@ import numpy as np
 
 from ._checks import positive_int
 from .mi import precision_diag
+from .ties import first_max, ties_with
+
+#: Most tied plans listed in DPResult.ties (a model that knows everything makes
+#: every plan worth 0 nats, and all k^2 last-stage pairs would tie).
+MAX_TIES = 16
 
 
 @dataclass(frozen=True)
 class DPResult:
     """Outcome of :func:`informative_dp`.
 
-    indices: (n,) chosen candidate indices, in DP stage order x_1..x_n.
-    value: V_n(x_n*) [nats], the approximate MI of the chosen set.
+    indices: (n,) chosen candidate indices, in DP stage order x_1..x_n: the
+        first of ``ties`` unless a caller chose another of them.
+    value: max V_n [nats], the approximate MI of the best plan (every tie is
+        within TIE_RTOL of it).
     values: (n, k) the tables V_i(x); -inf where a state is unreachable.
     back: (n, k) back pointers (index of the best stage-(i-1) state; -1 at stage 1).
+    ties: the distinct plans (index sets, stage order) whose value ties with
+        ``value``: every last-stage pair (stage-(n-1) path of x', cell x) that
+        does, ordered by x then x' (for n = 1: the tied cells), at most MAX_TIES.
     """
 
     indices: np.ndarray
     value: float
     values: np.ndarray
     back: np.ndarray
+    ties: tuple[np.ndarray, ...]
 
 
 def informative_dp(cov_z, n: int) -> DPResult:
     """Run the DP over the (k, k) positive-definite measurement covariance ``cov_z``.
 
-    Ties are broken towards the lowest index, so the result is deterministic.
+    Ties up to round-off go to the lowest index (see the module docstring), so
+    the result is deterministic and the same on every machine.
     """
     cov_z = np.asarray(cov_z, dtype=float)
     k = len(cov_z)
@@ -67,6 +87,8 @@ def informative_dp(cov_z, n: int) -> DPResult:
     values = np.full((n, k), -np.inf)
     back = np.full((n, k), -1, dtype=int)
     values[0] = 0.5 * np.log(np.maximum(diag, floor) * pdiag)
+    if n == 1:
+        return _result(values, back, None)
     # factor[j, s, :] is row j of state s's factor; two buffers, swapped each stage,
     # so extending the paths copies each surviving row once and allocates nothing.
     factor = np.empty((n, k, k))
@@ -80,7 +102,7 @@ def informative_dp(cov_z, n: int) -> DPResult:
         gains = 0.5 * np.log(np.maximum(cond_var, floor[None, :]) * pdiag[None, :])
         total = values[i - 1][:, None] + gains
         total[on_path] = -np.inf
-        best = np.argmax(total, axis=0)                               # best predecessor of each cell
+        best = first_max(total, axis=0)                               # best predecessor of each cell
         values[i] = total[best, rows]
         back[i] = best
         if i == n - 1:
@@ -96,10 +118,29 @@ def informative_dp(cov_z, n: int) -> DPResult:
         cond_var = cond_var[best] - factor[i] ** 2
         on_path = on_path[best]
         on_path[rows, rows] = True
+    return _result(values, back, total)
 
-    last = int(np.argmax(values[-1]))
-    path = [last]
-    for i in range(n - 1, 0, -1):
+
+def _path(back: np.ndarray, stage: int, state: int) -> list[int]:
+    """Cells x_1..x_stage+1 of the stage-``stage`` (0-based) path ending in ``state``, from the back pointers."""
+    path = [state]
+    for i in range(stage, 0, -1):
         path.append(int(back[i, path[-1]]))
-    return DPResult(indices=np.array(path[::-1]), value=float(values[-1, last]),
-                    values=values, back=back)
+    return path[::-1]
+
+
+def _result(values: np.ndarray, back: np.ndarray, last_total: np.ndarray | None) -> DPResult:
+    """The DPResult with its tied plans; ``last_total`` (k, k): the last stage's (predecessor, cell) values."""
+    n = values.shape[0]
+    best = float(values[-1].max())
+    if last_total is None:                                            # n = 1: a plan is one cell
+        plans = [[int(x)] for x in np.nonzero(ties_with(values[0], best))[0]]
+    else:
+        cells, preds = np.nonzero(ties_with(last_total, best).T)      # ordered by cell, then predecessor
+        plans = [_path(back, n - 2, int(p)) + [int(x)] for x, p in zip(cells, preds)]
+    ties, seen = [], set()
+    for plan in plans:
+        if frozenset(plan) not in seen and len(ties) < MAX_TIES:
+            seen.add(frozenset(plan))
+            ties.append(np.array(plan))
+    return DPResult(indices=ties[0], value=best, values=values, back=back, ties=tuple(ties))

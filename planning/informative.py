@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from ._checks import finite, positive_int
@@ -9,7 +11,8 @@ from .area import check_point
 from .dp import DPResult, informative_dp
 from .grid import CandidateGrid
 from .mi import measurement_cov
-from .tsp import open_tsp
+from .ties import first_min
+from .tsp import open_tsp, path_length
 
 
 class InformativePlanner:
@@ -23,7 +26,15 @@ class InformativePlanner:
     default_noise_ratio: that fallback ratio (> 0); it keeps S positive definite
         and makes re-measuring a known cell nearly worthless.
 
-    After a call, ``last_selection`` holds the :class:`DPResult` (stage order).
+    Equal-valued plans: when several plans tie in approximate MI (within a
+    relative :data:`~planning.ties.TIE_RTOL`; an empty model on a symmetric
+    grid ties every mirror image of a plan), the one whose open-TSP route from
+    the start is shortest is taken, so the boat begins on the side it is
+    nearest; routes that tie in length too go to the first plan in the DP's
+    order (``DPResult.ties``). Nothing is decided by round-off.
+
+    After a call, ``last_selection`` holds the :class:`DPResult` with
+    ``indices`` set to the chosen plan (stage order).
     """
 
     def __init__(self, n_waypoints: int, grid: CandidateGrid, noise_var: float | None = None,
@@ -66,6 +77,10 @@ class InformativePlanner:
                              f"expected {(self.grid.size, self.grid.size)}")
         # measurement_cov rejects NaN/inf in the covariance before it looks at the noise.
         cov_z = measurement_cov(latent, self._noise(model, latent))
-        self.last_selection = informative_dp(cov_z, self.n_waypoints)
-        chosen = self.grid.points[self.last_selection.indices]
-        return np.array(chosen[open_tsp(start, chosen)])
+        result = informative_dp(cov_z, self.n_waypoints)
+        routes = [open_tsp(start, self.grid.points[plan]) for plan in result.ties]
+        lengths = np.array([path_length(start, self.grid.points[plan], route)
+                            for plan, route in zip(result.ties, routes)])
+        pick = int(first_min(lengths))
+        self.last_selection = replace(result, indices=result.ties[pick])
+        return np.array(self.grid.points[result.ties[pick]][routes[pick]])

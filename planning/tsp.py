@@ -7,12 +7,16 @@ programming, O(2^m m^2)); beyond, a nearest-neighbour route is improved by 2-opt
 (segment reversal) and Or-opt (moving a run of 1-3 points, possibly reversed)
 until neither finds an improving move, then perturbed and re-descended
 (iterated local search, :data:`KICKS` rounds). On random instances it is within
-1 % of optimal (measured in docs/planning.md).
+1 % of optimal (measured in docs/planning.md). Held-Karp takes, among partial
+or whole routes whose lengths tie up to round-off (:mod:`planning.ties`), the
+lowest-indexed one, so a symmetric instance gives the same route on every machine.
 """
 
 from __future__ import annotations
 
 import numpy as np
+
+from .ties import first_min
 
 #: Largest instance solved exactly (2^12 x 12 Held-Karp table: about 50 k entries).
 EXACT_LIMIT = 12
@@ -74,12 +78,12 @@ def held_karp(dist: np.ndarray) -> np.ndarray:
         prev = layer[:, None] ^ bits[None, :]                         # T minus k, (L, k)
         # cand[l, k, j] = cost[T_l minus k, j] + d(j, k); inf where j is not in that set.
         cand = cost[prev] + d.T[None, :, :]
-        best_j = np.argmin(cand, axis=2)
-        best = np.take_along_axis(cand, best_j[..., None], axis=2)[..., 0]
+        best = np.min(cand, axis=2)
+        best_j = first_min(cand, axis=2, best=best[..., None])
         cost[layer] = np.where(members, best, np.inf)
         parent[layer] = np.where(members, best_j, -1)
     full = (1 << m) - 1
-    order, subset = [int(np.argmin(cost[full]))], full
+    order, subset = [int(first_min(cost[full]))], full
     while parent[subset, order[-1]] >= 0:
         prev_point = int(parent[subset, order[-1]])
         subset &= ~(1 << order[-1])
