@@ -20,8 +20,8 @@ draws from its own stream of :func:`asvsim.core.rng.stream`:
   height: the Southern California Bight lies at 34 N, a quarter of the way up),
   plus two-scale wiggles (1-D white noise through Gaussian filters of 20 px and
   4 px, scaled to 8 px and 2 px standard deviation). 2-4 elliptical islands
-  (semi-axes 3-7 px along y, 1.5-3.5 px along x) lie 25-70 px off the coast in
-  the bight (the Channel Islands). Land is roughly a third of the grid, as in
+  (semi-axes 3-7 px along y, 1.5-3.5 px along x) lie 25-70 px off the coast
+  between 0.10 and 0.40 of the height, the bight's band (the Channel Islands). Land is roughly a third of the grid, as in
   the real region.
 * **mesoscale** (``worlds.ocean.mesoscale``): a stationary Gaussian random field
   with the squared-exponential covariance
