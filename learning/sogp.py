@@ -17,8 +17,13 @@ One rule is ours: after a join, while some entry's residual given the others,
 1/Q_ii, is below the novelty threshold, the most redundant entry (largest Q_ii)
 is removed by the same re-update. Without it a track of close pings builds a
 near-singular K(BV, BV) whose Q, and so every later gamma, is garbage; with it
-cond K(BV, BV) <= m * sf2 * m / threshold. Both kinds of removal count as
-replacements (the paper's rho).
+cond K(BV, BV) <= m * sf2 * m / threshold.
+
+rho is the paper's (Algorithm 2: "if (p, v) replaces some sample in the BV-set,
+increase rho"): ``replacements`` counts only the capacity deletions that remove a
+BV entry other than the newcomer. A newcomer deleted at once (it had the lowest
+score: the BV set is unchanged) counts in ``rejected_newcomers`` and the
+conditioning removals in ``removed_redundant``; joins below capacity count nothing.
 
 Storage and numerics (see docs/learning.md): C and Q live in preallocated
 Fortran-ordered (capacity + 1)^2 buffers of which only the upper triangle is
@@ -94,6 +99,8 @@ class SparseOnlineGP(GPPrior):
         self._m = 0
         self._n_updates = 0
         self._replacements = 0
+        self._rejected_newcomers = 0
+        self._removed_redundant = 0
         self._q_changes = 0  # since Q was last recomputed
 
     # ------------------------------------------------------------------ state
@@ -142,8 +149,21 @@ class SparseOnlineGP(GPPrior):
 
     @property
     def replacements(self) -> int:
-        """BV entries deleted to make room since the last ``reset_replacements()``."""
+        """Capacity deletions that removed a BV entry other than the newcomer (a newcomer
+        replaced an old entry, Algorithm 2's event) since the last ``reset_replacements()``."""
         return self._replacements
+
+    @property
+    def rejected_newcomers(self) -> int:
+        """Joining pings deleted at once because theirs was the lowest score (the BV set
+        is unchanged; their information is kept by the projection). Cumulative, never reset."""
+        return self._rejected_newcomers
+
+    @property
+    def removed_redundant(self) -> int:
+        """BV entries removed by the conditioning rule (near duplicates of the others).
+        Never counted as replacements. Cumulative, never reset."""
+        return self._removed_redundant
 
     @property
     def rho(self) -> float:
@@ -151,6 +171,7 @@ class SparseOnlineGP(GPPrior):
         return self._replacements / self._capacity
 
     def reset_replacements(self) -> None:
+        """rho = 0 (Algorithm 2, at each plan and re-estimation); the cumulative counters stay."""
         self._replacements = 0
 
     def scores(self) -> np.ndarray:
@@ -203,12 +224,20 @@ class SparseOnlineGP(GPPrior):
             self._q_changes += 1
             self._m = m + 1
             if self._m > self._capacity:
-                self._delete(int(np.argmin(self.scores())))
-                self._replacements += 1
+                self._delete_for_capacity()
             self._restore_conditioning()
             if self._q_changes >= self._recondition_every:
                 self._recondition()
         self._n_updates += 1
+
+    def _delete_for_capacity(self) -> None:
+        """Delete the lowest-score entry of an over-full set and count what it was."""
+        j = int(np.argmin(self.scores()))
+        if j == self._m - 1:  # the newcomer sits in the last slot
+            self._rejected_newcomers += 1
+        else:
+            self._replacements += 1
+        self._delete(j)
 
     def _restore_conditioning(self) -> None:
         """Delete the most redundant BV entries until every 1/Q_ii >= the novelty threshold.
@@ -217,7 +246,7 @@ class SparseOnlineGP(GPPrior):
         residuals of the entries near the newcomer. Keeping them all above the
         threshold bounds cond K(BV, BV) (lambda_min >= threshold / m), so Q and
         the next novelty stay accurate. The removed entry's information is kept
-        by the same projection as a capacity deletion; it counts as a replacement.
+        by the same projection as a capacity deletion; it counts in ``removed_redundant``.
         """
         limit = 1.0 / self._threshold
         while self._m > 1:
@@ -226,7 +255,7 @@ class SparseOnlineGP(GPPrior):
             if diag[j] <= limit:
                 return
             self._delete(j)
-            self._replacements += 1
+            self._removed_redundant += 1
 
     @staticmethod
     def _syr(mat: np.ndarray, scale: float, u: np.ndarray) -> None:

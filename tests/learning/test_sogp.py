@@ -34,7 +34,7 @@ def _order_in(model, X):
 
 def _state(model):
     return (model.alpha, model.C, model.Q, model.bv_inputs, model.bv_targets, model.n_updates,
-            model.replacements)
+            model.replacements, model.rejected_newcomers, model.removed_redundant)
 
 
 @pytest.mark.parametrize("prior_mean", [0.0, 3.7])
@@ -68,7 +68,7 @@ def test_overflow_deletes_lowest_score_with_the_papers_re_update(seed):
     y = _field(X) + rng.normal(0, 0.1, cap + 1)
     model = SparseOnlineGP(KERNEL, NOISE, capacity=cap, novelty_tol=0.0)
     model.update_batch(X, y)
-    assert model.n_bv == cap and model.replacements == 1
+    assert model.n_bv == cap
 
     # Before deletion the state is the exact GP's on all cap + 1 points.
     K = KERNEL(X)
@@ -76,6 +76,8 @@ def test_overflow_deletes_lowest_score_with_the_papers_re_update(seed):
     alpha, C, Q = Ky_inv @ y, -Ky_inv, np.linalg.inv(K)
     scores = np.abs(alpha) / np.diag(Q)
     j = int(np.argmin(scores))
+    # Deleting the newcomer (the last ping) is a rejection; deleting another entry, a replacement.
+    assert (model.replacements, model.rejected_newcomers) == ((0, 1) if j == cap else (1, 0))
     keep = np.delete(np.arange(cap + 1), j)
     assert set(_order_in(model, X)) == set(keep)
 
@@ -128,6 +130,10 @@ def test_empty_model_predicts_the_prior_and_one_ping_matches_the_scalar_posterio
         SparseOnlineGP(KERNEL, NOISE).refit_hyperparameters()
 
 
+def _deletions(model):
+    return model.replacements + model.rejected_newcomers + model.removed_redundant
+
+
 def test_capacity_is_never_exceeded_and_replacements_are_counted():
     rng = np.random.default_rng(3)
     X = rng.uniform(0, 1, (600, 2))
@@ -135,19 +141,22 @@ def test_capacity_is_never_exceeded_and_replacements_are_counted():
     model = SparseOnlineGP(KERNEL, NOISE, capacity=20)
     sizes = []
     for xi, yi in zip(X, y):
-        before = (model.n_bv, model.replacements)
+        before = (model.n_bv, _deletions(model))
         model.update(xi, yi)
         sizes.append(model.n_bv)
-        # A ping adds at most one entry; any deletion is counted.
+        # A ping adds at most one entry; every deletion is counted, in one of the three counters.
         grown = model.n_bv - before[0]
-        deleted = model.replacements - before[1]
+        deleted = _deletions(model) - before[1]
         assert grown + deleted in (0, 1)
     assert max(sizes) == 20
-    assert model.replacements > 0 and model.rho == pytest.approx(model.replacements / 20)
+    assert model.replacements > 0 and model.rejected_newcomers > 0
+    assert model.rho == pytest.approx(model.replacements / 20)
     Kb = KERNEL(model.bv_inputs)
     np.testing.assert_allclose(model.Q @ Kb, np.eye(20), atol=1e-7)
+    cumulative = (model.rejected_newcomers, model.removed_redundant)
     model.reset_replacements()
     assert model.replacements == 0 and model.rho == 0.0
+    assert (model.rejected_newcomers, model.removed_redundant) == cumulative
 
 
 def test_dense_track_keeps_every_bv_residual_above_the_threshold():
@@ -158,7 +167,8 @@ def test_dense_track_keeps_every_bv_residual_above_the_threshold():
     X = np.column_stack((t % 150.0, 10.0 * (t // 150.0)))
     model = SparseOnlineGP(kern, 0.1, capacity=100, novelty_tol=1e-6)
     model.update_batch(X, np.sin(X[:, 0] / 20.0) + 0.1 * X[:, 1])
-    assert model.n_bv < 100 and model.replacements > 0
+    # Below capacity only the conditioning rule removes entries, and they are not replacements.
+    assert model.n_bv < 100 and model.removed_redundant > 0 and model.replacements == 0
     Kb = kern(model.bv_inputs)
     residual = 1.0 / np.diag(np.linalg.inv(Kb))  # each entry given all the others, independently
     assert residual.min() >= 1e-6 * kern.signal_var * (1 - 1e-6)
