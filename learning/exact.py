@@ -1,6 +1,8 @@
 """Exact GP regression with a constant prior mean, by Cholesky factorisation (paper eq. 1).
 
-The prior is f ~ GP(b, k) with a constant b (``prior_mean``, target units). With
+The prior is f ~ GP(b, k) with a constant b (``prior_mean``, target units); a kernel
+with ``mean_var`` sb2 > 0 makes b the prior mean of an unknown constant (variance
+sb2) that the data then estimate (Rasmussen & Williams 2006, eq. 2.41). With
 Ky = K(X, X) + sn2 I = L L^T:
     mean(X*) = b + K(X*, X) Ky^-1 (y - b)
     cov(X*)  = K(X*, X*) - K(X*, X) Ky^-1 K(X, X*)
@@ -84,7 +86,7 @@ class ExactGP(GPPrior):
         """Latent posterior mean and variance at ``X`` (n, d); each (n,)."""
         X, Ks = self._cross(X)
         V = solve_triangular(self._chol[0], Ks.T, lower=True)
-        var = self._kernel.signal_var - np.einsum("ij,ij->j", V, V)
+        var = self._kernel.prior_var - np.einsum("ij,ij->j", V, V)
         return self._prior_mean + Ks @ self._weights, np.maximum(var, 0.0)
 
     def predict_cov(self, X) -> np.ndarray:

@@ -32,9 +32,10 @@ DEFAULT_LOG_RANGE = 7.0
 _LOG_2PI = np.log(2.0 * np.pi)
 
 
-def _loo_checked(X: np.ndarray, y: np.ndarray, theta: np.ndarray) -> tuple[float, np.ndarray]:
-    """LOO log-likelihood and gradient at log hyperparameters ``theta``; raises LinAlgError."""
-    kernel = SquaredExponentialARD.from_log_params(theta[:-1])
+def _loo_checked(X: np.ndarray, y: np.ndarray, theta: np.ndarray, mean_var: float) -> tuple[float, np.ndarray]:
+    """LOO log-likelihood and gradient at log hyperparameters ``theta`` with the kernel's fixed
+    ``mean_var``; raises LinAlgError."""
+    kernel = SquaredExponentialARD.from_log_params(theta[:-1], mean_var)
     noise_var = float(np.exp(theta[-1]))
     n = X.shape[0]
     K, dK = kernel.log_param_gradients(X)
@@ -69,11 +70,11 @@ def _check_data(X, y, kernel, noise_var) -> tuple[np.ndarray, np.ndarray, np.nda
 def loo_log_likelihood(X, y, kernel: SquaredExponentialARD, noise_var: float) -> tuple[float, np.ndarray]:
     """LOO-CV log-likelihood of targets ``y`` (n,) at inputs ``X`` (n, d), and its gradient.
 
-    The gradient is wrt [log sf2, log l_1, ..., log l_d, log sn2].
-    Raises ``numpy.linalg.LinAlgError`` if K + sn2 I is not numerically positive definite.
+    The gradient is wrt [log sf2, log l_1, ..., log l_d, log sn2]; the kernel's
+    ``mean_var`` enters K and stays fixed. Raises ``numpy.linalg.LinAlgError`` if K + sn2 I is not numerically positive definite.
     """
     X, y, theta = _check_data(X, y, kernel, noise_var)
-    return _loo_checked(X, y, theta)
+    return _loo_checked(X, y, theta, kernel.mean_var)
 
 
 def _check_bounds(bounds, theta: np.ndarray) -> np.ndarray:
@@ -92,6 +93,9 @@ def fit_hyperparameters(X, y, kernel: SquaredExponentialARD, noise_var: float, m
                         bounds=None, max_iter: int = 200, learning_rate: float = 0.05,
                         tol: float = 1e-6) -> tuple[SquaredExponentialARD, float, dict]:
     """Maximise the LOO-CV log-likelihood over the log hyperparameters, from (kernel, noise_var).
+
+    The kernel's ``mean_var`` sb2 is held fixed (a modelling choice, not fitted); the
+    returned kernel carries it.
 
     method: "lbfgs" (default, scipy L-BFGS-B on the box ``bounds``) or
         "gradient_ascent" (the paper's theta += eta * dL/dtheta, projected onto
@@ -113,23 +117,27 @@ def fit_hyperparameters(X, y, kernel: SquaredExponentialARD, noise_var: float, m
     tol = _checks.scalar(tol, "tol", positive=True)
     eta = _checks.scalar(learning_rate, "learning_rate", positive=True)
     theta0 = np.clip(theta0, box[:, 0], box[:, 1])
-    value0, _ = _loo_checked(X, y, theta0)
+    loo = _fixed_mean_var(X, y, kernel.mean_var)
+    value0, _ = loo(theta0)
     if method == "lbfgs":
-        theta, info = _fit_lbfgs(X, y, theta0, value0, box, max_iter, tol)
+        theta, info = _fit_lbfgs(loo, X.shape[0], theta0, value0, box, max_iter, tol)
     else:
-        theta, info = _fit_gradient_ascent(X, y, theta0, box, max_iter, tol, eta)
-    info.update(method=method, loo_initial=value0, loo=_loo_checked(X, y, theta)[0],
-                log_params=theta.tolist())
-    return SquaredExponentialARD.from_log_params(theta[:-1]), float(np.exp(theta[-1])), info
+        theta, info = _fit_gradient_ascent(loo, X.shape[0], theta0, box, max_iter, tol, eta)
+    info.update(method=method, loo_initial=value0, loo=loo(theta)[0], log_params=theta.tolist())
+    fitted = SquaredExponentialARD.from_log_params(theta[:-1], kernel.mean_var)
+    return fitted, float(np.exp(theta[-1])), info
 
 
-def _fit_lbfgs(X, y, theta0, value0, box, max_iter, tol) -> tuple[np.ndarray, dict]:
-    n = X.shape[0]
+def _fixed_mean_var(X: np.ndarray, y: np.ndarray, mean_var: float):
+    """theta -> (LOO value, gradient) on (X, y) with sb2 held at ``mean_var``."""
+    return lambda theta: _loo_checked(X, y, theta, mean_var)
 
+
+def _fit_lbfgs(loo, n, theta0, value0, box, max_iter, tol) -> tuple[np.ndarray, dict]:
     def objective(theta):
         # Mean negative LOO, so the gradient tolerance is per sample.
         try:
-            value, grad = _loo_checked(X, y, theta)
+            value, grad = loo(theta)
         except LinAlgError:
             # A huge value makes the line search back off from where Ky fails.
             return 1e10, np.zeros_like(theta)
@@ -142,15 +150,15 @@ def _fit_lbfgs(X, y, theta0, value0, box, max_iter, tol) -> tuple[np.ndarray, di
                    "message": str(res.message)}
 
 
-def _fit_gradient_ascent(X, y, theta0, box, max_iter, tol, eta) -> tuple[np.ndarray, dict]:
-    """Projected fixed-step ascent; returns the last point whose LOO was evaluated."""
-    n = X.shape[0]
+def _fit_gradient_ascent(loo, n, theta0, box, max_iter, tol, eta) -> tuple[np.ndarray, dict]:
+    """Projected fixed-step ascent on ``loo`` over n points; returns the last point whose LOO
+    was evaluated."""
     theta, good = theta0.copy(), theta0.copy()
     message = f"reached max_iter={max_iter}"
     converged = False
     for it in range(1, max_iter + 1):
         try:
-            _, grad = _loo_checked(X, y, theta)
+            _, grad = loo(theta)
         except LinAlgError:
             message = "K + sn2 I lost positive definiteness; kept the last good point"
             break

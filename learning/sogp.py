@@ -1,13 +1,14 @@
 """Sparse online GP (Csato & Opper 2002; paper section 4.1-4.2).
 
 The prior is f ~ GP(b, k) with a constant mean b (``prior_mean``): the model
-learns f - b. The posterior is carried by a basis-vector (BV) set of at most
+learns f - b. A kernel with ``mean_var`` sb2 > 0 adds sb2 to every k, so the
+constant itself is uncertain and the data pull the far field to their mean. The posterior is carried by a basis-vector (BV) set of at most
 ``capacity`` inputs and three arrays over it:
     mean(x*) = b + alpha^T k*,        var(x*) = k(x*, x*) + k*^T C k*,
     Q = K(BV, BV)^-1,                 k* = [k(x_i, x*)]_i.
 A ping (x, y) with Gaussian noise sn2 gives, with m = b + alpha^T k, v = k(x,x) + k^T C k:
     q = (y - m) / (v + sn2),  r = -1 / (v + sn2),  e = Q k,  gamma = k(x,x) - k^T e.
-If gamma >= tol * k(x,x) the point joins the BV set (s = [C k; 1]); otherwise its
+If gamma >= tol * sf2 the point joins the BV set (s = [C k; 1]); otherwise its
 effect is projected onto the current set (s = C k + e). Either way
     alpha += q s,   C += r s s^T,
 and on joining Q grows by (1/gamma) [e; -1][e; -1]^T. Beyond capacity the entry with
@@ -17,7 +18,7 @@ One rule is ours: after a join, while some entry's residual given the others,
 1/Q_ii, is below the novelty threshold, the most redundant entry (largest Q_ii)
 is removed by the same re-update. Without it a track of close pings builds a
 near-singular K(BV, BV) whose Q, and so every later gamma, is garbage; with it
-cond K(BV, BV) <= m * sf2 * m / threshold.
+cond K(BV, BV) <= m * (sf2 + sb2) * m / threshold.
 
 rho is the paper's (Algorithm 2: "if (p, v) replaces some sample in the BV-set,
 increase rho"): ``replacements`` counts only the capacity deletions that remove a
@@ -31,7 +32,7 @@ read or written, by BLAS symv/syr/syr2 in place, so they are symmetric by
 construction and an update allocates only O(m) scratch. Rows and columns beyond
 the active BV count are kept exactly zero, so the BLAS calls may run on the full
 buffers with zero-padded vectors. Predicted variances are clamped at 0; the
-threshold is max(novelty_tol, GAMMA_FLOOR) * sf2, so exact and near duplicates
+threshold is max(novelty_tol, GAMMA_FLOOR) * sf2 (not sf2 + sb2, see __init__), so exact and near duplicates
 cannot make Q singular even with ``novelty_tol=0``; and every
 ``recondition_every`` joins and removals Q is recomputed from K(BV, BV) by
 Cholesky. The join update keeps Q the exact inverse of a kernel matrix perturbed
@@ -66,12 +67,14 @@ def _symmetric(upper: np.ndarray) -> np.ndarray:
 class SparseOnlineGP(GPPrior):
     """Csato-Opper sparse online GP regression with an SE-ARD kernel.
 
-    kernel: prior covariance of the latent field; noise_var: observation noise
-    sn2 [target units^2]; capacity: maximum BV set size m; novelty_tol: a point
-    joins the BV set when gamma >= novelty_tol * k(x, x) (relative to the prior
-    variance); recondition_every: changes to Q (joins and removals) between its
-    recomputations from K(BV, BV); prior_mean: constant prior mean b [target
-    units], what the model predicts far from every BV input.
+    kernel: prior covariance of the latent field (its ``mean_var`` sb2 included);
+    noise_var: observation noise sn2 [target units^2]; capacity: maximum BV set
+    size m; novelty_tol: a point joins the BV set when gamma >= novelty_tol * sf2
+    (relative to the SE signal variance); recondition_every: changes to Q (joins
+    and removals) between its recomputations from K(BV, BV); prior_mean: constant
+    prior mean b [target units], what the model predicts far from every BV input
+    when sb2 = 0 (with sb2 > 0 the far field goes to b plus sb2 * sum(alpha), the
+    data's weighted mean).
     """
 
     def __init__(self, kernel: SquaredExponentialARD, noise_var: float, capacity: int = 100,
@@ -82,6 +85,10 @@ class SparseOnlineGP(GPPrior):
         if not 0.0 <= tol < 1.0:
             raise ValueError(f"novelty_tol must be in [0, 1), got {tol!r}")
         self._novelty_tol = tol
+        # Relative to sf2, not k(x, x) = sf2 + sb2: gamma is the variance of f(x) given
+        # f(BV), and once the set holds one entry f(BV) pins the constant down to a
+        # variance below sf2, so every later gamma is below 2 sf2 whatever sb2. A threshold
+        # scaled by a large sb2 would refuse every point after the first.
         self._threshold = max(tol, GAMMA_FLOOR) * kernel.signal_var
         self._recondition_every = _checks.integer(recondition_every, "recondition_every", 1)
         size, dim = self._capacity + 1, kernel.input_dim
@@ -195,20 +202,20 @@ class SparseOnlineGP(GPPrior):
 
     def _absorb(self, x: np.ndarray, y: float) -> None:
         m = self._m
-        sf2 = self._kernel.signal_var
+        kxx = self._kernel.prior_var
         k = self._k
         self._kernel.vector(self._X[:m], x, out=k[:m])
         k[m:] = 0.0
         Ck = blas.dsymv(1.0, self._C, k, y=self._Ck, overwrite_y=1)
         e = blas.dsymv(1.0, self._Q, k, y=self._e, overwrite_y=1)
-        var = max(sf2 + k @ Ck, 0.0)
+        var = max(kxx + k @ Ck, 0.0)
         denom = var + self._noise_var
         q = (y - self._prior_mean - self._alpha @ k) / denom
         r = -1.0 / denom
         # With Q = (K + E)^-1 for a small round-off E, this gamma and the Q update
         # below give exactly (K' + E')^-1 for the grown K': errors stay backward
         # (a slightly perturbed kernel matrix) instead of being amplified by 1/gamma.
-        gamma = sf2 - k @ e
+        gamma = kxx - k @ e
         if gamma < self._threshold:
             s = np.add(Ck, e, out=self._u)
             self._alpha += q * s
@@ -322,7 +329,7 @@ class SparseOnlineGP(GPPrior):
     def predict(self, X) -> tuple[np.ndarray, np.ndarray]:
         """Latent posterior mean and variance at ``X`` (n, d); each (n,), variance >= 0."""
         X, Ks = self._cross(X)
-        var = self._kernel.signal_var + np.einsum("ij,ij->i", Ks @ self.C, Ks)
+        var = self._kernel.prior_var + np.einsum("ij,ij->i", Ks @ self.C, Ks)
         return self._prior_mean + Ks @ self._alpha[: self._m], np.maximum(var, 0.0)
 
     def predict_cov(self, X) -> np.ndarray:

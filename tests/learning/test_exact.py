@@ -68,3 +68,51 @@ def test_bad_input_names_the_argument():
         gp.fit(np.zeros((3, 2)), np.zeros(4))
     with pytest.raises(ValueError, match="X"):
         gp.fit(np.zeros((3, 1)), np.zeros(3))
+
+
+def _explicit_basis(X, y, Xs, se, sn2, b, sb2):
+    """Rasmussen & Williams (2006) eq. 2.41: f = h(x) beta + g, h = 1, g ~ GP(0, se), beta ~ N(b, sb2);
+    ``sb2=None`` is the vague limit B^-1 -> 0 (eq. 2.42, beta = the GLS estimate).
+    Returns (mean, cov, beta_bar) with explicit inverses, independently of ExactGP."""
+    Kinv = np.linalg.inv(se(X) + sn2 * np.eye(len(X)))
+    Ks = se(X, Xs)
+    H, Hs = np.ones((1, len(X))), np.ones((1, len(Xs)))
+    B_inv = 0.0 if sb2 is None else 1.0 / sb2
+    A = B_inv + H @ Kinv @ H.T
+    beta = np.linalg.solve(A, H @ Kinv @ y + B_inv * b)
+    mean = Hs.T @ beta + Ks.T @ Kinv @ (y - H.T @ beta)
+    R = Hs - H @ Kinv @ Ks
+    cov = se(Xs) - Ks.T @ Kinv @ Ks + R.T @ np.linalg.solve(A, R)
+    return mean, cov, float(beta[0])
+
+
+FAR = np.array([[1000.0, -1000.0]])  # 30+ lengthscales from every input
+
+
+@pytest.mark.parametrize("sb2", [0.5, 4.0, 50.0])
+def test_mean_var_is_the_explicit_constant_basis_with_a_gaussian_prior(sb2):
+    X, y, Xs = _data(2)
+    Xs = np.vstack((Xs, FAR))
+    se, b = SquaredExponentialARD(4.0, (25.0, 35.0)), 3.0
+    gp = ExactGP(SquaredExponentialARD(4.0, (25.0, 35.0), mean_var=sb2), 0.1, prior_mean=b).fit(X, y)
+    mean_rw, cov_rw, beta = _explicit_basis(X, y, Xs, se, 0.1, b, sb2)
+    mean, var = gp.predict(Xs)
+    np.testing.assert_allclose(mean, mean_rw, rtol=1e-10)
+    np.testing.assert_allclose(gp.predict_cov(Xs), cov_rw, rtol=1e-9, atol=1e-11)
+    np.testing.assert_allclose(var, np.diag(cov_rw), rtol=1e-9, atol=1e-11)
+    # Far from the data: the posterior mean of the constant (between b and the data), not b.
+    assert mean[-1] == pytest.approx(beta, rel=1e-10)
+    assert abs(beta - b) > 1.0 and min(b, np.mean(y)) < beta < max(b, np.mean(y)) + 1.0
+
+
+def test_large_mean_var_tends_to_the_generalised_least_squares_mean():
+    X, y, Xs = _data(3)
+    Xs = np.vstack((Xs, FAR))
+    se = SquaredExponentialARD(4.0, (25.0, 35.0))
+    mean_gls, cov_gls, beta_gls = _explicit_basis(X, y, Xs, se, 0.1, 0.0, None)
+    # sb2 = 1e8 sf2: 1/sb2 moves the answer by ~1e-8; round-off in K (entries ~1e8) by ~1e-7.
+    gp = ExactGP(SquaredExponentialARD(4.0, (25.0, 35.0), mean_var=4e8), 0.1, prior_mean=-20.0).fit(X, y)
+    mean, var = gp.predict(Xs)
+    np.testing.assert_allclose(mean, mean_gls, atol=1e-5)
+    np.testing.assert_allclose(var, np.diag(cov_gls), atol=1e-5)
+    assert mean[-1] == pytest.approx(beta_gls, abs=1e-5)  # the prior mean -20 is forgotten

@@ -22,6 +22,23 @@ def test_matrix_matches_formula_and_is_symmetric():
     np.testing.assert_allclose(np.diag(K), kern.diag(X1), rtol=1e-15)
 
 
+def test_mean_var_adds_a_constant_to_every_entry_and_nothing_at_zero():
+    rng = np.random.default_rng(5)
+    X1, X2 = rng.uniform(-50, 50, (7, 2)), rng.uniform(-50, 50, (5, 2))
+    plain = SquaredExponentialARD(2.0, (31.0, 37.0))
+    kern = SquaredExponentialARD(2.0, (31.0, 37.0), mean_var=3.5)
+    np.testing.assert_allclose(kern(X1, X2), _formula(X1, X2, 2.0, (31, 37)) + 3.5, rtol=1e-13)
+    np.testing.assert_allclose(kern.diag(X1), np.full(7, 5.5), rtol=1e-15)
+    assert kern.prior_var == 5.5 and kern.mean_var == 3.5 and kern.signal_var == 2.0
+    out = np.empty(7)
+    np.testing.assert_allclose(kern.vector(X1, X2[0], out), kern(X1, X2[:1])[:, 0], rtol=1e-14)
+    # mean_var = 0 is the plain kernel, bit for bit, and equal to it.
+    zero = SquaredExponentialARD(2.0, (31.0, 37.0), mean_var=0.0)
+    assert np.array_equal(zero(X1, X2), plain(X1, X2)) and zero == plain and hash(zero) == hash(plain)
+    assert kern != plain
+    assert SquaredExponentialARD.from_log_params(kern.log_params, mean_var=3.5).mean_var == 3.5
+
+
 def test_far_from_origin_loses_no_precision():
     # UTM-like coordinates: a formula expanding |a|^2 + |b|^2 - 2ab would cancel catastrophically.
     rng = np.random.default_rng(2)
@@ -46,16 +63,19 @@ def test_log_params_round_trip():
     assert back.signal_var == pytest.approx(kern.signal_var, rel=1e-14)
 
 
-def test_log_param_gradients_match_central_differences():
+@pytest.mark.parametrize("mean_var", [0.0, 2.5])
+def test_log_param_gradients_match_central_differences(mean_var):
     rng = np.random.default_rng(4)
     X = rng.uniform(0, 3, (6, 2))
     theta = np.array([0.3, -0.2, 0.5])
-    K, grads = SquaredExponentialARD.from_log_params(theta).log_param_gradients(X)
+    kern = SquaredExponentialARD.from_log_params(theta, mean_var)
+    K, grads = kern.log_param_gradients(X)
+    np.testing.assert_allclose(K, kern(X), rtol=1e-15)
     h = 1e-6
     for j, dK in enumerate(grads):
         step = h * np.eye(3)[j]
-        fd = (SquaredExponentialARD.from_log_params(theta + step)(X)
-              - SquaredExponentialARD.from_log_params(theta - step)(X)) / (2 * h)
+        fd = (SquaredExponentialARD.from_log_params(theta + step, mean_var)(X)
+              - SquaredExponentialARD.from_log_params(theta - step, mean_var)(X)) / (2 * h)
         np.testing.assert_allclose(dK, fd, rtol=1e-6, atol=1e-9)
 
 
@@ -71,6 +91,12 @@ def test_log_param_gradients_match_central_differences():
 def test_bad_hyperparameters_name_the_argument(signal_var, lengths, name):
     with pytest.raises(ValueError, match=name):
         SquaredExponentialARD(signal_var, lengths)
+
+
+@pytest.mark.parametrize("mean_var", [-1e-9, np.nan, np.inf, None, (1.0,)])
+def test_bad_mean_var_names_the_argument(mean_var):
+    with pytest.raises(ValueError, match="mean_var"):
+        SquaredExponentialARD(1.0, (1.0, 1.0), mean_var=mean_var)
 
 
 def test_bad_inputs_name_the_argument():

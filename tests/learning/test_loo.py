@@ -8,8 +8,8 @@ from learning import ExactGP, SquaredExponentialARD, fit_hyperparameters, loo_lo
 THETA = np.array([np.log(2.0), np.log(20.0), np.log(35.0), np.log(0.05)])  # [sf2, l1, l2, sn2]
 
 
-def _split(theta):
-    return SquaredExponentialARD.from_log_params(theta[:-1]), float(np.exp(theta[-1]))
+def _split(theta, mean_var=0.0):
+    return SquaredExponentialARD.from_log_params(theta[:-1], mean_var), float(np.exp(theta[-1]))
 
 
 def _gp_draw(seed, n, side, theta=THETA):
@@ -31,25 +31,40 @@ def _brute_force_loo(X, y, kern, sn2):
     return total
 
 
+@pytest.mark.parametrize("mean_var", [0.0, 3.0])
 @pytest.mark.parametrize("seed", [0, 1, 2])
-def test_partitioned_inverse_equals_brute_force_refits(seed):
+def test_partitioned_inverse_equals_brute_force_refits(seed, mean_var):
     X, y = _gp_draw(seed, 30, 100.0)
+    y = y + 1.5  # off zero, so the constant term has something to explain
     theta = THETA + np.random.default_rng(seed + 10).normal(0, 0.5, THETA.size)  # not the truth
-    kern, sn2 = _split(theta)
+    kern, sn2 = _split(theta, mean_var)
     value, _ = loo_log_likelihood(X, y, kern, sn2)
     assert value == pytest.approx(_brute_force_loo(X, y, kern, sn2), rel=1e-8)
 
 
+@pytest.mark.parametrize("mean_var", [0.0, 3.0])
 @pytest.mark.parametrize("seed", [0, 1, 2])
-def test_gradient_equals_central_differences(seed):
+def test_gradient_equals_central_differences(seed, mean_var):
     X, y = _gp_draw(seed, 40, 100.0)
+    y = y + 1.5
     theta = THETA + np.random.default_rng(seed + 20).normal(0, 0.5, THETA.size)
-    _, grad = loo_log_likelihood(X, y, *_split(theta))
+    _, grad = loo_log_likelihood(X, y, *_split(theta, mean_var))
     h = 1e-5
-    fd = np.array([(loo_log_likelihood(X, y, *_split(theta + h * e))[0]
-                    - loo_log_likelihood(X, y, *_split(theta - h * e))[0]) / (2 * h)
+    fd = np.array([(loo_log_likelihood(X, y, *_split(theta + h * e, mean_var))[0]
+                    - loo_log_likelihood(X, y, *_split(theta - h * e, mean_var))[0]) / (2 * h)
                    for e in np.eye(theta.size)])
     np.testing.assert_allclose(grad, fd, rtol=1e-5, atol=1e-7 * np.linalg.norm(fd))
+
+
+def test_mean_var_is_held_fixed_by_the_fit_and_changes_the_objective():
+    X, y = _gp_draw(8, 60, 150.0)
+    y = y + 4.0
+    start = SquaredExponentialARD(1.0, (30.0, 30.0), mean_var=9.0)
+    kern, _, info = fit_hyperparameters(X, y, start, 0.1)
+    assert kern.mean_var == 9.0 and info["loo"] > info["loo_initial"]
+    # A mean 4 away from 0 is far likelier under a prior that allows it.
+    plain = SquaredExponentialARD(1.0, (30.0, 30.0))
+    assert loo_log_likelihood(X, y, start, 0.1)[0] > loo_log_likelihood(X, y, plain, 0.1)[0]
 
 
 # Stated tolerance on |log estimate - log truth| for n = 300 GP draws on a 400 m square

@@ -37,20 +37,21 @@ def _state(model):
             model.replacements, model.rejected_newcomers, model.removed_redundant)
 
 
-@pytest.mark.parametrize("prior_mean", [0.0, 3.7])
+@pytest.mark.parametrize("prior_mean, mean_var", [(0.0, 0.0), (3.7, 0.0), (3.7, 1.0), (-2.0, 4.0)])
 @pytest.mark.parametrize("perm_seed", [0, 1, 2, 3])
-def test_equals_exact_gp_whatever_the_order(perm_seed, prior_mean):
+def test_equals_exact_gp_whatever_the_order(perm_seed, prior_mean, mean_var):
     rng = np.random.default_rng(42)
     X = rng.uniform(0, 1, (40, 2))
     y = _field(X) + rng.normal(0, 0.1, 40)
-    Xs = np.vstack((rng.uniform(0, 1, (30, 2)), X[:5]))
+    Xs = np.vstack((rng.uniform(0, 1, (30, 2)), X[:5], [[30.0, -30.0]]))  # the last: far from all
+    kern = SquaredExponentialARD(KERNEL.signal_var, KERNEL.lengthscales, mean_var=mean_var)
     # Precondition: every point keeps a residual given the others far above the novelty
     # floor, so with tolerance 0 all of them join (no projection, no removal).
-    assert np.min(1.0 / np.diag(np.linalg.inv(KERNEL(X)))) > 1e3 * GAMMA_FLOOR
+    assert np.min(1.0 / np.diag(np.linalg.inv(kern(X)))) > 1e3 * GAMMA_FLOOR
     order = np.random.default_rng(perm_seed).permutation(40)
-    sogp = SparseOnlineGP(KERNEL, NOISE, capacity=100, novelty_tol=0.0, prior_mean=prior_mean)
+    sogp = SparseOnlineGP(kern, NOISE, capacity=100, novelty_tol=0.0, prior_mean=prior_mean)
     sogp.update_batch(X[order], y[order])
-    exact = ExactGP(KERNEL, NOISE, prior_mean=prior_mean).fit(X, y)
+    exact = ExactGP(kern, NOISE, prior_mean=prior_mean).fit(X, y)
     assert sogp.prior_mean == exact.prior_mean == prior_mean
     assert sogp.n_bv == 40
     mean, var = sogp.predict(Xs)
@@ -58,6 +59,25 @@ def test_equals_exact_gp_whatever_the_order(perm_seed, prior_mean):
     np.testing.assert_allclose(mean, mean_ex, rtol=1e-6, atol=1e-6 * np.abs(mean_ex).max())
     np.testing.assert_allclose(var, var_ex, rtol=1e-6)
     np.testing.assert_allclose(sogp.predict_cov(Xs), exact.predict_cov(Xs), rtol=1e-6, atol=1e-8)
+
+
+@pytest.mark.parametrize("mean_var", [1.0, 20.0])
+def test_far_from_the_data_the_mean_is_the_data_weighted_mean_not_the_prior_mean(mean_var):
+    rng = np.random.default_rng(8)
+    X = _separated(rng, 30, 0.12)
+    y = 6.0 + _field(X) + rng.normal(0, 0.1, 30)
+    b = 0.0
+    kern = SquaredExponentialARD(KERNEL.signal_var, KERNEL.lengthscales, mean_var=mean_var)
+    sogp = SparseOnlineGP(kern, NOISE, capacity=30, novelty_tol=0.0, prior_mean=b)
+    sogp.update_batch(X, y)
+    # The posterior of the constant, beta ~ N(b, sb2), from the SE-only kernel (R&W eq. 2.41):
+    # precision 1/sb2 + 1^T Ky^-1 1, mean (1^T Ky^-1 y + b/sb2) / precision.
+    Kinv = np.linalg.inv(KERNEL(X) + NOISE * np.eye(30))
+    precision = 1.0 / mean_var + Kinv.sum()
+    beta = (Kinv.sum(axis=0) @ y + b / mean_var) / precision
+    mean, var = sogp.predict(np.array([[50.0, 50.0]]))  # 250+ lengthscales away
+    assert mean[0] == pytest.approx(beta, rel=1e-8) and abs(mean[0] - b) > 5.0
+    assert var[0] == pytest.approx(KERNEL.signal_var + 1.0 / precision, rel=1e-8)
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2, 3, 4])
