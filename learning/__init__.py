@@ -7,14 +7,20 @@ the caller's units (the mission: ENU metres), targets (n,) (depth, m, positive d
 from .exact import ExactGP
 from .kernels import SquaredExponentialARD
 from .loo import DEFAULT_LOG_RANGE, fit_hyperparameters, loo_log_likelihood
+from .refit import MIN_IMPROVEMENT, PIN_TOL, Hyperparameters, RefitReport, parameter_names
 from .sogp import GAMMA_FLOOR, SparseOnlineGP
 
 __all__ = [
     "DEFAULT_LOG_RANGE",
     "ExactGP",
     "GAMMA_FLOOR",
+    "Hyperparameters",
+    "MIN_IMPROVEMENT",
+    "PIN_TOL",
+    "RefitReport",
     "SparseOnlineGP",
     "SquaredExponentialARD",
     "fit_hyperparameters",
     "loo_log_likelihood",
+    "parameter_names",
 ]

@@ -106,7 +106,8 @@ def fit_hyperparameters(X, y, kernel: SquaredExponentialARD, noise_var: float, m
     tol: stop when the largest log-parameter step (gradient ascent) or the
         projected gradient of the mean LOO log-likelihood (L-BFGS) falls below it.
     Returns (kernel, noise_var, info); info has the LOO value before and after,
-    iterations, evaluations, convergence flag and message. Raises
+    iterations, evaluations, convergence flag and message, the final
+    ``log_params`` and the ``bounds`` searched (both in the order above). Raises
     ``numpy.linalg.LinAlgError`` if K + sn2 I does not factor at the start.
     """
     if method not in ("lbfgs", "gradient_ascent"):
@@ -123,7 +124,8 @@ def fit_hyperparameters(X, y, kernel: SquaredExponentialARD, noise_var: float, m
         theta, info = _fit_lbfgs(loo, X.shape[0], theta0, value0, box, max_iter, tol)
     else:
         theta, info = _fit_gradient_ascent(loo, X.shape[0], theta0, box, max_iter, tol, eta)
-    info.update(method=method, loo_initial=value0, loo=loo(theta)[0], log_params=theta.tolist())
+    info.update(method=method, loo_initial=value0, loo=loo(theta)[0], log_params=theta.tolist(),
+                bounds=box.tolist())
     fitted = SquaredExponentialARD.from_log_params(theta[:-1], kernel.mean_var)
     return fitted, float(np.exp(theta[-1])), info
 

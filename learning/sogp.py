@@ -2,8 +2,9 @@
 
 The prior is f ~ GP(b, k) with a constant mean b (``prior_mean``): the model
 learns f - b. A kernel with ``mean_var`` sb2 > 0 adds sb2 to every k, so the
-constant itself is uncertain and the data pull the far field to their mean. The posterior is carried by a basis-vector (BV) set of at most
-``capacity`` inputs and three arrays over it:
+constant itself is uncertain and the data pull the far field to their mean.
+The posterior is carried by a basis-vector (BV) set of at most ``capacity``
+inputs and three arrays over it:
     mean(x*) = b + alpha^T k*,        var(x*) = k(x*, x*) + k*^T C k*,
     Q = K(BV, BV)^-1,                 k* = [k(x_i, x*)]_i.
 A ping (x, y) with Gaussian noise sn2 gives, with m = b + alpha^T k, v = k(x,x) + k^T C k:
@@ -26,14 +27,21 @@ BV entry other than the newcomer. A newcomer deleted at once (it had the lowest
 score: the BV set is unchanged) counts in ``rejected_newcomers`` and the
 conditioning removals in ``removed_redundant``; joins below capacity count nothing.
 
+Re-estimation (``refit_hyperparameters``) fits by LOO-CV on the BV set, refuses
+degenerate or useless fits (``learning.refit``), and rebuilds an accepted fit by
+replaying pings into an empty state with the new hyperparameters: the BV pings
+older than a bounded buffer of the ``history`` most recent pings, then the
+buffer, so the rebuilt map keeps what the projected pings taught it.
+
 Storage and numerics (see docs/learning.md): C and Q live in preallocated
 Fortran-ordered (capacity + 1)^2 buffers of which only the upper triangle is
 read or written, by BLAS symv/syr/syr2 in place, so they are symmetric by
 construction and an update allocates only O(m) scratch. Rows and columns beyond
 the active BV count are kept exactly zero, so the BLAS calls may run on the full
 buffers with zero-padded vectors. Predicted variances are clamped at 0; the
-threshold is max(novelty_tol, GAMMA_FLOOR) * sf2 (not sf2 + sb2, see __init__), so exact and near duplicates
-cannot make Q singular even with ``novelty_tol=0``; and every
+threshold is max(novelty_tol, GAMMA_FLOOR) * sf2 (not sf2 + sb2, see __init__),
+so exact and near duplicates cannot make Q singular even with ``novelty_tol=0``;
+and every
 ``recondition_every`` joins and removals Q is recomputed from K(BV, BV) by
 Cholesky. The join update keeps Q the exact inverse of a kernel matrix perturbed
 by round-off (backward error ~1e-8 relative on a dense track, where cond K(BV, BV)
@@ -46,10 +54,13 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import LinAlgError, blas, cho_factor, cho_solve
 
+from dataclasses import replace
+
 from . import _checks
 from .exact import GPPrior, check_hyperparameters
+from .history import PingHistory
 from .kernels import SquaredExponentialARD
-from .loo import fit_hyperparameters
+from .refit import MIN_IMPROVEMENT, PIN_TOL, RefitReport, judged_fit
 
 #: Relative novelty below which a point never joins the BV set, whatever the
 #: tolerance. gamma = k(x,x) - k^T Q k carries a rounding error of about
@@ -74,11 +85,14 @@ class SparseOnlineGP(GPPrior):
     and removals) between its recomputations from K(BV, BV); prior_mean: constant
     prior mean b [target units], what the model predicts far from every BV input
     when sb2 = 0 (with sb2 > 0 the far field goes to b plus sb2 * sum(alpha), the
-    data's weighted mean).
+    data's weighted mean); history: how many of the most recent pings are kept
+    for the replay after an accepted refit (memory history * (d + 1) * 8 bytes;
+    0 replays the BV pings only).
     """
 
     def __init__(self, kernel: SquaredExponentialARD, noise_var: float, capacity: int = 100,
-                 novelty_tol: float = 1e-6, recondition_every: int = 25, prior_mean: float = 0.0):
+                 novelty_tol: float = 1e-6, recondition_every: int = 25, prior_mean: float = 0.0,
+                 history: int = 4000):
         super().__init__(kernel, noise_var, prior_mean)
         self._capacity = _checks.integer(capacity, "capacity", 1)
         tol = _checks.scalar(novelty_tol, "novelty_tol")
@@ -92,8 +106,10 @@ class SparseOnlineGP(GPPrior):
         self._threshold = max(tol, GAMMA_FLOOR) * kernel.signal_var
         self._recondition_every = _checks.integer(recondition_every, "recondition_every", 1)
         size, dim = self._capacity + 1, kernel.input_dim
+        self._history = PingHistory(_checks.integer(history, "history", 0), dim)
         self._X = np.zeros((size, dim))
         self._y = np.zeros(size)
+        self._ping_no = np.zeros(size, dtype=np.int64)  # which ping each BV entry is (for the replay)
         self._alpha = np.zeros(size)
         self._C = np.zeros((size, size), order="F")
         self._Q = np.zeros((size, size), order="F")
@@ -126,8 +142,13 @@ class SparseOnlineGP(GPPrior):
 
     @property
     def n_updates(self) -> int:
-        """Pings accepted since construction or the last rebuild (which replays the BV set)."""
+        """Pings absorbed by ``update``/``update_batch`` since construction (a refit keeps it)."""
         return self._n_updates
+
+    @property
+    def history(self) -> int:
+        """Size of the replay buffer: how many of the most recent pings are kept [pings]."""
+        return self._history.size
 
     @property
     def bv_inputs(self) -> np.ndarray:
@@ -191,16 +212,22 @@ class SparseOnlineGP(GPPrior):
         """Absorb one observation: input ``x`` (d,) and target ``y`` (scalar)."""
         x = _checks.point(x, "x", self._kernel.input_dim)
         y = _checks.scalar(y, "y")
-        self._absorb(x, y)
+        self._observe(x, y)
 
     def update_batch(self, X, y) -> None:
         """Absorb rows of ``X`` (n, d) with targets ``y`` (n,) in order; all checked first."""
         X = _checks.inputs(X, "X", self._kernel.input_dim)
         y = _checks.targets(y, "y", X.shape[0])
         for xi, yi in zip(X, y):
-            self._absorb(xi, float(yi))
+            self._observe(xi, float(yi))
 
-    def _absorb(self, x: np.ndarray, y: float) -> None:
+    def _observe(self, x: np.ndarray, y: float) -> None:
+        """A live ping: absorb it as the next ping number and record it for replay."""
+        self._absorb(x, y, self._n_updates)
+        self._history.append(x, y)
+        self._n_updates += 1
+
+    def _absorb(self, x: np.ndarray, y: float, ping_no: int) -> None:
         m = self._m
         kxx = self._kernel.prior_var
         k = self._k
@@ -223,6 +250,7 @@ class SparseOnlineGP(GPPrior):
         else:
             self._X[m] = x
             self._y[m] = y
+            self._ping_no[m] = ping_no
             Ck[m] = 1.0  # s = [C k; 1]
             self._alpha += q * Ck
             self._syr(self._C, r, Ck)
@@ -235,7 +263,6 @@ class SparseOnlineGP(GPPrior):
             self._restore_conditioning()
             if self._q_changes >= self._recondition_every:
                 self._recondition()
-        self._n_updates += 1
 
     def _delete_for_capacity(self) -> None:
         """Delete the lowest-score entry of an over-full set and count what it was."""
@@ -301,6 +328,7 @@ class SparseOnlineGP(GPPrior):
         if j != last:
             self._X[j] = self._X[last]
             self._y[j] = self._y[last]
+            self._ping_no[j] = self._ping_no[last]
             self._alpha[j] = self._alpha[last]
             for mat in (self._C, self._Q):
                 mat[:j, j] = mat[:j, last]
@@ -339,13 +367,35 @@ class SparseOnlineGP(GPPrior):
         return 0.5 * (cov + cov.T)
 
     # -------------------------------------------------------- hyperparameters
+    def replay_pings(self) -> tuple[np.ndarray, np.ndarray]:
+        """Inputs (n, d) and targets (n,) that a rebuild replays, in the order they were absorbed.
+
+        They are the BV pings older than the replay buffer, then every buffered ping:
+        with a buffer that holds every ping, exactly the pings absorbed so far.
+        """
+        _, X, y = self._replay_set()
+        return X, y
+
+    def _replay_set(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(ping numbers, inputs, targets) of ``replay_pings``."""
+        numbers, X, y = self._history.pings()
+        m = self._m
+        older = np.flatnonzero(self._ping_no[:m] < self._history.first)
+        older = older[np.argsort(self._ping_no[older], kind="stable")]
+        return (np.concatenate((self._ping_no[older], numbers)), np.vstack((self._X[older], X)),
+                np.concatenate((self._y[older], y)))
+
     def with_hyperparameters(self, kernel: SquaredExponentialARD, noise_var: float,
                              prior_mean: float | None = None) -> "SparseOnlineGP":
-        """A new model with these hyperparameters, rebuilt from this BV set (self unchanged).
+        """A new model with these hyperparameters, as if it had absorbed ``replay_pings()`` (self unchanged).
 
-        ``prior_mean`` [target units]: None keeps this model's. The BV inputs and
-        their targets are replayed through the online update, so a point that the
-        new kernel finds redundant is projected rather than kept.
+        ``prior_mean`` [target units]: None keeps this model's. The replayed pings
+        go through the online update into an empty state, so points the new kernel
+        finds redundant are projected and the capacity rule runs again. The new
+        model has a copy of this one's replay buffer, its ``n_updates``,
+        ``rejected_newcomers`` and ``removed_redundant`` (the replay is not counted),
+        and ``replacements`` 0 (rho counts from the rebuild). Cost O(n m^2) for n
+        replayed pings and capacity m.
         """
         check_hyperparameters(kernel, noise_var)
         if kernel.input_dim != self._kernel.input_dim:
@@ -353,27 +403,49 @@ class SparseOnlineGP(GPPrior):
         if prior_mean is None:
             prior_mean = self._prior_mean
         model = SparseOnlineGP(kernel, noise_var, self._capacity, self._novelty_tol, self._recondition_every,
-                               prior_mean)
-        m = self._m
-        for i in range(m):
-            model._absorb(self._X[i].copy(), float(self._y[i]))
+                               prior_mean, history=0)
+        for number, x, y in zip(*self._replay_set()):
+            model._absorb(x, float(y), int(number))
+        model._history = self._history.copy()
+        model._n_updates = self._n_updates
+        model._rejected_newcomers = self._rejected_newcomers
+        model._removed_redundant = self._removed_redundant
+        model._replacements = 0
         return model
 
-    def refit_hyperparameters(self, method: str = "lbfgs", bounds=None, **options) -> dict:
-        """Re-centre, re-estimate (kernel, noise_var) by LOO-CV on the BV set, rebuild in place, reset rho.
+    def refit_hyperparameters(self, method: str = "lbfgs", bounds=None, recentre: bool = True,
+                              pin_tol: float = PIN_TOL, min_improvement: float = MIN_IMPROVEMENT,
+                              **options) -> RefitReport:
+        """Re-estimate (kernel, noise_var) by LOO-CV on the BV set; apply the fit only if it is sound.
 
-        The new prior mean is the mean of the BV targets; the LOO-CV fit runs on the
-        BV targets minus it. Arguments go to ``fit_hyperparameters``; returns its
-        info dict, with the new ``prior_mean`` added.
+        The fit runs on the BV inputs and the BV targets less the new prior mean:
+        their mean with ``recentre`` (default), else the current prior mean. The
+        kernel's ``mean_var`` is held fixed. ``method`` ("lbfgs" or the paper's
+        "gradient_ascent"), ``bounds`` and ``options`` (max_iter, learning_rate,
+        tol) go to ``fit_hyperparameters``.
+
+        The fit is rejected (``learning.refit``) when a fitted log hyperparameter
+        lies within ``pin_tol`` of its bound, or when it raises the LOO
+        log-likelihood of the BV set over the current hyperparameters' by less
+        than ``min_improvement`` nats. A rejected fit changes nothing, not even
+        ``replacements``: the caller resets rho if it wants to (Algorithm 2 does).
+        An accepted fit rebuilds the model in place by ``with_hyperparameters``
+        (replaying the buffered pings: O(history m^2)) and so zeroes
+        ``replacements``. Returns the ``RefitReport``. Raises ``ValueError`` with
+        fewer than 2 BV entries or a bad argument (model unchanged).
         """
         if self._m < 2:
             raise ValueError(f"refit_hyperparameters needs at least 2 BV entries, have {self._m}")
+        if not isinstance(recentre, bool):
+            raise ValueError(f"recentre must be True or False, got {recentre!r}")
         targets = self.bv_targets
-        prior_mean = float(np.mean(targets))
-        kernel, noise_var, info = fit_hyperparameters(self.bv_inputs, targets - prior_mean, self._kernel,
-                                                      self._noise_var, method=method, bounds=bounds, **options)
-        info["prior_mean"] = prior_mean
-        rebuilt = self.with_hyperparameters(kernel, noise_var, prior_mean)
-        rebuilt.reset_replacements()  # rho counts from this re-estimation on
-        self.__dict__.update(rebuilt.__dict__)
-        return info
+        centre = float(np.mean(targets)) if recentre else self._prior_mean
+        report = judged_fit(self.bv_inputs, targets - centre, self._kernel, self._noise_var,
+                            (self._prior_mean, centre), method=method, bounds=bounds, pin_tol=pin_tol,
+                            min_improvement=min_improvement, **options)
+        if not report.accepted:
+            return report
+        fit = report.hyperparameters_after
+        n_replayed = len(self._replay_set()[0])
+        self.__dict__.update(self.with_hyperparameters(fit.kernel, fit.noise_var, fit.prior_mean).__dict__)
+        return replace(report, n_replayed=n_replayed)

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from learning import GAMMA_FLOOR, ExactGP, SparseOnlineGP, SquaredExponentialARD, fit_hyperparameters
+from learning import GAMMA_FLOOR, ExactGP, SparseOnlineGP, SquaredExponentialARD
 
 KERNEL = SquaredExponentialARD(1.0, (0.15, 0.2))
 NOISE = 0.01
@@ -33,8 +33,10 @@ def _order_in(model, X):
 
 
 def _state(model):
+    """Everything a rejected call must leave alone, as arrays and ints."""
     return (model.alpha, model.C, model.Q, model.bv_inputs, model.bv_targets, model.n_updates,
-            model.replacements, model.rejected_newcomers, model.removed_redundant)
+            model.replacements, model.rejected_newcomers, model.removed_redundant, *model.replay_pings(),
+            model.prior_mean, model.noise_var, model.kernel.log_params, model.kernel.mean_var)
 
 
 @pytest.mark.parametrize("prior_mean, mean_var", [(0.0, 0.0), (3.7, 0.0), (3.7, 1.0), (-2.0, 4.0)])
@@ -229,39 +231,6 @@ def test_same_stream_gives_identical_state():
         assert np.array_equal(a, b)
 
 
-def test_rebuild_and_refit_use_the_bv_set_and_reset_rho():
-    rng = np.random.default_rng(9)
-    X = rng.uniform(0, 1, (400, 2))
-    y = _field(X) + rng.normal(0, 0.1, 400)
-    y = y + 4.0  # a field far from zero mean: re-centring matters
-    model = SparseOnlineGP(SquaredExponentialARD(3.0, (0.6, 0.6)), 0.2, capacity=30, prior_mean=1.0)
-    model.update_batch(X, y)
-    B, yB = model.bv_inputs, model.bv_targets
-    before = _state(model)
-    rebuilt = model.with_hyperparameters(KERNEL, NOISE)
-    for a, b in zip(before, _state(model)):
-        assert np.array_equal(a, b)  # with_hyperparameters leaves self alone
-    # Shorter lengthscales keep every BV entry: the rebuild is the exact GP on the BV set,
-    # with the prior mean kept (None) or the one given.
-    assert rebuilt.n_bv == len(B) and rebuilt.prior_mean == 1.0
-    grid = rng.uniform(0, 1, (50, 2))
-    for b, again in ((1.0, rebuilt), (2.5, model.with_hyperparameters(KERNEL, NOISE, prior_mean=2.5))):
-        exact = ExactGP(KERNEL, NOISE, prior_mean=b).fit(B, yB)
-        np.testing.assert_allclose(again.predict(grid)[0], exact.predict(grid)[0], rtol=1e-6, atol=1e-6)
-
-    # The refit re-centres on the BV targets' mean, fits LOO-CV on the residuals, rebuilds.
-    centre = float(np.mean(yB))
-    kern_fit, noise_fit, _ = fit_hyperparameters(B, yB - centre, model.kernel, model.noise_var)
-    info = model.refit_hyperparameters()
-    assert model.replacements == 0 and info["loo"] > info["loo_initial"]
-    assert model.kernel == kern_fit and model.noise_var == noise_fit
-    assert model.prior_mean == info["prior_mean"] == centre
-    expected = SparseOnlineGP(SquaredExponentialARD(3.0, (0.6, 0.6)), 0.2, capacity=30, prior_mean=1.0)
-    expected.update_batch(X, y)
-    expected = expected.with_hyperparameters(kern_fit, noise_fit, prior_mean=centre)
-    np.testing.assert_array_equal(model.predict(grid)[0], expected.predict(grid)[0])
-
-
 def test_bad_input_raises_naming_the_argument_and_changes_nothing():
     rng = np.random.default_rng(1)
     model = SparseOnlineGP(KERNEL, NOISE, capacity=10)
@@ -298,6 +267,8 @@ def test_bad_input_raises_naming_the_argument_and_changes_nothing():
     ({"novelty_tol": -0.1}, "novelty_tol"),
     ({"novelty_tol": np.nan}, "novelty_tol"),
     ({"recondition_every": 0}, "recondition_every"),
+    ({"history": -1}, "history"),
+    ({"history": 10.0}, "history"),
     ({"kernel": "se"}, "kernel"),
     ({"prior_mean": np.nan}, "prior_mean"),
     ({"prior_mean": np.inf}, "prior_mean"),
