@@ -8,13 +8,14 @@ from .exact import ExactGP
 from .kernels import SquaredExponentialARD
 from .loo import DEFAULT_LOG_RANGE, fit_hyperparameters, loo_log_likelihood
 from .refit import MIN_IMPROVEMENT, PIN_TOL, Hyperparameters, RefitReport, parameter_names
-from .sogp import GAMMA_FLOOR, SparseOnlineGP
+from .sogp import GAMMA_FLOOR, MAX_MEAN_VAR_RATIO, SparseOnlineGP
 
 __all__ = [
     "DEFAULT_LOG_RANGE",
     "ExactGP",
     "GAMMA_FLOOR",
     "Hyperparameters",
+    "MAX_MEAN_VAR_RATIO",
     "MIN_IMPROVEMENT",
     "PIN_TOL",
     "RefitReport",

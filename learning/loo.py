@@ -77,7 +77,9 @@ def loo_log_likelihood(X, y, kernel: SquaredExponentialARD, noise_var: float) ->
     return _loo_checked(X, y, theta, kernel.mean_var)
 
 
-def _check_bounds(bounds, theta: np.ndarray) -> np.ndarray:
+def search_box(bounds, theta: np.ndarray) -> np.ndarray:
+    """The (n_params, 2) box of (low, high) log values a fit from ``theta`` searches: ``bounds``
+    checked, or theta +/- DEFAULT_LOG_RANGE when None (a new array either way)."""
     if bounds is None:
         return np.column_stack((theta - DEFAULT_LOG_RANGE, theta + DEFAULT_LOG_RANGE))
     box = _checks.finite_array(bounds, "bounds", ndim=2)
@@ -113,7 +115,7 @@ def fit_hyperparameters(X, y, kernel: SquaredExponentialARD, noise_var: float, m
     if method not in ("lbfgs", "gradient_ascent"):
         raise ValueError(f"method must be 'lbfgs' or 'gradient_ascent', got {method!r}")
     X, y, theta0 = _check_data(X, y, kernel, noise_var)
-    box = _check_bounds(bounds, theta0)
+    box = search_box(bounds, theta0)
     max_iter = _checks.integer(max_iter, "max_iter", 1)
     tol = _checks.scalar(tol, "tol", positive=True)
     eta = _checks.scalar(learning_rate, "learning_rate", positive=True)

@@ -39,11 +39,10 @@ read or written, by BLAS symv/syr/syr2 in place, so they are symmetric by
 construction and an update allocates only O(m) scratch. Rows and columns beyond
 the active BV count are kept exactly zero, so the BLAS calls may run on the full
 buffers with zero-padded vectors. Predicted variances are clamped at 0; the
-threshold is max(novelty_tol, GAMMA_FLOOR) * sf2 (not sf2 + sb2, see __init__),
+threshold is max(novelty_tol * sf2, GAMMA_FLOOR * (sf2 + sb2)) (see __init__),
 so exact and near duplicates cannot make Q singular even with ``novelty_tol=0``;
-and every
-``recondition_every`` joins and removals Q is recomputed from K(BV, BV) by
-Cholesky. The join update keeps Q the exact inverse of a kernel matrix perturbed
+sb2 <= MAX_MEAN_VAR_RATIO * sf2; and every ``recondition_every`` joins and
+removals Q is recomputed from K(BV, BV) by Cholesky. The join update keeps Q the exact inverse of a kernel matrix perturbed
 by round-off (backward error ~1e-8 relative on a dense track, where cond K(BV, BV)
 ~ 1e8 makes |Q K - I| as large as 1e-3); removals subtract large terms, and the
 recomputation wipes what they add.
@@ -60,14 +59,31 @@ from . import _checks
 from .exact import GPPrior, check_hyperparameters
 from .history import PingHistory
 from .kernels import SquaredExponentialARD
+from .loo import search_box
 from .refit import MIN_IMPROVEMENT, PIN_TOL, RefitReport, judged_fit
 
-#: Relative novelty below which a point never joins the BV set, whatever the
-#: tolerance. gamma = k(x,x) - k^T Q k carries a rounding error of about
-#: eps * cond(K_BV) * sf2, and cond(K_BV) grows like 1 / threshold, so the
+#: Novelty, relative to k(x, x), below which a point never joins the BV set, whatever
+#: the tolerance. gamma = k(x,x) - k^T Q k carries a rounding error of about
+#: eps * cond(K_BV) * k(x,x), and cond(K_BV) grows like 1 / threshold, so the
 #: threshold must stay well above sqrt(eps * m) ~ 1e-7 for gamma (and the Q it
 #: builds) to keep any accuracy; 1e-7 passed the adversarial duplicate stress test.
 GAMMA_FLOOR = 1e-7
+
+
+#: Largest mean_var / signal_var (sb2 / sf2) the SOGP accepts. Every k carries sb2,
+#: so the cancellation in v = k(x,x) + k^T C k and in C grows with sb2 / sf2. On an
+#: adversarial stream of exact and near duplicates (the slow stress test, 100,000
+#: pings) the implied covariance K + K C K stayed positive definite at ratios 1 and 3,
+#: went slightly indefinite (-1e-7 of k(x,x)) at 5 and at 10, and overflowed at 20
+#: and 30. The exact GP has no such limit.
+MAX_MEAN_VAR_RATIO = 3.0
+
+
+def check_mean_var_ratio(kernel: SquaredExponentialARD) -> None:
+    """Raise ``ValueError`` if the kernel's sb2 exceeds MAX_MEAN_VAR_RATIO x sf2."""
+    if kernel.mean_var > MAX_MEAN_VAR_RATIO * kernel.signal_var:
+        raise ValueError(f"kernel mean_var must be <= {MAX_MEAN_VAR_RATIO:g} x signal_var for the SOGP, "
+                         f"got mean_var={kernel.mean_var!r} with signal_var={kernel.signal_var!r}")
 
 
 def _symmetric(upper: np.ndarray) -> np.ndarray:
@@ -94,16 +110,19 @@ class SparseOnlineGP(GPPrior):
                  novelty_tol: float = 1e-6, recondition_every: int = 25, prior_mean: float = 0.0,
                  history: int = 4000):
         super().__init__(kernel, noise_var, prior_mean)
+        check_mean_var_ratio(kernel)
         self._capacity = _checks.integer(capacity, "capacity", 1)
         tol = _checks.scalar(novelty_tol, "novelty_tol")
         if not 0.0 <= tol < 1.0:
             raise ValueError(f"novelty_tol must be in [0, 1), got {tol!r}")
         self._novelty_tol = tol
-        # Relative to sf2, not k(x, x) = sf2 + sb2: gamma is the variance of f(x) given
-        # f(BV), and once the set holds one entry f(BV) pins the constant down to a
-        # variance below sf2, so every later gamma is below 2 sf2 whatever sb2. A threshold
-        # scaled by a large sb2 would refuse every point after the first.
-        self._threshold = max(tol, GAMMA_FLOOR) * kernel.signal_var
+        # The novelty tolerance is relative to sf2, not k(x, x) = sf2 + sb2: gamma is the
+        # variance of f(x) given f(BV), and once the set holds one entry f(BV) pins the
+        # constant down to a variance below sf2, so every later gamma is below 2 sf2
+        # whatever sb2; a tolerance scaled by a large sb2 would refuse every point after
+        # the first. The rounding floor is relative to k(x, x): gamma is a difference of
+        # two numbers of that size. (At sb2 = 0 both are the same scale.)
+        self._threshold = max(tol * kernel.signal_var, GAMMA_FLOOR * kernel.prior_var)
         self._recondition_every = _checks.integer(recondition_every, "recondition_every", 1)
         size, dim = self._capacity + 1, kernel.input_dim
         self._history = PingHistory(_checks.integer(history, "history", 0), dim)
@@ -425,7 +444,8 @@ class SparseOnlineGP(GPPrior):
         tol) go to ``fit_hyperparameters``.
 
         The fit is rejected (``learning.refit``) when a fitted log hyperparameter
-        lies within ``pin_tol`` of its bound, or when it raises the LOO
+        lies within ``pin_tol`` of its bound (the box's low end for log sf2 is
+        raised to log(mean_var / MAX_MEAN_VAR_RATIO) when sb2 > 0), or when it raises the LOO
         log-likelihood of the BV set over the current hyperparameters' by less
         than ``min_improvement`` nats. A rejected fit changes nothing, not even
         ``replacements``: the caller resets rho if it wants to (Algorithm 2 does).
@@ -441,11 +461,25 @@ class SparseOnlineGP(GPPrior):
         targets = self.bv_targets
         centre = float(np.mean(targets)) if recentre else self._prior_mean
         report = judged_fit(self.bv_inputs, targets - centre, self._kernel, self._noise_var,
-                            (self._prior_mean, centre), method=method, bounds=bounds, pin_tol=pin_tol,
-                            min_improvement=min_improvement, **options)
+                            (self._prior_mean, centre), method=method, bounds=self._fit_box(bounds),
+                            pin_tol=pin_tol, min_improvement=min_improvement, **options)
         if not report.accepted:
             return report
         fit = report.hyperparameters_after
         n_replayed = len(self._replay_set()[0])
         self.__dict__.update(self.with_hyperparameters(fit.kernel, fit.noise_var, fit.prior_mean).__dict__)
         return replace(report, n_replayed=n_replayed)
+
+    def _fit_box(self, bounds) -> np.ndarray:
+        """The refit's search box: ``bounds`` (or the default around the current values) with
+        log sf2 kept above log(sb2 / MAX_MEAN_VAR_RATIO), so no fit leaves the SOGP's valid
+        range (a fit pressed against that floor is pinned, hence rejected)."""
+        theta = np.concatenate((self._kernel.log_params, [np.log(self._noise_var)]))
+        box = search_box(bounds, theta)
+        if self._kernel.mean_var > 0.0:
+            floor = np.log(self._kernel.mean_var / MAX_MEAN_VAR_RATIO) + 1e-9  # + a hair against round-off
+            if box[0, 1] < floor:
+                raise ValueError(f"bounds: the signal_var row ends at log sf2 = {box[0, 1]!r}, below "
+                                 f"log(mean_var / {MAX_MEAN_VAR_RATIO:g}) = {floor!r}")
+            box[0, 0] = max(box[0, 0], floor)
+        return box

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from learning import GAMMA_FLOOR, ExactGP, SparseOnlineGP, SquaredExponentialARD
+from learning import GAMMA_FLOOR, MAX_MEAN_VAR_RATIO, ExactGP, SparseOnlineGP, SquaredExponentialARD
 
 KERNEL = SquaredExponentialARD(1.0, (0.15, 0.2))
 NOISE = 0.01
@@ -39,7 +39,7 @@ def _state(model):
             model.prior_mean, model.noise_var, model.kernel.log_params, model.kernel.mean_var)
 
 
-@pytest.mark.parametrize("prior_mean, mean_var", [(0.0, 0.0), (3.7, 0.0), (3.7, 1.0), (-2.0, 4.0)])
+@pytest.mark.parametrize("prior_mean, mean_var", [(0.0, 0.0), (3.7, 0.0), (3.7, 1.0), (-2.0, MAX_MEAN_VAR_RATIO)])
 @pytest.mark.parametrize("perm_seed", [0, 1, 2, 3])
 def test_equals_exact_gp_whatever_the_order(perm_seed, prior_mean, mean_var):
     rng = np.random.default_rng(42)
@@ -63,7 +63,7 @@ def test_equals_exact_gp_whatever_the_order(perm_seed, prior_mean, mean_var):
     np.testing.assert_allclose(sogp.predict_cov(Xs), exact.predict_cov(Xs), rtol=1e-6, atol=1e-8)
 
 
-@pytest.mark.parametrize("mean_var", [1.0, 20.0])
+@pytest.mark.parametrize("mean_var", [1.0, MAX_MEAN_VAR_RATIO])
 def test_far_from_the_data_the_mean_is_the_data_weighted_mean_not_the_prior_mean(mean_var):
     rng = np.random.default_rng(8)
     X = _separated(rng, 30, 0.12)
@@ -272,6 +272,7 @@ def test_bad_input_raises_naming_the_argument_and_changes_nothing():
     ({"kernel": "se"}, "kernel"),
     ({"prior_mean": np.nan}, "prior_mean"),
     ({"prior_mean": np.inf}, "prior_mean"),
+    ({"kernel": SquaredExponentialARD(1.0, (0.15, 0.2), mean_var=MAX_MEAN_VAR_RATIO * (1 + 1e-12))}, "mean_var"),
 ])
 def test_bad_construction_names_the_argument(kwargs, name):
     args = {"kernel": KERNEL, "noise_var": NOISE} | kwargs
@@ -280,13 +281,14 @@ def test_bad_construction_names_the_argument(kwargs, name):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("novelty_tol, n", [(1e-6, 100_000), (0.0, 30_000)])
-def test_many_updates_with_duplicates_stay_finite_and_conditioned(novelty_tol, n):
-    """C and Q stay finite and well conditioned. Their symmetry is not tested: it holds by
-    construction (only the upper triangle is stored and updated, and the ``C``/``Q``
-    properties return symmetrised copies of it)."""
+@pytest.mark.parametrize("novelty_tol, n, ratio", [(1e-6, 100_000, 0.0), (0.0, 30_000, 0.0),
+                                                   (1e-6, 30_000, MAX_MEAN_VAR_RATIO)])
+def test_many_updates_with_duplicates_stay_finite_and_conditioned(novelty_tol, n, ratio):
+    """C and Q stay finite and well conditioned, also with the largest mean_var allowed (sb2 =
+    ratio x sf2). Their symmetry is not tested: it holds by construction (only the upper
+    triangle is stored and updated, and the ``C``/``Q`` properties return symmetrised copies)."""
     rng = np.random.default_rng(2024)
-    kern = SquaredExponentialARD(np.e**4, (31.0, 37.0))
+    kern = SquaredExponentialARD(np.e**4, (31.0, 37.0), mean_var=ratio * np.e**4)
     model = SparseOnlineGP(kern, np.exp(-2), capacity=100, novelty_tol=novelty_tol)
     fresh = rng.uniform(0, 170, (n, 2))
     kind = rng.integers(0, 3, n)  # 0 fresh point, 1 exact duplicate of a BV, 2 near duplicate
@@ -303,14 +305,14 @@ def test_many_updates_with_duplicates_stay_finite_and_conditioned(novelty_tol, n
     assert model.n_bv <= 100
     assert np.all(np.isfinite(alpha)) and np.all(np.isfinite(C)) and np.all(np.isfinite(Q))
     Kb = kern(B)
-    assert np.abs(np.linalg.inv(Q) - Kb).max() < 1e-6 * kern.signal_var  # Q: inverse of a nearby K
+    assert np.abs(np.linalg.inv(Q) - Kb).max() < 1e-6 * kern.prior_var  # Q: inverse of a nearby K
     # The implied posterior covariance of the BV values is positive semi-definite, and the
     # variance over the map, computed without the clamp, is non-negative and below the prior.
-    assert np.linalg.eigvalsh(Kb + Kb @ C @ Kb).min() > -1e-8 * kern.signal_var
+    assert np.linalg.eigvalsh(Kb + Kb @ C @ Kb).min() > -1e-8 * kern.prior_var
     grid = np.stack(np.meshgrid(np.linspace(0, 170, 50), np.linspace(0, 165, 50)), -1).reshape(-1, 2)
     Ks = kern(grid, B)
-    raw_var = kern.signal_var + np.einsum("ij,ij->i", Ks @ C, Ks)
-    assert raw_var.min() >= 0.0 and raw_var.max() <= kern.signal_var
+    raw_var = kern.prior_var + np.einsum("ij,ij->i", Ks @ C, Ks)
+    assert raw_var.min() >= 0.0 and raw_var.max() <= kern.prior_var
     mean, _ = model.predict(grid)
     truth = 10 + 4 * np.sin(grid[:, 0] / 25) * np.cos(grid[:, 1] / 30)
     assert np.sqrt(np.mean((mean - truth) ** 2)) < 0.1

@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 
-from learning import (PIN_TOL, ExactGP, RefitReport, SparseOnlineGP, SquaredExponentialARD, fit_hyperparameters,
+from learning import (MAX_MEAN_VAR_RATIO, PIN_TOL, ExactGP, RefitReport, SparseOnlineGP, SquaredExponentialARD, fit_hyperparameters,
                       loo_log_likelihood)
 from tests.learning.test_loo import _gp_draw
 from tests.learning.test_sogp import _field, _state
@@ -234,3 +234,23 @@ def test_bad_refit_arguments_name_the_argument_and_change_nothing():
             model.refit_hyperparameters(**kwargs)
         for a, b in zip(before, _state(model)):
             assert np.array_equal(a, b), f"rejected call naming {name!r} changed the model"
+
+
+def test_with_a_mean_term_no_fit_may_take_sf2_below_the_sogp_range():
+    # Targets that barely vary: LOO wants sf2 far below sb2 / MAX_MEAN_VAR_RATIO = 2/3, so the
+    # refit's box stops log sf2 there and the fit, pressed against it, is pinned.
+    X, y = _grid_draw(0)
+    y = 6.0 + 0.02 * (y - 6.0)
+    kern = SquaredExponentialARD(1.0, (10.0, 15.0), mean_var=2.0)
+    model = SparseOnlineGP(kern, 0.01, capacity=100)
+    model.update_batch(X, y)
+    report = model.refit_hyperparameters()
+    assert report.reason == "pinned" and "signal_var" in report.pinned
+    fit = report.hyperparameters_after
+    assert fit.mean_var == 2.0 and fit.signal_var >= 2.0 / MAX_MEAN_VAR_RATIO
+    SparseOnlineGP(fit.kernel, fit.noise_var)  # a valid SOGP, had it been accepted
+    # Without the mean term the same data fit sf2 well below 2/3 (the floor above was binding).
+    plain, _, _ = fit_hyperparameters(X, y - np.mean(y), SquaredExponentialARD(1.0, (10.0, 15.0)), 0.01)
+    assert plain.signal_var < 0.1
+    with pytest.raises(ValueError, match="bounds"):
+        model.refit_hyperparameters(bounds=[(-5.0, -1.0), (1.0, 4.0), (1.0, 4.0), (-9.0, 0.0)])
