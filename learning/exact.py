@@ -29,7 +29,8 @@ def check_hyperparameters(kernel, noise_var) -> float:
 class GPPrior:
     """The hyperparameters both GP models share, validated once: the SE-ARD ``kernel``,
     Gaussian noise variance ``noise_var`` [target units^2] and constant prior mean
-    ``prior_mean`` [target units] (what the model predicts far from the data)."""
+    ``prior_mean`` [target units] (what the model predicts far from the data when the
+    kernel's ``mean_var`` is 0)."""
 
     def __init__(self, kernel: SquaredExponentialARD, noise_var: float, prior_mean: float = 0.0):
         self._noise_var = check_hyperparameters(kernel, noise_var)
@@ -52,7 +53,8 @@ class GPPrior:
 
 class ExactGP(GPPrior):
     """Exact GP with SE-ARD ``kernel``, Gaussian noise variance ``noise_var`` [target units^2]
-    and constant prior mean ``prior_mean`` [target units] (what it predicts far from the data)."""
+    and constant prior mean ``prior_mean`` [target units] (what it predicts far from the data
+    when the kernel's ``mean_var`` is 0; otherwise the posterior mean of the constant)."""
 
     def __init__(self, kernel: SquaredExponentialARD, noise_var: float, prior_mean: float = 0.0):
         super().__init__(kernel, noise_var, prior_mean)

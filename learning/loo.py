@@ -71,7 +71,8 @@ def loo_log_likelihood(X, y, kernel: SquaredExponentialARD, noise_var: float) ->
     """LOO-CV log-likelihood of targets ``y`` (n,) at inputs ``X`` (n, d), and its gradient.
 
     The gradient is wrt [log sf2, log l_1, ..., log l_d, log sn2]; the kernel's
-    ``mean_var`` enters K and stays fixed. Raises ``numpy.linalg.LinAlgError`` if K + sn2 I is not numerically positive definite.
+    ``mean_var`` enters K and stays fixed. Raises ``numpy.linalg.LinAlgError`` if
+    K + sn2 I is not numerically positive definite.
     """
     X, y, theta = _check_data(X, y, kernel, noise_var)
     return _loo_checked(X, y, theta, kernel.mean_var)

@@ -42,18 +42,18 @@ buffers with zero-padded vectors. Predicted variances are clamped at 0; the
 threshold is max(novelty_tol * sf2, GAMMA_FLOOR * (sf2 + sb2)) (see __init__),
 so exact and near duplicates cannot make Q singular even with ``novelty_tol=0``;
 sb2 <= MAX_MEAN_VAR_RATIO * sf2; and every ``recondition_every`` joins and
-removals Q is recomputed from K(BV, BV) by Cholesky. The join update keeps Q the exact inverse of a kernel matrix perturbed
-by round-off (backward error ~1e-8 relative on a dense track, where cond K(BV, BV)
-~ 1e8 makes |Q K - I| as large as 1e-3); removals subtract large terms, and the
-recomputation wipes what they add.
+removals Q is recomputed from K(BV, BV) by Cholesky. The join update keeps Q the
+exact inverse of a kernel matrix perturbed by round-off (backward error ~1e-8
+relative on a dense track, where cond K(BV, BV) ~ 1e8 makes |Q K - I| as large
+as 1e-3); removals subtract large terms, and the recomputation wipes what they add.
 """
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 from scipy.linalg import LinAlgError, blas, cho_factor, cho_solve
-
-from dataclasses import replace
 
 from . import _checks
 from .exact import GPPrior, check_hyperparameters
@@ -444,10 +444,10 @@ class SparseOnlineGP(GPPrior):
         tol) go to ``fit_hyperparameters``.
 
         The fit is rejected (``learning.refit``) when a fitted log hyperparameter
-        lies within ``pin_tol`` of its bound (the box's low end for log sf2 is
-        raised to log(mean_var / MAX_MEAN_VAR_RATIO) when sb2 > 0), or when it raises the LOO
-        log-likelihood of the BV set over the current hyperparameters' by less
-        than ``min_improvement`` nats. A rejected fit changes nothing, not even
+        lies within ``pin_tol`` of its bound (with sb2 > 0 the box's low end for
+        log sf2 is raised to log(sb2 / MAX_MEAN_VAR_RATIO)), or when it raises
+        the LOO log-likelihood of the BV set over the current hyperparameters'
+        by less than ``min_improvement`` nats. A rejected fit changes nothing, not even
         ``replacements``: the caller resets rho if it wants to (Algorithm 2 does).
         An accepted fit rebuilds the model in place by ``with_hyperparameters``
         (replaying the buffered pings: O(history m^2)) and so zeroes
@@ -466,7 +466,7 @@ class SparseOnlineGP(GPPrior):
         if not report.accepted:
             return report
         fit = report.hyperparameters_after
-        n_replayed = len(self._replay_set()[0])
+        n_replayed = len(self.replay_pings()[1])
         self.__dict__.update(self.with_hyperparameters(fit.kernel, fit.noise_var, fit.prior_mean).__dict__)
         return replace(report, n_replayed=n_replayed)
 

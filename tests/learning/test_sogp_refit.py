@@ -6,8 +6,8 @@ import json
 import numpy as np
 import pytest
 
-from learning import (MAX_MEAN_VAR_RATIO, PIN_TOL, ExactGP, RefitReport, SparseOnlineGP, SquaredExponentialARD, fit_hyperparameters,
-                      loo_log_likelihood)
+from learning import (MAX_MEAN_VAR_RATIO, PIN_TOL, ExactGP, RefitReport, SparseOnlineGP, SquaredExponentialARD,
+                      fit_hyperparameters, loo_log_likelihood)
 from tests.learning.test_loo import _gp_draw
 from tests.learning.test_sogp import _field, _state
 
