@@ -7,14 +7,21 @@ the caller's units (the mission: ENU metres), targets (n,) (depth, m, positive d
 from .exact import ExactGP
 from .kernels import SquaredExponentialARD
 from .loo import DEFAULT_LOG_RANGE, fit_hyperparameters, loo_log_likelihood
-from .sogp import GAMMA_FLOOR, SparseOnlineGP
+from .refit import MIN_IMPROVEMENT, PIN_TOL, Hyperparameters, RefitReport, parameter_names
+from .sogp import GAMMA_FLOOR, MAX_MEAN_VAR_RATIO, SparseOnlineGP
 
 __all__ = [
     "DEFAULT_LOG_RANGE",
     "ExactGP",
     "GAMMA_FLOOR",
+    "Hyperparameters",
+    "MAX_MEAN_VAR_RATIO",
+    "MIN_IMPROVEMENT",
+    "PIN_TOL",
+    "RefitReport",
     "SparseOnlineGP",
     "SquaredExponentialARD",
     "fit_hyperparameters",
     "loo_log_likelihood",
+    "parameter_names",
 ]

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from learning import GAMMA_FLOOR, ExactGP, SparseOnlineGP, SquaredExponentialARD, fit_hyperparameters
+from learning import GAMMA_FLOOR, MAX_MEAN_VAR_RATIO, ExactGP, SparseOnlineGP, SquaredExponentialARD
 
 KERNEL = SquaredExponentialARD(1.0, (0.15, 0.2))
 NOISE = 0.01
@@ -33,24 +33,27 @@ def _order_in(model, X):
 
 
 def _state(model):
+    """Everything a rejected call must leave alone, as arrays and ints."""
     return (model.alpha, model.C, model.Q, model.bv_inputs, model.bv_targets, model.n_updates,
-            model.replacements)
+            model.replacements, model.rejected_newcomers, model.removed_redundant, *model.replay_pings(),
+            model.prior_mean, model.noise_var, model.kernel.log_params, model.kernel.mean_var)
 
 
-@pytest.mark.parametrize("prior_mean", [0.0, 3.7])
+@pytest.mark.parametrize("prior_mean, mean_var", [(0.0, 0.0), (3.7, 0.0), (3.7, 1.0), (-2.0, MAX_MEAN_VAR_RATIO)])
 @pytest.mark.parametrize("perm_seed", [0, 1, 2, 3])
-def test_equals_exact_gp_whatever_the_order(perm_seed, prior_mean):
+def test_equals_exact_gp_whatever_the_order(perm_seed, prior_mean, mean_var):
     rng = np.random.default_rng(42)
     X = rng.uniform(0, 1, (40, 2))
     y = _field(X) + rng.normal(0, 0.1, 40)
-    Xs = np.vstack((rng.uniform(0, 1, (30, 2)), X[:5]))
+    Xs = np.vstack((rng.uniform(0, 1, (30, 2)), X[:5], [[30.0, -30.0]]))  # the last: far from all
+    kern = SquaredExponentialARD(KERNEL.signal_var, KERNEL.lengthscales, mean_var=mean_var)
     # Precondition: every point keeps a residual given the others far above the novelty
     # floor, so with tolerance 0 all of them join (no projection, no removal).
-    assert np.min(1.0 / np.diag(np.linalg.inv(KERNEL(X)))) > 1e3 * GAMMA_FLOOR
+    assert np.min(1.0 / np.diag(np.linalg.inv(kern(X)))) > 1e3 * GAMMA_FLOOR
     order = np.random.default_rng(perm_seed).permutation(40)
-    sogp = SparseOnlineGP(KERNEL, NOISE, capacity=100, novelty_tol=0.0, prior_mean=prior_mean)
+    sogp = SparseOnlineGP(kern, NOISE, capacity=100, novelty_tol=0.0, prior_mean=prior_mean)
     sogp.update_batch(X[order], y[order])
-    exact = ExactGP(KERNEL, NOISE, prior_mean=prior_mean).fit(X, y)
+    exact = ExactGP(kern, NOISE, prior_mean=prior_mean).fit(X, y)
     assert sogp.prior_mean == exact.prior_mean == prior_mean
     assert sogp.n_bv == 40
     mean, var = sogp.predict(Xs)
@@ -58,6 +61,25 @@ def test_equals_exact_gp_whatever_the_order(perm_seed, prior_mean):
     np.testing.assert_allclose(mean, mean_ex, rtol=1e-6, atol=1e-6 * np.abs(mean_ex).max())
     np.testing.assert_allclose(var, var_ex, rtol=1e-6)
     np.testing.assert_allclose(sogp.predict_cov(Xs), exact.predict_cov(Xs), rtol=1e-6, atol=1e-8)
+
+
+@pytest.mark.parametrize("mean_var", [1.0, MAX_MEAN_VAR_RATIO])
+def test_far_from_the_data_the_mean_is_the_data_weighted_mean_not_the_prior_mean(mean_var):
+    rng = np.random.default_rng(8)
+    X = _separated(rng, 30, 0.12)
+    y = 6.0 + _field(X) + rng.normal(0, 0.1, 30)
+    b = 0.0
+    kern = SquaredExponentialARD(KERNEL.signal_var, KERNEL.lengthscales, mean_var=mean_var)
+    sogp = SparseOnlineGP(kern, NOISE, capacity=30, novelty_tol=0.0, prior_mean=b)
+    sogp.update_batch(X, y)
+    # The posterior of the constant, beta ~ N(b, sb2), from the SE-only kernel (R&W eq. 2.41):
+    # precision 1/sb2 + 1^T Ky^-1 1, mean (1^T Ky^-1 y + b/sb2) / precision.
+    Kinv = np.linalg.inv(KERNEL(X) + NOISE * np.eye(30))
+    precision = 1.0 / mean_var + Kinv.sum()
+    beta = (Kinv.sum(axis=0) @ y + b / mean_var) / precision
+    mean, var = sogp.predict(np.array([[50.0, 50.0]]))  # 250+ lengthscales away
+    assert mean[0] == pytest.approx(beta, rel=1e-8) and abs(mean[0] - b) > 5.0
+    assert var[0] == pytest.approx(KERNEL.signal_var + 1.0 / precision, rel=1e-8)
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2, 3, 4])
@@ -68,7 +90,7 @@ def test_overflow_deletes_lowest_score_with_the_papers_re_update(seed):
     y = _field(X) + rng.normal(0, 0.1, cap + 1)
     model = SparseOnlineGP(KERNEL, NOISE, capacity=cap, novelty_tol=0.0)
     model.update_batch(X, y)
-    assert model.n_bv == cap and model.replacements == 1
+    assert model.n_bv == cap
 
     # Before deletion the state is the exact GP's on all cap + 1 points.
     K = KERNEL(X)
@@ -76,6 +98,8 @@ def test_overflow_deletes_lowest_score_with_the_papers_re_update(seed):
     alpha, C, Q = Ky_inv @ y, -Ky_inv, np.linalg.inv(K)
     scores = np.abs(alpha) / np.diag(Q)
     j = int(np.argmin(scores))
+    # Deleting the newcomer (the last ping) is a rejection; deleting another entry, a replacement.
+    assert (model.replacements, model.rejected_newcomers) == ((0, 1) if j == cap else (1, 0))
     keep = np.delete(np.arange(cap + 1), j)
     assert set(_order_in(model, X)) == set(keep)
 
@@ -128,6 +152,10 @@ def test_empty_model_predicts_the_prior_and_one_ping_matches_the_scalar_posterio
         SparseOnlineGP(KERNEL, NOISE).refit_hyperparameters()
 
 
+def _deletions(model):
+    return model.replacements + model.rejected_newcomers + model.removed_redundant
+
+
 def test_capacity_is_never_exceeded_and_replacements_are_counted():
     rng = np.random.default_rng(3)
     X = rng.uniform(0, 1, (600, 2))
@@ -135,19 +163,22 @@ def test_capacity_is_never_exceeded_and_replacements_are_counted():
     model = SparseOnlineGP(KERNEL, NOISE, capacity=20)
     sizes = []
     for xi, yi in zip(X, y):
-        before = (model.n_bv, model.replacements)
+        before = (model.n_bv, _deletions(model))
         model.update(xi, yi)
         sizes.append(model.n_bv)
-        # A ping adds at most one entry; any deletion is counted.
+        # A ping adds at most one entry; every deletion is counted, in one of the three counters.
         grown = model.n_bv - before[0]
-        deleted = model.replacements - before[1]
+        deleted = _deletions(model) - before[1]
         assert grown + deleted in (0, 1)
     assert max(sizes) == 20
-    assert model.replacements > 0 and model.rho == pytest.approx(model.replacements / 20)
+    assert model.replacements > 0 and model.rejected_newcomers > 0
+    assert model.rho == pytest.approx(model.replacements / 20)
     Kb = KERNEL(model.bv_inputs)
     np.testing.assert_allclose(model.Q @ Kb, np.eye(20), atol=1e-7)
+    cumulative = (model.rejected_newcomers, model.removed_redundant)
     model.reset_replacements()
     assert model.replacements == 0 and model.rho == 0.0
+    assert (model.rejected_newcomers, model.removed_redundant) == cumulative
 
 
 def test_dense_track_keeps_every_bv_residual_above_the_threshold():
@@ -158,7 +189,8 @@ def test_dense_track_keeps_every_bv_residual_above_the_threshold():
     X = np.column_stack((t % 150.0, 10.0 * (t // 150.0)))
     model = SparseOnlineGP(kern, 0.1, capacity=100, novelty_tol=1e-6)
     model.update_batch(X, np.sin(X[:, 0] / 20.0) + 0.1 * X[:, 1])
-    assert model.n_bv < 100 and model.replacements > 0
+    # Below capacity only the conditioning rule removes entries, and they are not replacements.
+    assert model.n_bv < 100 and model.removed_redundant > 0 and model.replacements == 0
     Kb = kern(model.bv_inputs)
     residual = 1.0 / np.diag(np.linalg.inv(Kb))  # each entry given all the others, independently
     assert residual.min() >= 1e-6 * kern.signal_var * (1 - 1e-6)
@@ -199,39 +231,6 @@ def test_same_stream_gives_identical_state():
         assert np.array_equal(a, b)
 
 
-def test_rebuild_and_refit_use_the_bv_set_and_reset_rho():
-    rng = np.random.default_rng(9)
-    X = rng.uniform(0, 1, (400, 2))
-    y = _field(X) + rng.normal(0, 0.1, 400)
-    y = y + 4.0  # a field far from zero mean: re-centring matters
-    model = SparseOnlineGP(SquaredExponentialARD(3.0, (0.6, 0.6)), 0.2, capacity=30, prior_mean=1.0)
-    model.update_batch(X, y)
-    B, yB = model.bv_inputs, model.bv_targets
-    before = _state(model)
-    rebuilt = model.with_hyperparameters(KERNEL, NOISE)
-    for a, b in zip(before, _state(model)):
-        assert np.array_equal(a, b)  # with_hyperparameters leaves self alone
-    # Shorter lengthscales keep every BV entry: the rebuild is the exact GP on the BV set,
-    # with the prior mean kept (None) or the one given.
-    assert rebuilt.n_bv == len(B) and rebuilt.prior_mean == 1.0
-    grid = rng.uniform(0, 1, (50, 2))
-    for b, again in ((1.0, rebuilt), (2.5, model.with_hyperparameters(KERNEL, NOISE, prior_mean=2.5))):
-        exact = ExactGP(KERNEL, NOISE, prior_mean=b).fit(B, yB)
-        np.testing.assert_allclose(again.predict(grid)[0], exact.predict(grid)[0], rtol=1e-6, atol=1e-6)
-
-    # The refit re-centres on the BV targets' mean, fits LOO-CV on the residuals, rebuilds.
-    centre = float(np.mean(yB))
-    kern_fit, noise_fit, _ = fit_hyperparameters(B, yB - centre, model.kernel, model.noise_var)
-    info = model.refit_hyperparameters()
-    assert model.replacements == 0 and info["loo"] > info["loo_initial"]
-    assert model.kernel == kern_fit and model.noise_var == noise_fit
-    assert model.prior_mean == info["prior_mean"] == centre
-    expected = SparseOnlineGP(SquaredExponentialARD(3.0, (0.6, 0.6)), 0.2, capacity=30, prior_mean=1.0)
-    expected.update_batch(X, y)
-    expected = expected.with_hyperparameters(kern_fit, noise_fit, prior_mean=centre)
-    np.testing.assert_array_equal(model.predict(grid)[0], expected.predict(grid)[0])
-
-
 def test_bad_input_raises_naming_the_argument_and_changes_nothing():
     rng = np.random.default_rng(1)
     model = SparseOnlineGP(KERNEL, NOISE, capacity=10)
@@ -268,9 +267,12 @@ def test_bad_input_raises_naming_the_argument_and_changes_nothing():
     ({"novelty_tol": -0.1}, "novelty_tol"),
     ({"novelty_tol": np.nan}, "novelty_tol"),
     ({"recondition_every": 0}, "recondition_every"),
+    ({"history": -1}, "history"),
+    ({"history": 10.0}, "history"),
     ({"kernel": "se"}, "kernel"),
     ({"prior_mean": np.nan}, "prior_mean"),
     ({"prior_mean": np.inf}, "prior_mean"),
+    ({"kernel": SquaredExponentialARD(1.0, (0.15, 0.2), mean_var=MAX_MEAN_VAR_RATIO * (1 + 1e-12))}, "mean_var"),
 ])
 def test_bad_construction_names_the_argument(kwargs, name):
     args = {"kernel": KERNEL, "noise_var": NOISE} | kwargs
@@ -279,13 +281,14 @@ def test_bad_construction_names_the_argument(kwargs, name):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("novelty_tol, n", [(1e-6, 100_000), (0.0, 30_000)])
-def test_many_updates_with_duplicates_stay_finite_and_conditioned(novelty_tol, n):
-    """C and Q stay finite and well conditioned. Their symmetry is not tested: it holds by
-    construction (only the upper triangle is stored and updated, and the ``C``/``Q``
-    properties return symmetrised copies of it)."""
+@pytest.mark.parametrize("novelty_tol, n, ratio", [(1e-6, 100_000, 0.0), (0.0, 30_000, 0.0),
+                                                   (1e-6, 30_000, MAX_MEAN_VAR_RATIO)])
+def test_many_updates_with_duplicates_stay_finite_and_conditioned(novelty_tol, n, ratio):
+    """C and Q stay finite and well conditioned, also with the largest mean_var allowed (sb2 =
+    ratio x sf2). Their symmetry is not tested: it holds by construction (only the upper
+    triangle is stored and updated, and the ``C``/``Q`` properties return symmetrised copies)."""
     rng = np.random.default_rng(2024)
-    kern = SquaredExponentialARD(np.e**4, (31.0, 37.0))
+    kern = SquaredExponentialARD(np.e**4, (31.0, 37.0), mean_var=ratio * np.e**4)
     model = SparseOnlineGP(kern, np.exp(-2), capacity=100, novelty_tol=novelty_tol)
     fresh = rng.uniform(0, 170, (n, 2))
     kind = rng.integers(0, 3, n)  # 0 fresh point, 1 exact duplicate of a BV, 2 near duplicate
@@ -302,14 +305,14 @@ def test_many_updates_with_duplicates_stay_finite_and_conditioned(novelty_tol, n
     assert model.n_bv <= 100
     assert np.all(np.isfinite(alpha)) and np.all(np.isfinite(C)) and np.all(np.isfinite(Q))
     Kb = kern(B)
-    assert np.abs(np.linalg.inv(Q) - Kb).max() < 1e-6 * kern.signal_var  # Q: inverse of a nearby K
+    assert np.abs(np.linalg.inv(Q) - Kb).max() < 1e-6 * kern.prior_var  # Q: inverse of a nearby K
     # The implied posterior covariance of the BV values is positive semi-definite, and the
     # variance over the map, computed without the clamp, is non-negative and below the prior.
-    assert np.linalg.eigvalsh(Kb + Kb @ C @ Kb).min() > -1e-8 * kern.signal_var
+    assert np.linalg.eigvalsh(Kb + Kb @ C @ Kb).min() > -1e-8 * kern.prior_var
     grid = np.stack(np.meshgrid(np.linspace(0, 170, 50), np.linspace(0, 165, 50)), -1).reshape(-1, 2)
     Ks = kern(grid, B)
-    raw_var = kern.signal_var + np.einsum("ij,ij->i", Ks @ C, Ks)
-    assert raw_var.min() >= 0.0 and raw_var.max() <= kern.signal_var
+    raw_var = kern.prior_var + np.einsum("ij,ij->i", Ks @ C, Ks)
+    assert raw_var.min() >= 0.0 and raw_var.max() <= kern.prior_var
     mean, _ = model.predict(grid)
     truth = 10 + 4 * np.sin(grid[:, 0] / 25) * np.cos(grid[:, 1] / 30)
     assert np.sqrt(np.mean((mean - truth) ** 2)) < 0.1
