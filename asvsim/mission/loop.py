@@ -189,7 +189,7 @@ def run_mission(cfg: TrialConfig, world: World, recorder, progress=None) -> Spar
             compute_s = 0.0
             before = (samples, platform.time)
             for ping in platform.travel(route):
-                if not math.isfinite(ping.measured):
+                if not math.isfinite(ping.depth_measured):
                     recorder.ping(ping, None)
                     if budget.spent(samples, platform.time):
                         break  # a run of dropouts must not outlast the time budget
@@ -197,9 +197,9 @@ def run_mission(cfg: TrialConfig, world: World, recorder, progress=None) -> Spar
                 recorder.ping(ping, samples)
                 if samples == 0:
                     # The map starts from the first sounding's depth, not 0 m (the model is still empty).
-                    model = initial_model(cfg, world, prior_mean=ping.measured)
-                model.update((ping.est_x, ping.est_y), ping.measured)
-                depths.append(ping.measured)
+                    model = initial_model(cfg, world, prior_mean=ping.depth_measured)
+                model.update((ping.x_est, ping.y_est), ping.depth_measured)
+                depths.append(ping.depth_measured)
                 samples += 1
                 # rho = BV replacements since the reset / capacity (learning.SparseOnlineGP.rho)
                 reestimated = model.rho > cfg.rho0 and model.n_bv >= cfg.gp.min_refit_bv

@@ -24,6 +24,7 @@ import math
 import os
 import shutil
 import tempfile
+from dataclasses import dataclass, fields
 from pathlib import Path
 
 import numpy as np
@@ -33,9 +34,57 @@ from asvsim.core.config import dumps_toml, to_mapping
 from asvsim.core.fingerprint import code_fingerprint
 from asvsim.core.io import atomic_write_csv, atomic_write_json, atomic_write_npz, atomic_write_text
 from asvsim.mission.scoring import MapScorer
+from asvsim.sensors.sounder import Ping
 from asvsim.world.catalogue import World
 
-METRICS_COLUMNS = ("sample", "sim_time_s", "distance_m", "mse", "nmse", "mean_var", "n_bv", "reestimated")
+
+@dataclass(frozen=True, slots=True)
+class PingRecord:
+    """One row of samples.csv: a ping and what the mission made of it.
+
+    number: the ping's count in the trial (1-based); sample: the sample (SOGP update) it became
+    (1-based), 0 when it was no sample (no return); ping: the ping as the platform gave it.
+    """
+
+    number: int
+    sample: int
+    ping: Ping
+
+    def row(self) -> tuple:
+        """The samples.csv row, in SAMPLES_COLUMNS order."""
+        p = self.ping
+        return (self.number, self.sample, p.time, p.x_true, p.y_true, p.x_est, p.y_est,
+                p.depth_measured, p.depth_true)
+
+
+@dataclass(frozen=True, slots=True)
+class SampleMetrics:
+    """One row of metrics.csv: the map after a sample (see the module docstring for the metrics).
+
+    sample: 1-based sample count; sim_time_s [s], distance_m [m]: the platform's clock and true
+    path length then; mse [m^2], nmse, mean_var [m^2]: the map's scores; n_bv: basis vectors;
+    reestimated: whether the hyperparameters were re-estimated after this sample.
+    """
+
+    sample: int
+    sim_time_s: float
+    distance_m: float
+    mse: float
+    nmse: float
+    mean_var: float
+    n_bv: int
+    reestimated: bool
+
+    def row(self) -> tuple:
+        """The metrics.csv row, in METRICS_COLUMNS order (``reestimated`` as 0 / 1)."""
+        return (self.sample, self.sim_time_s, self.distance_m, self.mse, self.nmse, self.mean_var,
+                self.n_bv, int(self.reestimated))
+
+
+#: The metrics of a trial before its first sample (what its summary reports if it took none).
+NO_SAMPLE = SampleMetrics(sample=0, sim_time_s=0.0, distance_m=0.0, mse=math.nan, nmse=math.nan,
+                          mean_var=math.nan, n_bv=0, reestimated=False)
+METRICS_COLUMNS = tuple(f.name for f in fields(SampleMetrics))
 SAMPLES_COLUMNS = ("ping", "sample", "time_s", "x_true", "y_true", "x_est", "y_est",
                    "depth_measured", "depth_true")
 #: summary.json keys whose values depend on the machine's speed (wall clock); with
@@ -80,12 +129,15 @@ class RunFolder:
 
 
 class Recorder:
-    """Collects pings, per-sample metrics and planning events of one trial on ``world``."""
+    """Collects pings, per-sample metrics and planning events of one trial on ``world``.
+
+    pings: a PingRecord per ping, dropouts included; metrics: a SampleMetrics per sample.
+    """
 
     def __init__(self, world: World):
         self.world = world
-        self.pings: list[tuple] = []
-        self.metrics: list[tuple] = []
+        self.pings: list[PingRecord] = []
+        self.metrics: list[SampleMetrics] = []
         self.reestimation_samples: list[int] = []
         self.refit_infos: list[dict] = []
         self.replans = 0
@@ -99,11 +151,10 @@ class Recorder:
         """Truth at the evaluation nodes in the frame of sample ``sample_index`` (0-based)."""
         return self.world.eval_grid.values(self.world.truth(sample_index))
 
-    def ping(self, ping, sample_index: int | None) -> None:
+    def ping(self, ping: Ping, sample_index: int | None) -> None:
         """Record a ping; ``sample_index`` (0-based) if it became a sample, None for a dropout."""
-        self.pings.append((len(self.pings) + 1, 0 if sample_index is None else sample_index + 1,
-                           ping.time, ping.true_x, ping.true_y, ping.est_x, ping.est_y,
-                           ping.measured, ping.true_depth))
+        self.pings.append(PingRecord(number=len(self.pings) + 1,
+                                     sample=0 if sample_index is None else sample_index + 1, ping=ping))
 
     def sample(self, model, platform, reestimated: bool) -> None:
         """Score ``model`` after a sample on the evaluation grid."""
@@ -113,8 +164,9 @@ class Recorder:
             self._scorer.set_truth(self.truth(n - 1))
             self._frame = frame
         mse, nmse, mean_var = self._scorer.score(model)
-        self.metrics.append((n, platform.time, platform.distance_m, mse, nmse, mean_var,
-                             model.n_bv, int(reestimated)))
+        self.metrics.append(SampleMetrics(sample=n, sim_time_s=platform.time, distance_m=platform.distance_m,
+                                          mse=mse, nmse=nmse, mean_var=mean_var, n_bv=model.n_bv,
+                                          reestimated=bool(reestimated)))
         if reestimated:
             self.reestimation_samples.append(n)
 
@@ -128,19 +180,31 @@ class Recorder:
         self.replan_wall_s += wall_s
         self.replan_charged_s += charged_s
 
+    def path(self, which: str) -> np.ndarray:
+        """(pings, 2) ping positions [m, ENU]: ``which`` = "true" or "est" (the navigation's)."""
+        if which not in ("true", "est"):
+            raise ValueError(f"path: which must be 'true' or 'est', got {which!r}")
+        xs, ys = f"x_{which}", f"y_{which}"
+        return np.array([(getattr(r.ping, xs), getattr(r.ping, ys)) for r in self.pings],
+                        dtype=float).reshape(-1, 2)
+
+    def metrics_table(self) -> np.ndarray:
+        """(samples, len(METRICS_COLUMNS)) array of the metrics rows."""
+        return np.array([m.row() for m in self.metrics], dtype=float).reshape(-1, len(METRICS_COLUMNS))
+
     def summary(self, cfg, model, wall_time_s: float) -> dict:
         """summary.json's content (see the module docstring)."""
-        last = self.metrics[-1] if self.metrics else (0, 0.0, 0.0, math.nan, math.nan, math.nan, 0, 0)
-        sim_time = self.pings[-1][2] if self.pings else 0.0
-        sim_time = max(sim_time, last[1])
+        last = self.metrics[-1] if self.metrics else NO_SAMPLE
+        sim_time = self.pings[-1].ping.time if self.pings else 0.0
+        sim_time = max(sim_time, last.sim_time_s)
         kernel = model.kernel
         return {
             "world": cfg.world, "planner": cfg.planner, "platform": cfg.platform, "seed": cfg.seed,
             "rho0": cfg.rho0, "capacity": cfg.capacity,
             "samples": len(self.metrics), "pings": len(self.pings),
-            "dropouts": sum(1 for p in self.pings if p[1] == 0),
-            "final_mse": last[3], "final_nmse": last[4], "final_mean_var": last[5],
-            "distance_m": last[2], "sim_time_s": sim_time,
+            "dropouts": sum(1 for r in self.pings if r.sample == 0),
+            "final_mse": last.mse, "final_nmse": last.nmse, "final_mean_var": last.mean_var,
+            "distance_m": last.distance_m, "sim_time_s": sim_time,
             "wall_time_s": wall_time_s,
             "real_time_factor": sim_time / wall_time_s if wall_time_s > 0 else math.nan,
             "hyperparameters": {"signal_var": kernel.signal_var,
@@ -162,22 +226,22 @@ def write_outputs(folder: Path, cfg, world: World, recorder: Recorder, model, su
                   figures: bool = True) -> None:
     """Write every file of the trial into ``folder``; summary.json last."""
     atomic_write_text(folder / "config.toml", dumps_toml(to_mapping(cfg)))
-    atomic_write_csv(folder / "metrics.csv", METRICS_COLUMNS, recorder.metrics)
-    atomic_write_csv(folder / "samples.csv", SAMPLES_COLUMNS, recorder.pings)
+    atomic_write_csv(folder / "metrics.csv", METRICS_COLUMNS, (m.row() for m in recorder.metrics))
+    atomic_write_csv(folder / "samples.csv", SAMPLES_COLUMNS, (r.row() for r in recorder.pings))
     grid = world.eval_grid
     mean, var = model.predict(grid.points)
     truth = recorder.truth(max(len(recorder.metrics) - 1, 0))
-    pings = np.array([p[2:7] for p in recorder.pings], dtype=float).reshape(-1, 5)
+    path_true = recorder.path("true")
     maps = {"mean": grid.to_map(mean), "var": grid.to_map(var), "truth": grid.to_map(truth)}
     atomic_write_npz(folder / "model.npz", x=grid.x, y=grid.y, **maps,
                      bv_inputs=model.bv_inputs, bv_targets=model.bv_targets,
                      signal_var=model.kernel.signal_var, lengthscales=model.kernel.lengthscales,
                      noise_var=model.noise_var, prior_mean=model.prior_mean,
-                     path_true=pings[:, 1:3], path_est=pings[:, 3:5])
+                     path_true=path_true, path_est=recorder.path("est"))
     if figures:
         from asvsim.mission.figures import draw_trial_figures  # matplotlib only when figures are asked for
 
-        draw_trial_figures(folder / "figures", grid.x, grid.y, maps, model.bv_inputs, pings[:, 1:3],
-                           np.array(recorder.metrics, dtype=float).reshape(-1, len(METRICS_COLUMNS)),
+        draw_trial_figures(folder / "figures", grid.x, grid.y, maps, model.bv_inputs, path_true,
+                           recorder.metrics_table(),
                            title=f"{cfg.world} / {cfg.planner} / {cfg.platform} / seed {cfg.seed}")
     atomic_write_json(folder / "summary.json", summary)

@@ -1,8 +1,8 @@
 """Platforms the mission loop drives: the ideal kinematic robot and the full MuJoCo boat.
 
 A platform follows a route (an (k, 2) polyline of ENU metres) and yields a
-:class:`Ping` each time its sounder fires; the mission decides what to do with
-it. Both expose the same small interface:
+:class:`~asvsim.sensors.sounder.Ping` each time its sounder fires; the mission
+decides what to do with it. Both expose the same small interface:
 
 * ``position``: (2,) the position the mission believes [m] (exact, or the EKF's);
 * ``time``: simulated seconds; ``distance_m``: true distance travelled [m];
@@ -28,25 +28,10 @@ from asvsim.control.waypoint import WaypointController
 from asvsim.control.config import ControllerConfig
 from asvsim.control.model import ManeuveringModel
 from asvsim.platforms.loop import PhysicalLoop, PhysicalLoopConfig
+from asvsim.sensors.sounder import Ping
 from asvsim.world.catalogue import World
 
 log = logging.getLogger(__name__)
-
-
-@dataclass(frozen=True)
-class Ping:
-    """One sounder ping: time [s], estimated and true position [m, ENU], measured and true depth [m].
-
-    ``measured`` is NaN on a dropout (no return).
-    """
-
-    time: float
-    est_x: float
-    est_y: float
-    true_x: float
-    true_y: float
-    measured: float
-    true_depth: float
 
 
 class KinematicPlatform:
@@ -101,7 +86,8 @@ class KinematicPlatform:
         depth = float(self.world.truth(self.samples).depth_at(self._xy[0], self._xy[1]))
         self.samples += math.isfinite(depth)
         x, y = float(self._xy[0]), float(self._xy[1])
-        return Ping(self.time, x, y, x, y, depth, depth)
+        return Ping(time=self.time, x_true=x, y_true=y, x_est=x, y_est=y, depth_measured=depth,
+                    depth_true=depth, status="ok" if math.isfinite(depth) else "no_bottom")
 
     def hold(self, seconds: float) -> float:
         """The ideal robot plans instantly: no time passes."""
@@ -187,8 +173,7 @@ class MujocoPlatform:
             leg_index, deadline = 0, self._leg_deadline(route[0])
             while not self.controller.finished and self.loop.time <= deadline:
                 self._run(self.step_s)
-                for p in self.loop.pop_pings():
-                    yield Ping(p.time, p.x_est, p.y_est, p.x_true, p.y_true, p.depth, p.true_depth)
+                yield from self.loop.pop_pings()
                 if self.controller.reached != leg_index and not self.controller.finished:
                     leg_index = self.controller.reached
                     deadline = self._leg_deadline(route[leg_index])

@@ -14,8 +14,9 @@ Order within a step at time t (the true state at t):
 4. the physics advances one step.
 The EKF starts at t = 0 from the first sample of each sensor (``NavEkf.initialize``).
 
-Depth pings (``Ping``) collect until ``pop_pings()``: the mission samples the *estimated*
-transducer position and the *measured* depth; the true ones are kept for scoring only.
+Depth pings (:class:`asvsim.sensors.sounder.Ping`, carrying the EKF's transducer position) collect
+until ``pop_pings()``: the mission samples the *estimated* transducer position and the *measured*
+depth; the true ones are kept for scoring only.
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ from asvsim.sensors.gnss import GnssReceiver
 from asvsim.world.lake import DATUM as DEFAULT_DATUM  # the paper's lake trial site (box centre)
 from asvsim.core.rng import stream
 from asvsim.sensors.imu import HeadingSensor, Imu, SensorsConfig
-from asvsim.sensors.sounder import DepthSounder
+from asvsim.sensors.sounder import DepthSounder, Ping
 from asvsim.physics.vessel import VesselConfig, VesselSim, VesselState
 
 
@@ -53,26 +54,6 @@ class PhysicalLoopConfig:
     sensors: SensorsConfig = field(default_factory=SensorsConfig)
     ekf: EkfConfig = field(default_factory=EkfConfig)
     control_rate_hz: float = field(default=10.0, metadata=bounds(gt=0))
-
-
-@dataclass(frozen=True)
-class Ping:
-    """One depth ping.
-
-    time [s]; x_est, y_est: the transducer's position from the EKF estimate (ENU, m) -- what
-    the mission learns from; x_true, y_true: its true position; depth: measured depth below the
-    surface [m] (NaN: dropout / no return); true_depth: the bathymetry under the true transducer
-    [m]; status: the sounder's "ok", "dropout", "out_of_range" or "no_bottom".
-    """
-
-    time: float
-    x_est: float
-    y_est: float
-    x_true: float
-    y_true: float
-    depth: float
-    true_depth: float
-    status: str
 
 
 def _ticks(key: str, rate_hz: float, dt: float) -> int:
@@ -223,10 +204,7 @@ class PhysicalLoop:
     def _ping(self, t: float) -> None:
         position, R = self.sim.site_pose("sounder")
         speed = float(np.hypot(*self.sim.state.velocity_world[:2]))
-        ping = self.sounder.ping(t, position, R, speed, self.bathymetry)
         est = self.ekf.estimate()
         offset = rotation_zyx(est.roll, est.pitch, est.yaw) @ self.levers["sounder"]
-        self._pings.append(Ping(
-            time=t, x_est=float(est.position[0] + offset[0]), y_est=float(est.position[1] + offset[1]),
-            x_true=float(position[0]), y_true=float(position[1]), depth=ping.depth,
-            true_depth=float(self.bathymetry.depth_at(position[0], position[1])), status=ping.status))
+        estimated_xy = (est.position[0] + offset[0], est.position[1] + offset[1])
+        self._pings.append(self.sounder.ping(t, position, R, speed, self.bathymetry, estimated_xy))

@@ -26,8 +26,7 @@ install); a fixed number models a fixed keel offset. No return (NaN): slant rang
 from __future__ import annotations
 
 import math
-from dataclasses import field
-from typing import NamedTuple
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -54,12 +53,33 @@ class SounderConfig:
     march_step_m: float = field(default=0.5, metadata=bounds(gt=0))
 
 
-class SounderPing(NamedTuple):
-    """One ping: time [s], measured depth below the surface [m] (NaN: no return), and why not."""
+#: Ping.status values: a return, or why there was none.
+PING_STATUSES = ("ok", "dropout", "out_of_range", "no_bottom")
+
+
+@dataclass(frozen=True, slots=True)
+class Ping:
+    """One depth ping: the one record that goes from the sounder through the platforms to the mission.
+
+    time: when the sounder fired [s] (simulated).
+    x_true, y_true: the transducer's true position (world ENU, m); for scoring only.
+    x_est, y_est: the transducer's position as the navigation estimates it (world ENU, m);
+        what the mission learns from.
+    depth_measured: the reported depth below the water surface [m] (positive down); NaN when
+        there was no return (``status`` says why).
+    depth_true: the bathymetry under the true transducer position [m] (NaN: land / off the grid).
+    status: one of PING_STATUSES: "ok", "dropout", "out_of_range" (bottom beyond
+        ``max_range_m``) or "no_bottom" (no water under the cone).
+    """
 
     time: float
-    depth: float
-    status: str  # "ok", "dropout", "out_of_range", "no_bottom"
+    x_true: float
+    y_true: float
+    x_est: float
+    y_est: float
+    depth_measured: float
+    depth_true: float
+    status: str
 
 
 def cone_directions(beam_deg: float, rings: int) -> np.ndarray:
@@ -76,7 +96,7 @@ def cone_directions(beam_deg: float, rings: int) -> np.ndarray:
 
 
 class DepthSounder:
-    """``ping(t, position, R_world_from_body, speed, bathymetry)`` -> SounderPing."""
+    """``ping(t, position, R_world_from_body, speed, bathymetry, estimated_xy)`` -> Ping."""
 
     def __init__(self, cfg: SounderConfig, rng: np.random.Generator) -> None:
         self.cfg = cfg
@@ -129,21 +149,35 @@ class DepthSounder:
             steps = np.arange(start, min(start + chunk, n_steps) + 1) * cfg.march_step_m
             yield np.minimum(steps, cfg.max_range_m)[None, :]
 
-    def ping(self, t: float, position, R_world_from_body, speed: float,
-             bathymetry: Bathymetry) -> SounderPing:
-        """Ping at time ``t`` [s] from the transducer pose, at boat speed ``speed`` [m/s]."""
+    def ping(self, t: float, position, R_world_from_body, speed: float, bathymetry: Bathymetry,
+             estimated_xy=None) -> Ping:
+        """Ping at time ``t`` [s] from the transducer pose, at boat speed ``speed`` [m/s].
+
+        position: the transducer's true position (ENU, m); R_world_from_body: its attitude;
+        estimated_xy: where the navigation believes the transducer is (ENU, m), recorded in the
+        ping (None: the true position, an ideal navigation).
+        """
+        x, y = float(position[0]), float(position[1])
+        x_est, y_est = (x, y) if estimated_xy is None else (float(estimated_xy[0]), float(estimated_xy[1]))
+        under = float(bathymetry.depth_at(position[0], position[1]))
+        depth, status = self._measure(position, R_world_from_body, speed, bathymetry, under)
+        return Ping(time=float(t), x_true=x, y_true=y, x_est=x_est, y_est=y_est, depth_measured=depth,
+                    depth_true=under, status=status)
+
+    def _measure(self, position, R_world_from_body, speed: float, bathymetry: Bathymetry,
+                 under: float) -> tuple[float, str]:
+        """(reported depth [m] or NaN, status) of one ping; ``under``: the depth below the transducer [m]."""
         cfg = self.cfg
         u_drop, noise = self._rng.random(), self._rng.standard_normal()
         p_drop = cfg.dropout_probability + cfg.aeration_dropout_per_m_s * max(0.0, speed - cfg.aeration_speed_m_s)
         if u_drop < p_drop:
-            return SounderPing(float(t), math.nan, "dropout")
+            return math.nan, "dropout"
         slant = self.shallowest_range(position, R_world_from_body, bathymetry)
         if math.isnan(slant):
-            under = float(bathymetry.depth_at(position[0], position[1]))
-            status = "no_bottom" if not math.isfinite(under) or under + position[2] <= 0 else "out_of_range"
-            return SounderPing(float(t), math.nan, status)
+            no_water = not math.isfinite(under) or under + position[2] <= 0
+            return math.nan, "no_bottom" if no_water else "out_of_range"
         draft = -float(position[2]) if cfg.draft_offset_m is None else cfg.draft_offset_m
         depth = slant * self.scale + cfg.noise_m * noise + draft
         if cfg.resolution_m > 0:
             depth = round(depth / cfg.resolution_m) * cfg.resolution_m
-        return SounderPing(float(t), float(depth), "ok")
+        return float(depth), "ok"

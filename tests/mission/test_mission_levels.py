@@ -52,27 +52,27 @@ def runs():
 
 def _prior_mse(rec):
     """MSE of the flat map at the first sounding's depth (the untrained model's map)."""
-    b0 = rec.pings[0][7]
+    b0 = rec.pings[0].ping.depth_measured
     return float(np.mean((rec.truth(0) - b0) ** 2))
 
 
 @pytest.mark.parametrize("planner", PLANNERS)
 def test_no_planner_ends_worse_than_the_prior_nor_blows_up_on_the_way(runs, planner):
     _, _, rec = runs[planner]
-    m = np.array(rec.metrics)
+    mse = [m.mse for m in rec.metrics]
     prior = _prior_mse(rec)
-    assert rec.params[0][4] == rec.pings[0][7]          # the prior mean starts at the first sounding
-    assert m[:, 3].max() <= 1.5 * prior
-    assert m[-1, 3] <= prior
+    assert rec.params[0][4] == rec.pings[0].ping.depth_measured   # the prior mean starts at the first sounding
+    assert max(mse) <= 1.5 * prior
+    assert mse[-1] <= prior
     # And the map is good by the end: the best constant map scores NMSE 1 (measured 0.012-0.039).
-    assert m[-1, 4] < 0.1
+    assert rec.metrics[-1].nmse < 0.1
 
 
 def test_lawnmower_low_ends_its_sweep_with_a_good_map(runs):
     _, _, rec = runs["lawnmower-low"]
     end = rec.replan_samples[1]                  # the finished sweep is re-planned (started again)
     assert 0.9 * PRESET_SAMPLES["low"] < end < 1.3 * PRESET_SAMPLES["low"]
-    assert rec.metrics[end - 1][4] < 0.1         # NMSE when the sweep is done (measured 0.012)
+    assert rec.metrics[end - 1].nmse < 0.1         # NMSE when the sweep is done (measured 0.012)
 
 
 @pytest.mark.parametrize("planner", ["informative", "lawnmower-low"])
@@ -81,7 +81,7 @@ def test_reestimates_stay_inside_the_physical_box(runs, planner):
     gp = cfg.gp
     xmin, xmax, ymin, ymax = world.bathymetry.bounds
     extent = max(xmax - xmin, ymax - ymin)
-    depths = np.array([p[7] for p in rec.pings])
+    depths = np.array([r.ping.depth_measured for r in rec.pings])
     assert len(rec.reestimation_samples) >= 3
     for n in rec.reestimation_samples:
         sf2, l_e, l_n, sn2, b = rec.params[n - 1]
@@ -147,10 +147,10 @@ def test_a_platform_pushed_out_of_the_world_is_routed_back_not_refused(monkeypat
     with caplog.at_level(logging.WARNING, logger="asvsim.mission.loop"):
         run_mission(cfg, world, rec)
     assert "outside the reachable water" in caplog.text
-    samples = [p for p in rec.pings if p[1] > 0]
+    samples = [r.ping for r in rec.pings if r.sample > 0]
     assert len(samples) == 50
-    assert min(p[3] for p in samples) >= world.bathymetry.bounds[0]   # samples only once back on the water
-    assert rec.pings[0][1] == 0                                        # the way back pinged nothing
+    assert min(p.x_true for p in samples) >= world.bathymetry.bounds[0]   # samples only once back on the water
+    assert rec.pings[0].sample == 0                                        # the way back pinged nothing
 
 
 def test_refit_box_settings_are_checked():

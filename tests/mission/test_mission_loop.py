@@ -39,7 +39,7 @@ def test_kinematic_platform_pings_every_step_along_a_polyline():
     assert len(pings) == int(length // 1.5)
     # Consecutive pings are exactly one step apart *along the path*: arc length = k * step.
     def arc(p):
-        x, y = p.true_x, p.true_y
+        x, y = p.x_true, p.y_true
         if y == 0.0:
             return x
         if x == 10.0:
@@ -51,11 +51,12 @@ def test_kinematic_platform_pings_every_step_along_a_polyline():
     assert plat.distance_m == pytest.approx(length)
     # Exact truth at the exact position.
     for p in pings:
-        assert p.measured == p.true_depth == world.bathymetry.depth_at(p.true_x, p.true_y)
-        assert (p.est_x, p.est_y) == (p.true_x, p.true_y)
+        assert p.depth_measured == p.depth_true == world.bathymetry.depth_at(p.x_true, p.y_true)
+        assert (p.x_est, p.y_est) == (p.x_true, p.y_true)
+        assert p.status == "ok"
     # The spacing carries over into the next route.
     nxt = next(plat.travel([[-4.0, 20.0]]))
-    assert (nxt.true_y - 7.3) + (length - 1.5 * len(pings)) == pytest.approx(1.5)
+    assert (nxt.y_true - 7.3) + (length - 1.5 * len(pings)) == pytest.approx(1.5)
 
 
 class _Probe(Recorder):
@@ -111,7 +112,7 @@ def test_budget_stops_at_samples_or_duration():
     world = load_trial_world(cfg)
     rec = Recorder(world)
     run_mission(cfg, world, rec)
-    assert rec.metrics[-1][1] >= 60.0 > rec.metrics[-2][1]
+    assert rec.metrics[-1].sim_time_s >= 60.0 > rec.metrics[-2].sim_time_s
 
 
 def test_map_scorer_equals_direct_prediction_through_deletions_and_refits():
@@ -156,7 +157,7 @@ def test_informative_beats_random_on_the_lake_over_seeds():
         results[planner] = []
         for seed in range(4):
             _, rec, _ = _run(samples=n, planner=planner, seed=seed, world=f"lake:{seed}")
-            results[planner].append(rec.metrics[-1][4])
+            results[planner].append(rec.metrics[-1].nmse)
     inf, rnd = np.array(results["informative"]), np.array(results["random"])
     assert inf.mean() < 0.6 * rnd.mean()
     assert np.sum(inf < rnd) >= 3

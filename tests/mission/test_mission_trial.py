@@ -12,7 +12,9 @@ from asvsim.errors import ConfigError
 from asvsim.core.config import load_toml
 from asvsim.mission.config import TrialConfig
 from asvsim.mission.run import run_trial
-from asvsim.mission.trial import FIGURE_FILES, METRICS_COLUMNS, SAMPLES_COLUMNS, SUMMARY_VARYING, TRIAL_FILES
+from asvsim.mission.trial import (FIGURE_FILES, METRICS_COLUMNS, SAMPLES_COLUMNS, SUMMARY_VARYING, TRIAL_FILES,
+                                  Recorder, SampleMetrics)
+from asvsim.sensors.sounder import Ping
 from asvsim.world.catalogue import load_world
 
 # The list of outputs, checked against the module's.
@@ -72,6 +74,33 @@ def test_metrics_and_samples_are_consistent(kinematic_run):
     world = load_world(cfg.world)
     np.testing.assert_allclose(s[:, 8], world.bathymetry.depth_at(s[:, 3], s[:, 4]))
     np.testing.assert_array_equal(s[:, 7], s[:, 8])                        # ideal sounder
+
+
+def test_recorder_rows_put_each_named_field_under_its_column():
+    # Every field a distinct value, so a row in the wrong order cannot pass.
+    world = load_world("lake")
+    rec = Recorder(world)
+    drop = Ping(time=1.5, x_true=2.0, y_true=3.0, x_est=4.0, y_est=5.0, depth_measured=float("nan"),
+                depth_true=7.0, status="dropout")
+    hit = Ping(time=2.5, x_true=12.0, y_true=13.0, x_est=14.0, y_est=15.0, depth_measured=16.0,
+               depth_true=17.0, status="ok")
+    rec.ping(drop, None)
+    rec.ping(hit, 0)
+    by_column = {"ping": 2, "sample": 1, "time_s": 2.5, "x_true": 12.0, "y_true": 13.0, "x_est": 14.0,
+                 "y_est": 15.0, "depth_measured": 16.0, "depth_true": 17.0}
+    assert rec.pings[1].row() == tuple(by_column[c] for c in SAMPLES_COLUMNS)
+    assert rec.pings[0].row()[:2] == (1, 0)                       # a dropout is ping 1, no sample
+    assert rec.pings[1].ping is hit                               # the platform's ping, unchanged
+    np.testing.assert_array_equal(rec.path("true"), [[2.0, 3.0], [12.0, 13.0]])
+    np.testing.assert_array_equal(rec.path("est"), [[4.0, 5.0], [14.0, 15.0]])
+    with pytest.raises(ValueError, match="which"):
+        rec.path("truth")
+    m = SampleMetrics(sample=3, sim_time_s=4.0, distance_m=5.0, mse=6.0, nmse=7.0, mean_var=8.0, n_bv=9,
+                      reestimated=True)
+    by_column = {"sample": 3, "sim_time_s": 4.0, "distance_m": 5.0, "mse": 6.0, "nmse": 7.0, "mean_var": 8.0,
+                 "n_bv": 9, "reestimated": 1}
+    assert m.row() == tuple(by_column[c] for c in METRICS_COLUMNS)
+    assert type(m.row()[-1]) is int                               # written as 0 / 1, not True / False
 
 
 def test_model_npz_reproduces_the_final_scores(kinematic_run):

@@ -103,13 +103,13 @@ def test_pings_carry_estimated_and_true_positions_and_depths():
     # surface for d (the transducer's draft, < 1 m, times 1.4 %) and the march's interpolation.
     margin = 4.0 * sounder.noise_m + sounder.resolution_m / 2.0 + 0.02
     for p in pings:
-        assert p.true_depth == pytest.approx(float(bathy.depth_at(p.x_true, p.y_true)))
+        assert p.depth_true == pytest.approx(float(bathy.depth_at(p.x_true, p.y_true)))
         assert math.hypot(p.x_est - p.x_true, p.y_est - p.y_true) < 0.1
         if p.status == "ok":
-            error = p.depth - p.true_depth
-            assert low * p.true_depth - margin <= error <= high * p.true_depth + margin, (p, low, high)
+            error = p.depth_measured - p.depth_true
+            assert low * p.depth_true - margin <= error <= high * p.depth_true + margin, (p, low, high)
         else:
-            assert math.isnan(p.depth)
+            assert math.isnan(p.depth_measured)
     assert sum(p.status == "ok" for p in pings) >= 25
 
 

@@ -80,13 +80,13 @@ def test_nothing_beyond_range_and_no_bottom_over_land():
     cfg = SounderConfig(**EXACT)
     sounder = DepthSounder(cfg, stream(0, "sensors.sounder"))
     deep = sounder.ping(0.0, (0.0, 0.0, -0.2), np.eye(3), 0.0, plane(150.0, 0.0, 0.0))
-    assert math.isnan(deep.depth) and deep.status == "out_of_range"
+    assert math.isnan(deep.depth_measured) and deep.status == "out_of_range"
     near_limit = sounder.ping(0.0, (0.0, 0.0, -0.2), np.eye(3), 0.0, plane(99.0, 0.0, 0.0))
-    assert near_limit.depth == pytest.approx(99.0, abs=1e-3)
+    assert near_limit.depth_measured == pytest.approx(99.0, abs=1e-3)
     X, Y = np.meshgrid(GRID, GRID)
     land = Bathymetry(GRID, GRID, np.where(X < 10.0, np.nan, 5.0))
     dry = sounder.ping(0.0, (0.0, 0.0, -0.2), np.eye(3), 0.0, land)
-    assert math.isnan(dry.depth) and dry.status == "no_bottom"
+    assert math.isnan(dry.depth_measured) and dry.status == "no_bottom"
 
 
 def test_depth_is_below_the_surface_scaled_quantised_and_noisy():
@@ -96,14 +96,14 @@ def test_depth_is_below_the_surface_scaled_quantised_and_noisy():
     sounder = DepthSounder(cfg, stream(1, "sensors.sounder"))
     bathy = plane(15.0, 0.0, 0.0)
     draft = 0.3
-    pings = np.array([sounder.ping(t, (0.0, 0.0, -draft), np.eye(3), 1.0, bathy).depth for t in range(2000)])
+    pings = np.array([sounder.ping(t, (0.0, 0.0, -draft), np.eye(3), 1.0, bathy).depth_measured for t in range(2000)])
     assert np.allclose(pings / 0.1, np.round(pings / 0.1), atol=1e-9)
     expected = (15.0 - draft) * 1500.0 / 1450.0 + draft
     assert pings.mean() == pytest.approx(expected, abs=0.01)
     # Noise of 0.05 m plus uniform quantisation (0.1^2 / 12).
     assert pings.std() == pytest.approx(math.sqrt(0.05 ** 2 + 0.1 ** 2 / 12), rel=0.1)
     fixed = DepthSounder(SounderConfig(**{**EXACT, "draft_offset_m": 0.5}), stream(1, "sensors.sounder"))
-    assert fixed.ping(0.0, (0.0, 0.0, -draft), np.eye(3), 0.0, bathy).depth == pytest.approx(15.0 - draft + 0.5)
+    assert fixed.ping(0.0, (0.0, 0.0, -draft), np.eye(3), 0.0, bathy).depth_measured == pytest.approx(15.0 - draft + 0.5)
 
 
 def test_dropouts_at_their_rate_and_more_with_aeration():
@@ -114,8 +114,30 @@ def test_dropouts_at_their_rate_and_more_with_aeration():
     def share(speed):
         pings = [sounder.ping(t, (0.0, 0.0, -0.2), np.eye(3), speed, bathy) for t in range(3000)]
         drops = [p for p in pings if p.status == "dropout"]
-        assert all(math.isnan(p.depth) for p in drops)
+        assert all(math.isnan(p.depth_measured) for p in drops)
         return len(drops) / len(pings)
 
     assert share(1.5) == pytest.approx(0.05, abs=0.015)
     assert share(3.0) == pytest.approx(0.35, abs=0.035)
+
+
+def test_a_ping_carries_the_true_and_estimated_transducer_and_the_depth_under_it():
+    # A sloping plane: the depth under (3, -2) is 10 + 0.1 * 3 = 10.3 m; the estimate is where
+    # the navigation puts the transducer, recorded as given, never looked up in the bathymetry.
+    sounder = DepthSounder(SounderConfig(**EXACT), stream(0, "sensors.sounder"))
+    bathy = plane(10.0, 0.1, 0.0)
+    p = sounder.ping(7.0, (3.0, -2.0, -0.2), np.eye(3), 0.0, bathy, estimated_xy=(3.4, -1.5))
+    assert (p.time, p.x_true, p.y_true, p.x_est, p.y_est) == (7.0, 3.0, -2.0, 3.4, -1.5)
+    assert p.depth_true == pytest.approx(10.3, abs=1e-12)
+    assert p.status == "ok"
+    # Flat-bottom closed form of the slant range (tilted plane: the cone's edge ray returns first).
+    expected = plane_range((3.0, -2.0, -0.2), np.eye(3), 10.0, 0.1, 0.0, math.radians(3.5)) + 0.2
+    assert p.depth_measured == pytest.approx(expected, abs=5e-3)
+    ideal = sounder.ping(8.0, (3.0, -2.0, -0.2), np.eye(3), 0.0, bathy)
+    assert (ideal.x_est, ideal.y_est) == (3.0, -2.0)            # no estimate given: ideal navigation
+    with pytest.raises(AttributeError):
+        p.depth_measured = 0.0                                  # frozen: passed on unchanged
+    X, _ = np.meshgrid(GRID, GRID)
+    land = Bathymetry(GRID, GRID, np.where(X < 10.0, np.nan, 5.0))
+    dry = sounder.ping(9.0, (0.0, 0.0, -0.2), np.eye(3), 0.0, land, estimated_xy=(1.0, 1.0))
+    assert math.isnan(dry.depth_measured) and math.isnan(dry.depth_true) and dry.status == "no_bottom"
