@@ -24,7 +24,7 @@ from typing import Callable
 
 import numpy as np
 
-from asvsim.core.frames import wrap_angle
+from asvsim.core.frames import into_axes_xy, wrap_angle
 
 
 def leg_coordinates(x: float, y: float, a: tuple[float, float], b: tuple[float, float]
@@ -33,9 +33,8 @@ def leg_coordinates(x: float, y: float, a: tuple[float, float], b: tuple[float, 
     dx, dy = b[0] - a[0], b[1] - a[1]
     length = math.hypot(dx, dy)
     alpha = math.atan2(dy, dx)
-    c, s = math.cos(alpha), math.sin(alpha)
-    rx, ry = x - a[0], y - a[1]
-    return rx * c + ry * s, -rx * s + ry * c, alpha, length
+    along, cross = into_axes_xy(alpha, x - a[0], y - a[1])
+    return along, cross, alpha, length
 
 
 def pursuit_heading(x: float, y: float, target: tuple[float, float]) -> float:

@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 
 from asvsim.control.config import ParkGains
+from asvsim.core.frames import into_axes_xy
 
 
 class StationKeeper:
@@ -39,6 +40,6 @@ class StationKeeper:
                 self.hold_heading = yaw
             self.aiming = False
         heading = math.atan2(dy, dx) if self.aiming or self.hold_heading is None else self.hold_heading
-        along = dx * math.cos(yaw) + dy * math.sin(yaw)
+        along, _ = into_axes_xy(yaw, dx, dy)
         speed = min(max(g.speed_gain * along, -g.reverse_fraction * g.max_speed), g.max_speed)
         return heading, speed

@@ -65,7 +65,7 @@ import numpy as np
 from filterpy.kalman import ExtendedKalmanFilter
 from scipy.stats import chi2
 
-from asvsim.core.frames import wrap_angle
+from asvsim.core.frames import into_axes_xy, rotate_xy, rotation_zyx, wrap_angle
 from asvsim.core.config import bounds, config_class
 from asvsim.core.geo import WGS84, LocalFrame
 from asvsim.sensors.gnss import FixType, GnssFix
@@ -126,35 +126,6 @@ class NavEstimate:
     yaw_var: float
     roll: float = 0.0
     pitch: float = 0.0
-
-
-def rotation_zyx(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    """R_world_from_body (3, 3) for ZYX Euler angles [rad] (ENU world, FLU body)."""
-    sr, cr = math.sin(roll), math.cos(roll)
-    sp, cp = math.sin(pitch), math.cos(pitch)
-    sy, cy = math.sin(yaw), math.cos(yaw)
-    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-                     [-sp, cp * sr, cp * cr]])
-
-
-def rotate_xy(roll: float, pitch: float, yaw: float, b0: float, b1: float, b2: float):
-    """Rows 0, 1 of R(roll, pitch, yaw) b and their Euler-angle derivatives.
-
-    Returns (ax, ay, [dax/droll, dax/dpitch, dax/dyaw], [day/droll, day/dpitch, day/dyaw]).
-    With g = Rx(roll) b and h = Ry(pitch) g: a = Rz(yaw) h, so d/dyaw rotates (ax, ay) by 90 deg,
-    dh/dpitch = (h2, 0, -h0) and dh/droll = (sin(pitch) g1, -g2, cos(pitch) g1).
-    """
-    sr, cr = math.sin(roll), math.cos(roll)
-    sp, cp = math.sin(pitch), math.cos(pitch)
-    sy, cy = math.sin(yaw), math.cos(yaw)
-    g1 = cr * b1 - sr * b2
-    g2 = sr * b1 + cr * b2
-    h0 = cp * b0 + sp * g2
-    h2 = -sp * b0 + cp * g2
-    ax = cy * h0 - sy * g1
-    ay = sy * h0 + cy * g1
-    return (ax, ay, [cy * sp * g1 + sy * g2, cy * h2, -ay], [sy * sp * g1 - cy * g2, sy * h2, ax])
 
 
 def _chi2_gate(dof: int, probability: float) -> float:
@@ -656,10 +627,9 @@ class NavEkf:
         J[0, X] = J[1, Y] = 1.0
         J[0, ROLL:YAW + 1] = dox
         J[1, ROLL:YAW + 1] = doy
-        c, s = math.cos(yaw), math.sin(yaw)
         position = np.array([x[X] + ox, x[Y] + oy])
         velocity = np.array([vx, vy])
-        nu = np.array([c * vx + s * vy, -s * vx + c * vy, wz])
+        nu = np.array([*into_axes_xy(yaw, vx, vy), wz])
         cov = J @ kf.P @ J.T
         for arr in (position, velocity, nu, cov):
             arr.setflags(write=False)

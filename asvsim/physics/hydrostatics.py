@@ -30,6 +30,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from asvsim.core.frames import up_in_body
+
 
 @dataclass(frozen=True)
 class PontoonGeometry:
@@ -174,8 +176,7 @@ def immersed_moments(centres: np.ndarray, vols: np.ndarray, sizes: np.ndarray,
     fraction of its vertical extent below the still water plane (z = 0 world),
     a linear ramp that is exact for an upright box and smooth when tilted.
     """
-    up = np.array([-math.sin(pitch), math.cos(pitch) * math.sin(roll),
-                   math.cos(pitch) * math.cos(roll)])    # world up in body axes
+    up = up_in_body(roll, pitch)
     ez = centres @ up                                    # element height above the origin
     extent = np.abs(sizes) @ np.abs(up)                  # element's vertical extent
     frac = np.clip(0.5 - (np.asarray(z0, dtype=float)[:, None] + ez[None, :]) / extent[None, :], 0.0, 1.0)
@@ -299,8 +300,7 @@ def build_table(geom: PontoonGeometry, dz: float = 0.02, roll_max_deg: float = 9
             continue
         for j in range(n_pitch):
             pitch = -pitch_max + j * pitch_step
-            up = np.array([-math.sin(pitch), math.cos(pitch) * math.sin(roll),
-                           math.cos(pitch) * math.cos(roll)])
+            up = up_in_body(roll, pitch)
             heights = centres @ up
             reach = np.abs(sizes) @ np.abs(up)
             # only origin heights where some element straddles the water need the sum

@@ -19,7 +19,8 @@ import math
 
 import numpy as np
 
-from asvsim.physics.vessel_params import GRAVITY, skew
+from asvsim.core.frames import skew
+from asvsim.physics.vessel_params import GRAVITY
 
 RHO = 1025.0           # sea water [kg/m^3]
 G = GRAVITY            # 9.81, as in Fossen's reference [m/s^2]

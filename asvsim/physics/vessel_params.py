@@ -20,6 +20,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from asvsim.core.frames import skew
 from asvsim.errors import ModelError
 from asvsim.physics.hydrostatics import PontoonGeometry
 
@@ -208,11 +209,6 @@ def load_model(model: str) -> tuple[mujoco.MjModel, HullData]:
     if not 0 < hull.mass / hull.rho < geometry.upright_volume(geometry.height):
         raise ModelError(f"{path}: mass {hull.mass} kg does not float in this hull")
     return mj, hull
-
-
-def skew(a: np.ndarray) -> np.ndarray:
-    """S(a) with S(a) b = a x b."""
-    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
 
 
 def rigid_mass_matrix(hull: HullData) -> np.ndarray:

@@ -30,7 +30,8 @@ import numpy as np
 from asvsim.world.bathymetry import Bathymetry
 from asvsim.errors import ConfigError
 from asvsim.core.config import bounds, config_class
-from asvsim.navigation.ekf import EkfConfig, NavEkf, NavEstimate, rotation_zyx
+from asvsim.navigation.ekf import EkfConfig, NavEkf, NavEstimate
+from asvsim.core.frames import euler_zyx, rotation_zyx
 from asvsim.core.geo import Datum, LocalFrame
 from asvsim.sensors.gnss import GnssReceiver
 from asvsim.world.lake import DATUM as DEFAULT_DATUM  # the paper's lake trial site (box centre)
@@ -182,7 +183,7 @@ class PhysicalLoop:
             antenna, R = sim.site_pose("gnss")
             if k == nxt["heading"]:
                 nxt["heading"] = k + every["heading"]
-                ekf.add_heading(self.heading.measure(t, math.atan2(R[1, 0], R[0, 0])))
+                ekf.add_heading(self.heading.measure(t, euler_zyx(R)[2]))
             if k == nxt["gnss"]:
                 nxt["gnss"] = k + every["gnss"]
                 self._pending_gnss.append(self.gnss.measure(t, antenna))

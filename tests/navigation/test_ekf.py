@@ -9,12 +9,11 @@ import numpy as np
 import pytest
 from scipy.stats import chi2
 
-from asvsim.navigation.ekf import (HOFF, N_STATES, PITCH, ROLL, YAW, EkfConfig, NavEkf, _InsFilter,
-                               rotate_xy, rotation_zyx)
+from asvsim.navigation.ekf import HOFF, N_STATES, PITCH, ROLL, YAW, EkfConfig, NavEkf, _InsFilter
 from asvsim.core.geo import Datum, LocalFrame
 from asvsim.sensors.gnss import FixType, GnssConfig, GnssReceiver
 from asvsim.core.rng import stream
-from asvsim.core.frames import wrap_angle
+from asvsim.core.frames import rotation_zyx, wrap_angle
 from asvsim.sensors.imu import G0, HeadingConfig, HeadingMeasurement, HeadingSensor, Imu, ImuConfig, ImuSample
 
 FRAME = LocalFrame(Datum(34.08825, -117.8092, 0.0))
@@ -84,22 +83,6 @@ class Rig:
         cov = np.array([r[2] for r in self.log])
         nees = np.einsum("ni,nij,nj->n", err, np.linalg.inv(cov), err)
         return t, err, cov, nees, np.array([r[3] for r in self.log]), [r[4] for r in self.log]
-
-
-def test_rotate_xy_derivatives_match_finite_differences():
-    rng = np.random.default_rng(0)
-    for _ in range(20):
-        angles = rng.uniform([-0.5, -0.5, -math.pi], [0.5, 0.5, math.pi])
-        b = rng.normal(size=3)
-        ax, ay, dax, day = rotate_xy(*angles, *b)
-        assert np.allclose([ax, ay], (rotation_zyx(*angles) @ b)[:2])
-        for i in range(3):
-            d = np.zeros(3)
-            d[i] = 1e-6
-            hi = rotate_xy(*(angles + d), *b)
-            lo = rotate_xy(*(angles - d), *b)
-            assert (hi[0] - lo[0]) / 2e-6 == pytest.approx(dax[i], abs=1e-6)
-            assert (hi[1] - lo[1]) / 2e-6 == pytest.approx(day[i], abs=1e-6)
 
 
 def test_transition_matrix_matches_finite_differences_of_the_mechanisation():

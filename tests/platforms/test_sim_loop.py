@@ -10,7 +10,7 @@ import pytest
 from asvsim.world.bathymetry import Bathymetry
 from asvsim.errors import ConfigError
 from asvsim.core.config import from_mapping
-from asvsim.navigation.ekf import rotation_zyx
+from asvsim.core.frames import rotation_zyx
 from asvsim.platforms.nav_scenario import NavScenario, navigation_figures, run_navigation
 from asvsim.sensors.imu import ImuConfig, SensorsConfig
 from asvsim.platforms.loop import PhysicalLoop, PhysicalLoopConfig

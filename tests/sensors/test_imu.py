@@ -127,14 +127,3 @@ def test_heading_has_its_offset_and_noise_and_wraps():
     assert np.degrees(err.std()) == pytest.approx(2.0, rel=0.03)
     near_pi = sensor.measure(0.0, math.pi - 1e-4).yaw
     assert -math.pi < near_pi <= math.pi
-
-
-def test_wrap_angle_is_the_half_open_interval_minus_pi_to_pi():
-    # atan2(sin, cos) is an independent wrap (to [-pi, pi]); the two agree away from the boundary.
-    for a in np.linspace(-20.0, 20.0, 4001):
-        w = wrap_angle(a)
-        assert -math.pi < w <= math.pi
-        assert w == pytest.approx(math.atan2(math.sin(a), math.cos(a)), abs=1e-12)
-    # On the boundary both ends map to +pi: one convention for the sensors, EKF and guidance.
-    assert wrap_angle(-math.pi) == math.pi and wrap_angle(math.pi) == math.pi
-    assert wrap_angle(3.0 * math.pi) == math.pi

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from asvsim.world.bathymetry import Bathymetry
-from asvsim.navigation.ekf import rotation_zyx
+from asvsim.core.frames import rotation_zyx
 from asvsim.core.rng import stream
 from asvsim.sensors.sounder import DepthSounder, SounderConfig
 
