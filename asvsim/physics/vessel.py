@@ -31,6 +31,7 @@ import numpy as np
 
 from asvsim.errors import SimulationDiverged
 from asvsim.core.config import bounds, config_class
+from asvsim.core.frames import euler_zyx, quat_rotation_rows
 from asvsim.physics.environment import Current, CurrentConfig, Wind, WindConfig
 from asvsim.physics.hydrodynamics import crossflow, wind_constants, wind_loads
 from asvsim.physics.hydrostatics import build_table, trilinear
@@ -81,11 +82,51 @@ class VesselState:
     thrust: np.ndarray          # (2,) actual thrust left, right [N]
 
 
-def _rotation_rows(qw: float, qx: float, qy: float, qz: float) -> tuple:
-    """Rows of R_world_from_body for a unit quaternion, as plain floats."""
-    return ((1.0 - 2.0 * (qy * qy + qz * qz), 2.0 * (qx * qy - qw * qz), 2.0 * (qx * qz + qw * qy)),
-            (2.0 * (qx * qy + qw * qz), 1.0 - 2.0 * (qx * qx + qz * qz), 2.0 * (qy * qz - qw * qx)),
-            (2.0 * (qx * qz - qw * qy), 2.0 * (qy * qz + qw * qx), 1.0 - 2.0 * (qx * qx + qy * qy)))
+@dataclass(frozen=True, slots=True)
+class StepConstants:
+    """What the per-step force code needs and a run never changes, as plain floats (FLU, SI).
+
+    Built once per VesselSim; ``_run`` reads it into local names (slot reads cost about what one
+    tuple unpack does), so the step loop runs on locals.
+    """
+
+    dt: float                  # physics step [s]
+    inv_dt: float              # 1 / dt [1/s]
+    d_u: float                 # linear damping, surge, sway, heave [N s/m]
+    d_v: float
+    d_w: float
+    d_p: float                 # linear damping, roll, pitch, yaw [N m s]
+    d_q: float
+    d_r: float
+    x_uu: float                # surge quadratic drag, X = -x_uu |u| u [N s^2/m^2]
+    n_rr: float                # yaw quadratic drag, N = -n_rr |r| r [N m s^2]
+    crossflow_gain: float      # 0.5 rho C_d T [kg/m^2] (strip-theory cross-flow)
+    hull_x_aft: float          # body-x extent of the pontoons [m] (strip integration range)
+    hull_x_fore: float
+    residual_u: float          # added mass not folded into the MuJoCo body, surge, sway, heave [kg]
+    residual_v: float
+    residual_w: float
+    munk_roll: float           # A33 - A22 [kg]: Munk moment in roll, K = -munk_roll v_r w_r
+    munk_pitch: float          # A33 - A11 [kg]: Munk moment in pitch, M = munk_pitch u_r w_r
+    rho_g: float               # water density times gravity [N/m^3]
+    point_weight: float        # weight of the folded added-mass point mass, cancelled [N]
+    thruster_lag: float        # exp(-dt / tau): shaft-speed lag over one step
+    thrust_forward: float      # thrust at full forward / reverse shaft speed [N]
+    thrust_reverse: float
+    left_y: float              # thruster positions, body y and z [m]
+    left_z: float
+    right_y: float
+    right_z: float
+    wind_kf: float             # Blendermann constants (asvsim.physics.hydrodynamics.wind_loads)
+    wind_kl: float
+    wind_ratio: float
+    wind_delta: float
+    wind_s_l: float
+    wind_length: float
+    wind_height: float         # height of the wind's centre of effort above the origin [m]
+    cos_capsize: float         # cos(capsize_tilt_deg): tilt beyond it ends the run
+    pitch_max: float           # the hydrostatics table's pitch range [rad]
+    table: tuple               # the hydrostatics table (asvsim.physics.hydrostatics, as_tuple())
 
 
 def _check_command(name: str, value: float) -> float:
@@ -126,7 +167,7 @@ class VesselSim:
         self._site_cache = {}
         for name in ("imu", "gnss", "sounder", "thruster_left", "thruster_right"):
             sid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, name)
-            rot = np.array(_rotation_rows(*m.site_quat[sid].tolist()))
+            rot = np.array(quat_rotation_rows(*m.site_quat[sid].tolist()))
             self._site_cache[name] = (tuple(m.site_pos[sid].tolist()),
                                       None if np.allclose(rot, np.eye(3)) else rot)
         dt = cfg.timestep
@@ -145,27 +186,31 @@ class VesselSim:
         self._acc = [0.0, 0.0, 0.0]           # filtered body-frame relative acceleration [m/s^2]
         self._prev = [0.0] * 6                # qvel of the previous step (for accelerations)
         self._env = [0.0, 0.0, 0.0, 0.0]      # wind (wx, wy), current (cx, cy) held between updates
-        self._constants = self._pack_constants(residual, point_mass)
+        self._constants = self._step_constants(residual, point_mass)
 
-    # -- constants of the per-step code, unpacked in one statement ----------
-    def _pack_constants(self, residual: np.ndarray, point_mass: float) -> tuple:
+    def _step_constants(self, residual: np.ndarray, point_mass: float) -> StepConstants:
+        """The per-step code's constants for this hull and config (see StepConstants)."""
         h, cfg = self.hull, self.cfg
         D = h.linear_damping
         A = h.added_mass
-        w = h.wind
         xa, xb = h.hull_x_range
         tl, tr = h.thruster_pos
-        return (
-            cfg.timestep, 1.0 / cfg.timestep,
-            float(D[0]), float(D[1]), float(D[2]), float(D[3]), float(D[4]), float(D[5]),
-            h.surge_quadratic, h.yaw_quadratic, h.crossflow_gain, xa, xb,
-            float(residual[0]), float(residual[1]), float(residual[2]),
-            float(A[2] - A[1]), float(A[2] - A[0]),
-            h.rho * GRAVITY, point_mass * GRAVITY,
-            lag_factor(cfg.timestep, h.thruster_tau), h.max_forward, h.max_reverse,
-            float(tl[1]), float(tl[2]), float(tr[1]), float(tr[2]),
-            *wind_constants(w, h.geometry.length, AIR_DENSITY), w["wind_height"],
-            math.cos(math.radians(cfg.capsize_tilt_deg)), self._table.pitch_max, self._table.as_tuple(),
+        kf, kl, ratio, delta, s_l, length = wind_constants(h.wind, h.geometry.length, AIR_DENSITY)
+        return StepConstants(
+            dt=cfg.timestep, inv_dt=1.0 / cfg.timestep,
+            d_u=float(D[0]), d_v=float(D[1]), d_w=float(D[2]), d_p=float(D[3]), d_q=float(D[4]), d_r=float(D[5]),
+            x_uu=h.surge_quadratic, n_rr=h.yaw_quadratic, crossflow_gain=h.crossflow_gain,
+            hull_x_aft=xa, hull_x_fore=xb,
+            residual_u=float(residual[0]), residual_v=float(residual[1]), residual_w=float(residual[2]),
+            munk_roll=float(A[2] - A[1]), munk_pitch=float(A[2] - A[0]),
+            rho_g=h.rho * GRAVITY, point_weight=point_mass * GRAVITY,
+            thruster_lag=lag_factor(cfg.timestep, h.thruster_tau),
+            thrust_forward=h.max_forward, thrust_reverse=h.max_reverse,
+            left_y=float(tl[1]), left_z=float(tl[2]), right_y=float(tr[1]), right_z=float(tr[2]),
+            wind_kf=kf, wind_kl=kl, wind_ratio=ratio, wind_delta=delta, wind_s_l=s_l, wind_length=length,
+            wind_height=h.wind["wind_height"],
+            cos_capsize=math.cos(math.radians(cfg.capsize_tilt_deg)), pitch_max=self._table.pitch_max,
+            table=self._table.as_tuple(),
         )
 
     # -- public API ----------------------------------------------------------
@@ -211,12 +256,10 @@ class VesselSim:
         """Frozen snapshot of the true state now."""
         px, py, pz, qw, qx, qy, qz = self.data.qpos.tolist()
         vel = self.data.qvel.tolist()
-        R = _rotation_rows(qw, qx, qy, qz)
+        R = quat_rotation_rows(qw, qx, qy, qz)
         (r11, r12, r13), (r21, r22, r23), (r31, r32, r33) = R
         vx, vy, vz = vel[0:3]
-        roll = math.atan2(r32, r33)
-        pitch = math.asin(max(-1.0, min(1.0, -r31)))
-        yaw = math.atan2(r21, r11)
+        roll, pitch, yaw = euler_zyx(R)
         nu = (r11 * vx + r21 * vy + r31 * vz, r12 * vx + r22 * vy + r32 * vz,
               r13 * vx + r23 * vy + r33 * vz, vel[3], vel[4], vel[5])
         return VesselState(time=self.time, position=np.array((px, py, pz)),
@@ -231,7 +274,7 @@ class VesselSim:
         """(position_world (3,) [m], R_world_from_site (3,3)); our sites are aligned with the body (FLU)."""
         (rx, ry, rz), Rs = self._site_floats(name)
         px, py, pz, qw, qx, qy, qz = self.data.qpos.tolist()
-        rows = _rotation_rows(qw, qx, qy, qz)
+        rows = quat_rotation_rows(qw, qx, qy, qz)
         pos = np.array([p0 + a * rx + b * ry + c * rz for p0, (a, b, c) in zip((px, py, pz), rows)])
         R = np.array(rows)
         return pos, (R if Rs is None else R @ Rs)
@@ -239,7 +282,7 @@ class VesselSim:
     def site_velocity(self, name: str) -> np.ndarray:
         """World velocity (3,) [m/s] of a site: v_origin + R (omega x r)."""
         (rx, ry, rz), _ = self._site_floats(name)
-        rows = _rotation_rows(*self.data.qpos[3:7].tolist())
+        rows = quat_rotation_rows(*self.data.qpos[3:7].tolist())
         vx, vy, vz, p, q, r = self.data.qvel.tolist()
         cx, cy, cz = q * rz - r * ry, r * rx - p * rz, p * ry - q * rx
         return np.array([v0 + a * cx + b * cy + c * cz for v0, (a, b, c) in zip((vx, vy, vz), rows)])
@@ -261,7 +304,7 @@ class VesselSim:
         at the IMU rate, every physics step.
         """
         (rx, ry, rz), imu_rot = self._site_cache["imu"]
-        (r11, r12, r13), (r21, r22, r23), (r31, r32, r33) = _rotation_rows(*self.data.qpos[3:7].tolist())
+        (r11, r12, r13), (r21, r22, r23), (r31, r32, r33) = quat_rotation_rows(*self.data.qpos[3:7].tolist())
         vx, vy, vz, p, q, r = vel = self.data.qvel.tolist()
         prev = vel if self._steps == 0 else self._prev
         inv = 1.0 / self.cfg.timestep
@@ -302,13 +345,24 @@ class VesselSim:
 
     # -- the physics step ----------------------------------------------------
     def _run(self, n_steps: int, cl: float, cr: float) -> None:
-        (dt, inv_dt, d1, d2, d3, d4, d5, d6, xuu, nrr, kcf, xa, xb, ra1, ra2, ra3, munk_k, munk_m,
-         rho_g, point_weight, lag, t_fwd, t_rev, yl, zl, yr, zr, kwf, kwl, wratio, wdelta, ws_l,
-         wlen, wz, cos_capsize, pitch_max, tab) = self._constants
+        c = self._constants  # read into locals once per call: the loop below runs on plain floats
+        dt, inv_dt, lag = c.dt, c.inv_dt, c.thruster_lag
+        d1, d2, d3 = c.d_u, c.d_v, c.d_w
+        d4, d5, d6 = c.d_p, c.d_q, c.d_r
+        xuu, nrr, kcf = c.x_uu, c.n_rr, c.crossflow_gain
+        xa, xb = c.hull_x_aft, c.hull_x_fore
+        ra1, ra2, ra3 = c.residual_u, c.residual_v, c.residual_w
+        munk_k, munk_m = c.munk_roll, c.munk_pitch
+        rho_g, point_weight = c.rho_g, c.point_weight
+        t_fwd, t_rev = c.thrust_forward, c.thrust_reverse
+        yl, zl, yr, zr = c.left_y, c.left_z, c.right_y, c.right_z
+        kwf, kwl, wratio = c.wind_kf, c.wind_kl, c.wind_ratio
+        wdelta, ws_l, wlen = c.wind_delta, c.wind_s_l, c.wind_length
+        wz, cos_capsize, pitch_max, tab = c.wind_height, c.cos_capsize, c.pitch_max, c.table
         model, data = self.model, self.data
         qpos, qvel, qfrc = data.qpos, data.qvel, data.qfrc_applied
         mj_step = mujoco.mj_step
-        atan2, asin, isfinite, rotation_rows = math.atan2, math.asin, math.isfinite, _rotation_rows
+        atan2, asin, isfinite, rotation_rows = math.atan2, math.asin, math.isfinite, quat_rotation_rows
         nl, nr = self._shaft
         fu, fv, fw = self._acc
         pvx, pvy, pvz, pp, pq, pr = self._prev
@@ -338,7 +392,7 @@ class VesselSim:
             (r11, r12, r13), (r21, r22, r23), (r31, r32, r33) = rotation_rows(qw, qx, qy, qz)
             if r33 < cos_capsize:
                 self._steps = step
-                roll, pitch = math.degrees(atan2(r32, r33)), math.degrees(asin(max(-1.0, min(1.0, -r31))))
+                roll, pitch, _ = map(math.degrees, euler_zyx(rotation_rows(qw, qx, qy, qz)))
                 raise SimulationDiverged(
                     f"capsized at t = {step * dt:.3f} s: roll {roll:.1f} deg, pitch {pitch:.1f} deg "
                     f"(tilt beyond capsize_tilt_deg = {self.cfg.capsize_tilt_deg})")
