@@ -16,6 +16,10 @@
                            and break to re-plan (unless the planner is a fixed sweep)
         (a finished route also re-plans; an exhausted sweep is started again)
 
+The steps are :class:`Mission`'s: ``plan`` (plan, route, park), ``travel`` (follow the route,
+``absorb`` each ping) and ``reestimate``. The planner, the platform and the initial model can be
+passed to :func:`run_mission` (defaults: the ones the config names).
+
 A "sample" is one SOGP update; metrics are recorded after each one (see
 :class:`~asvsim.mission.trial.Recorder`). The budget is ``samples`` (if set) and
 ``duration_s`` of simulated time (if > 0), whichever ends first.
@@ -40,6 +44,7 @@ from asvsim.core.geo import Datum, LocalFrame
 from asvsim.world.geofence import Geofence
 from asvsim.platforms.carriers import KinematicPlatform, MujocoPlatform
 from asvsim.mission.config import GPConfig, TrialConfig
+from asvsim.sensors.sounder import Ping
 from asvsim.world.catalogue import World
 
 log = logging.getLogger(__name__)
@@ -155,73 +160,148 @@ class Budget:
 MAX_IDLE_PLANS = 5
 
 
-def run_mission(cfg: TrialConfig, world: World, recorder, progress=None) -> SparseOnlineGP:
+def run_mission(cfg: TrialConfig, world: World, recorder, progress=None, *, planner=None, platform=None,
+                model: SparseOnlineGP | None = None) -> SparseOnlineGP:
     """Run Algorithm 2 of ``cfg`` on ``world``, feeding ``recorder``; returns the final SOGP.
 
     ``recorder`` receives ``ping(ping, sample_index_or_None)``, ``sample(model,
     platform, reestimated)``, ``replan(samples, wall_s, charged_s)`` and ``refit(info)``;
     ``progress(samples, sim_time_s)``, if given, is called after every sample.
+
+    The collaborators default to the ones ``cfg`` names; pass them to run the mission with others:
+    ``planner`` (``plan(model, start)``, ``exhausted``, ``reset()``; default build_planner),
+    ``platform`` (the interface of asvsim.platforms.carriers; default make_platform at the start:
+    a platform passed in is left open, one built here is closed) and ``model`` (the SOGP to start
+    from, used as given; the default, initial_model, takes the first sounding's depth as its
+    prior mean).
     """
     start = world.check_start(cfg.start_xy if cfg.start_xy is not None else world.default_start)
     fence = Geofence(world.bathymetry, start)
-    model = initial_model(cfg, world)
-    planner = build_planner(cfg, world, fence)
-    budget = Budget(cfg)
-    platform = make_platform(cfg, world, start)
-    depths: list[float] = []  # every sample's measured depth [m], for the re-estimation bounds
-    samples, idle, compute_s = 0, 0, 0.0
+    if planner is None:
+        planner = build_planner(cfg, world, fence)
+    own_platform = platform is None
+    if own_platform:
+        platform = make_platform(cfg, world, start)
     try:
-        while not budget.spent(samples, platform.time):
-            model.reset_replacements()  # rho = 0 (Algorithm 2, line 3)
-            t0 = time.perf_counter()
-            here, snapped = planning_start(fence, world, platform.position)
-            waypoints = planner.plan(model, here)
-            if len(waypoints) == 0 and planner.exhausted:
-                planner.reset()  # a finished sweep starts over while the budget lasts
-                waypoints = planner.plan(model, here)
-            route = fence.route(here, waypoints)
-            if snapped:
-                route = np.vstack([here, route])  # back to water first
-            compute_s += time.perf_counter() - t0
-            charge = compute_s if cfg.planning.replan_charge == "wall" else cfg.planning.replan_fixed_s
-            charge = min(charge, budget.time_left(platform.time))
-            recorder.replan(samples, compute_s, platform.hold(charge))
-            compute_s = 0.0
-            before = (samples, platform.time)
-            for ping in platform.travel(route):
-                if not math.isfinite(ping.depth_measured):
-                    recorder.ping(ping, None)
-                    if budget.spent(samples, platform.time):
-                        break  # a run of dropouts must not outlast the time budget
-                    continue
-                recorder.ping(ping, samples)
-                if samples == 0:
-                    # The map starts from the first sounding's depth, not 0 m (the model is still empty).
-                    model = initial_model(cfg, world, prior_mean=ping.depth_measured)
-                model.update((ping.x_est, ping.y_est), ping.depth_measured)
-                depths.append(ping.depth_measured)
-                samples += 1
-                # rho = BV replacements since the reset / capacity (learning.SparseOnlineGP.rho)
-                reestimated = model.rho > cfg.rho0 and model.n_bv >= cfg.gp.min_refit_bv
-                if reestimated:
-                    t0 = time.perf_counter()
-                    box = refit_bounds(cfg, world, depths)
-                    recorder.refit(model.refit_hyperparameters(method=cfg.gp.refit_method, bounds=box))
-                    model.reset_replacements()  # "since the last re-estimation", also if the path goes on
-                    compute_s += time.perf_counter() - t0
-                recorder.sample(model, platform, reestimated)
-                if progress is not None:
-                    progress(samples, platform.time)
-                if budget.spent(samples, platform.time):
-                    break
-                if reestimated:
-                    if not planner.exhausted:
-                        break  # Algorithm 2: re-plan with the new hyperparameters
-                    compute_s = 0.0  # a fixed sweep goes on: the boat fits on the move, unparked
-            idle = idle + 1 if (samples, platform.time) == before else 0
-            if idle >= MAX_IDLE_PLANS:
-                raise RuntimeError(f"planner {cfg.planner!r} produced {MAX_IDLE_PLANS} plans in a row "
-                                   f"that neither sampled nor moved the platform (at {platform.position})")
+        return Mission(cfg, world, recorder, fence, planner, platform, model, progress).run()
     finally:
-        platform.close()
-    return model
+        if own_platform:
+            platform.close()
+
+
+class Mission:
+    """Algorithm 2 on one platform, in its steps: :meth:`plan`, :meth:`travel` (which absorbs
+    each ping, :meth:`absorb`) and :meth:`reestimate`; :meth:`run` loops them over the budget.
+
+    State shared by the steps: ``model`` (the SOGP), ``samples`` (SOGP updates so far),
+    ``depths`` (every sample's measured depth [m], for the re-estimation bounds) and
+    ``compute_s`` (planning and re-estimation wall time [s] not yet charged to a plan).
+    ``model`` None: initial_model, re-centred on the first sounding's depth.
+    """
+
+    def __init__(self, cfg: TrialConfig, world: World, recorder, fence: Geofence, planner, platform,
+                 model: SparseOnlineGP | None = None, progress=None):
+        self.cfg, self.world, self.recorder, self.fence = cfg, world, recorder, fence
+        self.planner, self.platform, self.progress = planner, platform, progress
+        self.model = initial_model(cfg, world) if model is None else model
+        self._prior_from_first_sounding = model is None
+        self.budget = Budget(cfg)
+        self.depths: list[float] = []
+        self.samples = 0
+        self.compute_s = 0.0
+
+    def run(self) -> SparseOnlineGP:
+        """Plan and travel until the budget is spent; returns the final SOGP."""
+        idle = 0
+        while not self._spent():
+            route = self.plan()
+            before = (self.samples, self.platform.time)
+            self.travel(route)
+            idle = idle + 1 if (self.samples, self.platform.time) == before else 0
+            if idle >= MAX_IDLE_PLANS:
+                raise RuntimeError(f"planner {self.cfg.planner!r} produced {MAX_IDLE_PLANS} plans in a row "
+                                   f"that neither sampled nor moved the platform (at {self.platform.position})")
+        return self.model
+
+    def _spent(self) -> bool:
+        return self.budget.spent(self.samples, self.platform.time)
+
+    # ----------------------------------------------------------------- plan
+    def plan(self) -> np.ndarray:
+        """A route (k, 2) [m] from where the platform is, after parking for the re-planning time.
+
+        rho restarts at 0 (Algorithm 2, line 3); a finished sweep starts over while the budget
+        lasts; a start off the reachable water is snapped to it and the route goes there first.
+        """
+        self.model.reset_replacements()
+        t0 = time.perf_counter()
+        here, snapped = planning_start(self.fence, self.world, self.platform.position)
+        waypoints = self.planner.plan(self.model, here)
+        if len(waypoints) == 0 and self.planner.exhausted:
+            self.planner.reset()
+            waypoints = self.planner.plan(self.model, here)
+        route = self.fence.route(here, waypoints)
+        if snapped:
+            route = np.vstack([here, route])
+        self.compute_s += time.perf_counter() - t0
+        self._park_for_replanning()
+        return route
+
+    def _park_for_replanning(self) -> None:
+        """Charge the compute since the last plan as simulated time the platform spends parked.
+
+        planning.replan_charge "wall": the wall time measured; "fixed": planning.replan_fixed_s;
+        either capped at the time left in the budget.
+        """
+        planning = self.cfg.planning
+        charge = self.compute_s if planning.replan_charge == "wall" else planning.replan_fixed_s
+        charge = min(charge, self.budget.time_left(self.platform.time))
+        self.recorder.replan(self.samples, self.compute_s, self.platform.hold(charge))
+        self.compute_s = 0.0
+
+    # ----------------------------------------------------------------- travel / absorb
+    def travel(self, route: np.ndarray) -> None:
+        """Follow ``route``, absorbing its pings, until it ends, the budget is spent, or a
+        re-estimation calls for a new plan (Algorithm 2; a fixed sweep goes on, unparked)."""
+        for ping in self.platform.travel(route):
+            if not math.isfinite(ping.depth_measured):
+                self.recorder.ping(ping, None)
+                if self._spent():
+                    break  # a run of dropouts must not outlast the time budget
+                continue
+            reestimated = self.absorb(ping)
+            if self._spent():
+                break
+            if reestimated:
+                if not self.planner.exhausted:
+                    break  # Algorithm 2: re-plan with the new hyperparameters
+                self.compute_s = 0.0  # a fixed sweep goes on: the boat fits on the move, unparked
+
+    def absorb(self, ping: Ping) -> bool:
+        """One sample: the SOGP learns the measured depth at the estimated position; re-estimates
+        if rho passed rho0; records and reports it. Returns whether it re-estimated."""
+        self.recorder.ping(ping, self.samples)
+        if self.samples == 0 and self._prior_from_first_sounding:
+            # The map starts from the first sounding's depth, not 0 m (the model is still empty).
+            self.model = initial_model(self.cfg, self.world, prior_mean=ping.depth_measured)
+        self.model.update((ping.x_est, ping.y_est), ping.depth_measured)
+        self.depths.append(ping.depth_measured)
+        self.samples += 1
+        # rho = BV replacements since the reset / capacity (learning.SparseOnlineGP.rho)
+        reestimated = self.model.rho > self.cfg.rho0 and self.model.n_bv >= self.cfg.gp.min_refit_bv
+        if reestimated:
+            self.reestimate()
+        self.recorder.sample(self.model, self.platform, reestimated)
+        if self.progress is not None:
+            self.progress(self.samples, self.platform.time)
+        return reestimated
+
+    # ----------------------------------------------------------------- re-estimate
+    def reestimate(self) -> None:
+        """Re-centre the prior mean and re-estimate the hyperparameters by LOO-CV on the BV set,
+        inside refit_bounds; rho restarts ("since the last re-estimation", also if the path goes on)."""
+        t0 = time.perf_counter()
+        box = refit_bounds(self.cfg, self.world, self.depths)
+        self.recorder.refit(self.model.refit_hyperparameters(method=self.cfg.gp.refit_method, bounds=box))
+        self.model.reset_replacements()
+        self.compute_s += time.perf_counter() - t0

@@ -13,8 +13,12 @@ from asvsim.mission.trial import Recorder, RunFolder, write_outputs
 from asvsim.world.catalogue import World, load_world
 
 
-def run_trial(cfg: TrialConfig, out_dir: str | Path, progress: bool = True, figures: bool = True) -> dict:
+def run_trial(cfg: TrialConfig, out_dir: str | Path, progress: bool = True, figures: bool = True, *,
+              planner=None, platform=None, model=None) -> dict:
     """Run the trial ``cfg`` and write its folder ``out_dir`` (see asvsim.mission.trial); returns summary.json's dict.
+
+    ``planner``, ``platform``, ``model``: collaborators passed on to
+    :func:`~asvsim.mission.loop.run_mission` (None: the ones ``cfg`` names).
 
     The world is loaded (and the start checked) before any folder exists; the
     folder is assembled under a temporary sibling name and renamed into place
@@ -37,10 +41,11 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, progress: bool = True, figu
                 # Whole simulated seconds keep the bar's counter readable.
                 bar.update((samples if by_samples else int(min(sim_time, total))) - bar.n)
 
-            model = run_mission(cfg, world, recorder, progress=advance)
+            final = run_mission(cfg, world, recorder, progress=advance, planner=planner, platform=platform,
+                                model=model)
         wall = time.perf_counter() - wall0
-        summary = recorder.summary(cfg, model, wall_time_s=wall)
-        write_outputs(folder.path, cfg, world, recorder, model, summary, figures=figures)
+        summary = recorder.summary(cfg, final, wall_time_s=wall)
+        write_outputs(folder.path, cfg, world, recorder, final, summary, figures=figures)
     return summary
 
 

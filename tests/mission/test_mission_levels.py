@@ -15,7 +15,7 @@ import pytest
 from asvsim.world.geofence import Geofence
 from asvsim.mission.config import GPConfig, KinematicConfig, TrialConfig
 from asvsim.mission.run import load_trial_world
-from asvsim.mission.loop import build_planner, initial_model, planning_start, run_mission
+from asvsim.mission.loop import build_planner, initial_model, make_platform, planning_start, run_mission
 from asvsim.errors import ConfigError
 from asvsim.mission.trial import Recorder
 from asvsim.world.catalogue import load_world
@@ -132,20 +132,15 @@ def test_a_position_off_the_water_is_snapped_to_the_nearest_reachable_node(tmp_p
         assert "outside the reachable water" in caplog.text
 
 
-def test_a_platform_pushed_out_of_the_world_is_routed_back_not_refused(monkeypatch, caplog):
+def test_a_platform_pushed_out_of_the_world_is_routed_back_not_refused(caplog):
     # A platform that starts 30 m west of the lake (as a boat pushed out by a current):
     # the first plan starts from the nearest water node and the route goes there first.
-    import asvsim.mission.loop as mission
-
-    real = mission.make_platform
-    monkeypatch.setattr(mission, "make_platform",
-                        lambda cfg, world, start: real(cfg, world, np.array([world.bathymetry.bounds[0] - 30.0,
-                                                                             start[1]])))
     cfg = TrialConfig(platform="kinematic", planner="random", samples=50, duration_s=0.0)
     world = load_trial_world(cfg)
+    outside = np.array([world.bathymetry.bounds[0] - 30.0, world.default_start[1]])
     rec = Recorder(world)
     with caplog.at_level(logging.WARNING, logger="asvsim.mission.loop"):
-        run_mission(cfg, world, rec)
+        run_mission(cfg, world, rec, platform=make_platform(cfg, world, outside))
     assert "outside the reachable water" in caplog.text
     samples = [r.ping for r in rec.pings if r.sample > 0]
     assert len(samples) == 50

@@ -10,10 +10,11 @@ from asvsim.world import lake
 from asvsim.core.geo import Datum
 from asvsim.mission.config import GPConfig, TrialConfig
 from asvsim.mission.run import load_trial_world
-from asvsim.mission.loop import lengthscales_m, run_mission
+from asvsim.mission.loop import initial_model, lengthscales_m, run_mission
 from asvsim.platforms.carriers import KinematicPlatform
 from asvsim.mission.scoring import MapScorer
 from asvsim.mission.trial import Recorder
+from asvsim.sensors.sounder import Ping
 from learning import SparseOnlineGP, SquaredExponentialARD
 
 
@@ -161,3 +162,79 @@ def test_informative_beats_random_on_the_lake_over_seeds():
     inf, rnd = np.array(results["informative"]), np.array(results["random"])
     assert inf.mean() < 0.6 * rnd.mean()
     assert np.sum(inf < rnd) >= 3
+
+
+class _ScriptedPlatform:
+    """Pings from a script whatever the route, 1 s apart; the estimate is 2 m east, 1 m south of the truth."""
+
+    def __init__(self, script):
+        self.script, self.time, self.distance_m, self.closed = list(script), 0.0, 0.0, False
+        self.yielded = []
+        self.position = np.array(self.script[0][:2]) + (2.0, -1.0)
+
+    def travel(self, route):
+        while self.script:
+            x, y, depth = self.script.pop(0)
+            self.time += 1.0
+            self.distance_m += 1.5
+            self.position = np.array([x + 2.0, y - 1.0])
+            self.yielded.append(Ping(time=self.time, x_true=x, y_true=y, x_est=x + 2.0, y_est=y - 1.0,
+                                     depth_measured=depth, depth_true=depth + 0.1,
+                                     status="ok" if math.isfinite(depth) else "dropout"))
+            yield self.yielded[-1]
+
+    def hold(self, seconds):
+        return 0.0
+
+    def close(self):
+        self.closed = True
+
+
+class _FixedPlanner:
+    """Always the same two waypoints; notes each call's start."""
+
+    exhausted = False
+
+    def __init__(self, waypoints):
+        self.waypoints, self.starts = np.asarray(waypoints, dtype=float), []
+
+    def plan(self, model, start):
+        self.starts.append(np.array(start))
+        return self.waypoints
+
+
+def test_collaborators_passed_in_are_the_ones_used():
+    # A scripted platform and planner: the SOGP must learn exactly the scripted samples, at the
+    # *estimated* positions, skipping the dropout; the prior mean is the first sounding's depth.
+    cfg = TrialConfig(platform="kinematic", samples=5, duration_s=0.0)
+    world = load_trial_world(cfg)
+    x0, y0 = world.default_start
+    script = [(x0 + 3.0 * i, y0 + 1.0 * i, 4.0 + 0.5 * i) for i in range(8)]
+    script[2] = (script[2][0], script[2][1], math.nan)                          # a dropout
+    platform, planner = _ScriptedPlatform(script), _FixedPlanner([[x0 + 10.0, y0], [x0 + 20.0, y0]])
+    rec = Recorder(world)
+    model = run_mission(cfg, world, rec, platform=platform, planner=planner)
+    assert len(platform.yielded) == 6                                            # 5 samples and the dropout
+    assert all(r.ping is p for r, p in zip(rec.pings, platform.yielded, strict=True))   # recorded unchanged
+    assert [r.sample for r in rec.pings] == [1, 2, 0, 3, 4, 5]
+    assert len(rec.metrics) == 5 and not platform.closed                       # the caller's to close
+    np.testing.assert_array_equal(planner.starts[0], np.array([x0, y0]) + (2.0, -1.0))
+    reference = initial_model(cfg, world, prior_mean=4.0)
+    for p in platform.yielded:
+        if math.isfinite(p.depth_measured):
+            reference.update((p.x_est, p.y_est), p.depth_measured)
+    probe = np.array([[x0 + 5.0, y0 + 2.0], [x0 - 7.0, y0 + 9.0]])
+    np.testing.assert_array_equal(model.predict(probe)[0], reference.predict(probe)[0])
+    assert model.prior_mean == 4.0
+
+
+def test_a_model_passed_in_is_learned_as_given():
+    # Its prior mean is kept (no re-centring on the first sounding); it is the model returned.
+    cfg = TrialConfig(platform="kinematic", planner="random", samples=30, duration_s=0.0)
+    world = load_trial_world(cfg)
+    given = initial_model(cfg, world, prior_mean=3.0)
+    rec = Recorder(world)
+    assert run_mission(cfg, world, rec, model=given) is given
+    assert given.prior_mean == 3.0 and given.n_updates == 30 and not rec.reestimation_samples
+    default = run_mission(cfg, world, Recorder(world))
+    assert default.prior_mean == rec.pings[0].ping.depth_measured != 3.0     # same seed: the same first ping

@@ -6,16 +6,17 @@ import json
 import numpy as np
 import pytest
 
-import asvsim.mission.loop as mission
 from asvsim.errors import WorldError
 from asvsim.errors import ConfigError
 from asvsim.core.config import load_toml
 from asvsim.mission.config import TrialConfig
-from asvsim.mission.run import run_trial
+from asvsim.mission.loop import build_planner
+from asvsim.mission.run import load_trial_world, run_trial
 from asvsim.mission.trial import (FIGURE_FILES, METRICS_COLUMNS, SAMPLES_COLUMNS, SUMMARY_VARYING, TRIAL_FILES,
                                   Recorder, SampleMetrics)
 from asvsim.sensors.sounder import Ping
 from asvsim.world.catalogue import load_world
+from asvsim.world.geofence import Geofence
 
 # The list of outputs, checked against the module's.
 FILES = ("config.toml", "summary.json", "metrics.csv", "samples.csv", "model.npz",
@@ -172,9 +173,7 @@ def test_dynamic_world_is_refused_on_the_boat(tmp_path):
     assert _no_trace(tmp_path, "d")
 
 
-def test_failure_mid_run_leaves_no_folder(tmp_path, monkeypatch):
-    real = mission.build_planner
-
+def test_failure_mid_run_leaves_no_folder(tmp_path):
     class Exploding:
         exhausted = False
 
@@ -187,9 +186,12 @@ def test_failure_mid_run_leaves_no_folder(tmp_path, monkeypatch):
                 raise RuntimeError("planner blew up")
             return self.inner.plan(model, start)
 
-    monkeypatch.setattr(mission, "build_planner", lambda *a: Exploding(real(*a)))
+    cfg = TrialConfig(platform="kinematic", samples=2000)
+    world = load_trial_world(cfg)
+    planner = Exploding(build_planner(cfg, world, Geofence(world.bathymetry, world.default_start)))
     with pytest.raises(RuntimeError, match="blew up"):
-        run_trial(TrialConfig(platform="kinematic", samples=2000), tmp_path / "boom", progress=False)
+        run_trial(cfg, tmp_path / "boom", progress=False, planner=planner)
+    assert planner.calls == 2                                         # it did blow up mid-run
     assert _no_trace(tmp_path, "boom")
 
 
