@@ -22,7 +22,7 @@ depth; the true ones are kept for scoring only.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import field
 from typing import Protocol
 
 import numpy as np

@@ -110,7 +110,6 @@ class DepthSounder:
 
         Rays are marched down to ``max_range_m``: a bottom farther than that gives NaN.
         """
-        cfg = self.cfg
         p = np.asarray(position, dtype=float)
         dirs = self._dirs_body @ np.asarray(R_world_from_body, dtype=float).T  # (n, 3) world
         down = -dirs[:, 2]
