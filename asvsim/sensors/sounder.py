@@ -53,10 +53,6 @@ class SounderConfig:
     march_step_m: float = field(default=0.5, metadata=bounds(gt=0))
 
 
-#: Ping.status values: a return, or why there was none.
-PING_STATUSES = ("ok", "dropout", "out_of_range", "no_bottom")
-
-
 @dataclass(frozen=True, slots=True)
 class Ping:
     """One depth ping: the one record that goes from the sounder through the platforms to the mission.
@@ -68,8 +64,8 @@ class Ping:
     depth_measured: the reported depth below the water surface [m] (positive down); NaN when
         there was no return (``status`` says why).
     depth_true: the bathymetry under the true transducer position [m] (NaN: land / off the grid).
-    status: one of PING_STATUSES: "ok", "dropout", "out_of_range" (bottom beyond
-        ``max_range_m``) or "no_bottom" (no water under the cone).
+    status: "ok" (a return), "dropout", "out_of_range" (bottom beyond ``max_range_m``) or
+        "no_bottom" (no water under the cone).
     """
 
     time: float
