@@ -383,10 +383,11 @@ def check_below_random_median(family: Family, start: int = 100) -> Check:
 
 
 def coverage_fraction(t: Trial, after: int, band: tuple[float, float]) -> float:
-    """The fraction of samples > ``after`` whose coverage95 lies in ``band`` (inclusive);
-    NaN if the trial has no sample after ``after``."""
+    """The fraction of scored samples > ``after`` (coverage95 not NaN: it is scored every
+    ``uncertainty_every`` samples) whose coverage95 lies in ``band`` (inclusive); NaN if the
+    trial has no scored sample after ``after``."""
     samples, cov = t.column("sample"), t.column("coverage95")
-    window = samples > after
+    window = (samples > after) & np.isfinite(cov)  # coverage95 is scored at a cadence
     if not window.any():
         return math.nan
     return float(np.mean((cov[window] >= band[0]) & (cov[window] <= band[1])))

@@ -37,6 +37,15 @@ class GPConfig:
     sf2 in ``refit_signal_var_factors`` x v; each lengthscale between
     ``refit_min_lengthscale_m`` [m] and the world's larger side; sn2 between
     ``refit_min_noise_var`` [m^2] and v.
+
+    The prior (docs/learning.md, "The prior"): the constant mean starts at the first
+    sounding's depth and is itself uncertain, with variance ``mean_var_factor`` x sf2
+    (learning's ``mean_var``, R&W 2.7), so the map's level is learned from the soundings
+    at once instead of waiting for the first re-estimation; an accepted re-estimation
+    re-centres it on the soundings' mean. history: pings kept (the most recent) and
+    replayed into the model after an accepted re-estimation, so it keeps what it learned.
+    A world may supply its own initial signal_var, noise_var and lengthscales (the ocean:
+    the paper's e^2, e^-2, e^1 px); they replace these defaults unless set here.
     """
 
     signal_var: float = field(default=math.exp(4.0), metadata=bounds(gt=0))
@@ -50,6 +59,8 @@ class GPConfig:
     refit_min_var: float = field(default=1.0, metadata=bounds(gt=0))
     refit_min_lengthscale_m: float = field(default=5.0, metadata=bounds(gt=0))
     refit_min_noise_var: float = field(default=1e-4, metadata=bounds(gt=0))
+    mean_var_factor: float = field(default=1.0, metadata=bounds(ge=0, le=3))
+    history: int = field(default=2000, metadata=bounds(ge=0))
 
     def __post_init__(self) -> None:
         low, high = self.refit_signal_var_factors
@@ -115,7 +126,10 @@ class TrialConfig:
     integer every random stream derives from; rho0: re-estimation threshold on
     rho = BV replacements / capacity; capacity: BV set size m; speed_mps,
     ping_hz: cruise speed and sounder rate; start_xy: start [m, ENU] (None: the
-    world's default, mid-lake); eval_max_nodes: evaluation grid size limit;
+    world's default: mid-lake, or the ocean's shore point); eval_max_nodes: evaluation grid
+    size limit (the default covers every node of the lakes' grids, a stride-3 grid of the
+    ocean's); uncertainty_every: nlpd and coverage95 are scored every this many samples
+    (and at the end; O(N m^2) each);
     dynamic_period_samples: samples per frame of a dynamic world.
     """
 
@@ -130,7 +144,8 @@ class TrialConfig:
     speed_mps: float = field(default=1.5, metadata=bounds(gt=0))
     ping_hz: float = field(default=1.0, metadata=bounds(gt=0))
     start_xy: tuple[float, float] | None = None
-    eval_max_nodes: int = field(default=2048, metadata=bounds(ge=4))
+    eval_max_nodes: int = field(default=16384, metadata=bounds(ge=4))
+    uncertainty_every: int = field(default=20, metadata=bounds(ge=1))
     dynamic_period_samples: int = field(default=200, metadata=bounds(ge=1))
     gp: GPConfig = field(default_factory=GPConfig)
     planning: PlanningConfig = field(default_factory=PlanningConfig)

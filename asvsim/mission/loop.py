@@ -33,6 +33,7 @@ from __future__ import annotations
 import logging
 import math
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -59,10 +60,35 @@ def lengthscales_m(gp: GPConfig, datum: Datum) -> np.ndarray:
 
 
 def initial_model(cfg: TrialConfig, world: World, prior_mean: float = 0.0) -> SparseOnlineGP:
-    """The SOGP with the configured initial hyperparameters and ``prior_mean`` [m] (inputs: ENU metres)."""
-    kernel = SquaredExponentialARD(cfg.gp.signal_var, lengthscales_m(cfg.gp, world.datum))
+    """The SOGP with the configured initial hyperparameters and ``prior_mean`` [m] (inputs: ENU metres).
+
+    The constant mean is uncertain with variance gp.mean_var_factor x sf2 (see GPConfig).
+    """
+    sf2 = cfg.gp.signal_var
+    kernel = SquaredExponentialARD(sf2, lengthscales_m(cfg.gp, world.datum),
+                                   mean_var=cfg.gp.mean_var_factor * sf2)
     return SparseOnlineGP(kernel, cfg.gp.noise_var, capacity=cfg.capacity, novelty_tol=cfg.gp.novelty_tol,
-                          prior_mean=prior_mean)
+                          prior_mean=prior_mean, history=cfg.gp.history)
+
+
+def with_world_gp_defaults(cfg: TrialConfig, world: World) -> TrialConfig:
+    """``cfg`` with the world's own initial GP hyperparameters where ``gp`` leaves them at their defaults.
+
+    The ocean supplies the paper's sn2 = e^-2, sf2 = e^2, l = e^1 px; the lakes supply none
+    and keep GPConfig's. The resolved values are what config.toml records.
+    """
+    own = world.gp_defaults
+    if own is None:
+        return cfg
+    gp, default = cfg.gp, GPConfig()
+    changes = {}
+    if gp.signal_var == default.signal_var:
+        changes["signal_var"] = float(own.signal_var)
+    if gp.noise_var == default.noise_var:
+        changes["noise_var"] = float(own.noise_var)
+    if gp.lengthscales_m is None and gp.lengthscale_deg == default.lengthscale_deg:
+        changes["lengthscales_m"] = tuple(float(v) for v in own.lengthscales_m)
+    return replace(cfg, gp=replace(gp, **changes)) if changes else cfg
 
 
 def refit_bounds(cfg: TrialConfig, world: World, depths) -> np.ndarray:
@@ -217,6 +243,8 @@ class Mission:
             route = self.plan()
             before = (self.samples, self.platform.time)
             self.travel(route)
+            if self.planner.exhausted and not self._spent():
+                self.recorder.sweep_end(self.samples)  # a sweeping planner's pass is done
             idle = idle + 1 if (self.samples, self.platform.time) == before else 0
             if idle >= MAX_IDLE_PLANS:
                 raise RuntimeError(f"planner {self.cfg.planner!r} produced {MAX_IDLE_PLANS} plans in a row "
@@ -279,7 +307,7 @@ class Mission:
 
     def absorb(self, ping: Ping) -> bool:
         """One sample: the SOGP learns the measured depth at the estimated position; re-estimates
-        if rho passed rho0; records and reports it. Returns whether it re-estimated."""
+        if rho passed rho0; records and reports it. Returns whether a re-estimation was accepted."""
         self.recorder.ping(ping, self.samples)
         if self.samples == 0 and self._prior_from_first_sounding:
             # The map starts from the first sounding's depth, not 0 m (the model is still empty).
@@ -288,20 +316,31 @@ class Mission:
         self.depths.append(ping.depth_measured)
         self.samples += 1
         # rho = BV replacements since the reset / capacity (learning.SparseOnlineGP.rho)
-        reestimated = self.model.rho > self.cfg.rho0 and self.model.n_bv >= self.cfg.gp.min_refit_bv
-        if reestimated:
-            self.reestimate()
+        due = self.model.rho > self.cfg.rho0 and self.model.n_bv >= self.cfg.gp.min_refit_bv
+        reestimated = self.reestimate() if due else False
         self.recorder.sample(self.model, self.platform, reestimated)
         if self.progress is not None:
             self.progress(self.samples, self.platform.time)
         return reestimated
 
     # ----------------------------------------------------------------- re-estimate
-    def reestimate(self) -> None:
-        """Re-centre the prior mean and re-estimate the hyperparameters by LOO-CV on the BV set,
-        inside refit_bounds; rho restarts ("since the last re-estimation", also if the path goes on)."""
+    def reestimate(self) -> bool:
+        """Re-estimate the hyperparameters by LOO-CV on the BV set, inside refit_bounds; returns
+        whether the fit was accepted.
+
+        learning's rules refuse a fit that pins a hyperparameter at a bound of the box or does
+        not improve the LOO objective (the model is then left as it was, and the refusal is
+        logged); an accepted fit re-centres the prior mean and replays the buffered pings into
+        the model. Either way rho restarts ("since the last re-estimation", also if the path
+        goes on), so a refused fit is not retried at once. The rule never reads the truth.
+        """
         t0 = time.perf_counter()
         box = refit_bounds(self.cfg, self.world, self.depths)
-        self.recorder.refit(self.model.refit_hyperparameters(method=self.cfg.gp.refit_method, bounds=box))
+        report = self.model.refit_hyperparameters(method=self.cfg.gp.refit_method, bounds=box)
+        self.recorder.refit(report.to_dict())
+        if not report.accepted:
+            log.info("re-estimation after sample %d refused (%s; pinned: %s)", self.samples,
+                     report.reason, ", ".join(report.pinned) or "none")
         self.model.reset_replacements()
         self.compute_s += time.perf_counter() - t0
+        return report.accepted

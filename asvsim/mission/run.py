@@ -8,7 +8,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from asvsim.mission.config import TrialConfig
-from asvsim.mission.loop import run_mission
+from asvsim.mission.loop import run_mission, with_world_gp_defaults
 from asvsim.mission.trial import Recorder, RunFolder, write_outputs
 from asvsim.world.catalogue import World, load_world
 
@@ -28,12 +28,13 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, progress: bool = True, figu
     if not isinstance(cfg, TrialConfig):
         raise TypeError(f"cfg must be a TrialConfig, got {type(cfg).__name__}")
     world = load_trial_world(cfg)
+    cfg = with_world_gp_defaults(cfg, world)
     world.check_start(cfg.start_xy if cfg.start_xy is not None else world.default_start)
     # The bar counts samples when they are the budget, else simulated seconds.
     by_samples = cfg.samples is not None
     total = cfg.samples if by_samples else cfg.duration_s
     with RunFolder(out_dir) as folder:
-        recorder = Recorder(world)
+        recorder = Recorder(world, uncertainty_every=cfg.uncertainty_every)
         wall0 = time.perf_counter()
         with tqdm(total=total, disable=not progress, unit="sample" if by_samples else "sim s",
                   desc=f"trial {cfg.planner}/{cfg.platform}", leave=False) as bar:

@@ -7,6 +7,14 @@ prior mean) and its latent variance sf2 + diag(K C K^T), so
     MSE      = mean_i (b + (K alpha)_i - t_i)^2             O(N m), as predict does
     mean var = sf2 + sum_ab C_ab G_ab / N,   G = K^T K     O(m^2) instead of O(N m^2)
 
+Honest uncertainty, at a cadence (the per-node variance costs O(N m^2)): with the latent
+variance v_i = k(x_i, x_i) + (K C K^T)_ii floored at 0 and the fixed floor
+NLPD_VAR_FLOOR added (s_i^2 = v_i + floor, so a collapsed variance cannot make the density
+infinite), over the nodes
+
+    nlpd       = mean_i [ 0.5 log(2 pi s_i^2) + (mean_i - t_i)^2 / (2 s_i^2) ]
+    coverage95 = mean_i [ |mean_i - t_i| <= 1.959964 s_i ]
+
 K and G change only when a BV input changes (an addition/deletion moves one
 row of the BV set) or the kernel does (a re-estimation); only those columns
 are recomputed, O(N m) each, and the kernel is not re-evaluated otherwise.
@@ -18,6 +26,13 @@ does not, which differs only when the model's variance is already broken.
 from __future__ import annotations
 
 import numpy as np
+
+#: Variance [value units^2] added to the latent variance for nlpd and coverage95, fixed before
+#: any measuring: 0.01 m^2 = (10 cm)^2, the resolution a single-beam sounder reports depth at;
+#: on the ocean's 0-255 grey scale it is a hundredth of one grey level squared (negligible).
+NLPD_VAR_FLOOR = 0.01
+#: The two-sided 95 % quantile of the standard normal.
+Z95 = 1.959963984540054
 
 
 class MapScorer:
@@ -71,6 +86,27 @@ class MapScorer:
         n = self.points.shape[0]
         alpha, C = model.alpha, model.C
         mse = float(np.mean((model.prior_mean + self._K @ alpha - self._t) ** 2))
-        mean_var = model.kernel.signal_var + float(np.sum(C * self._G)) / n
+        mean_var = model.kernel.prior_var + float(np.sum(C * self._G)) / n
         nmse = mse / self._truth_var if self._truth_var > 0 else np.nan
         return float(mse), float(nmse), float(mean_var)
+
+    def uncertainty(self, model) -> tuple[float, float]:
+        """(nlpd, coverage95) of ``model``'s predictive density (latent variance + NLPD_VAR_FLOOR)
+        against the current truth, over every node: O(N m^2)."""
+        if self._t is None:
+            raise ValueError("set_truth must be called before uncertainty")
+        self._sync(model)
+        mean = model.prior_mean + self._K @ model.alpha
+        latent = model.kernel.prior_var + np.einsum("ij,ij->i", self._K @ model.C, self._K)
+        s2 = np.maximum(latent, 0.0) + NLPD_VAR_FLOOR
+        err2 = (mean - self._t) ** 2
+        nlpd = float(np.mean(0.5 * np.log(2.0 * np.pi * s2) + err2 / (2.0 * s2)))
+        coverage = float(np.mean(err2 <= Z95 * Z95 * s2))
+        return nlpd, coverage
+
+    def flat_nmse(self, level: float) -> float:
+        """NMSE of the flat map at ``level`` (e.g. the prior mean a model starts from)."""
+        if self._t is None:
+            raise ValueError("set_truth must be called before flat_nmse")
+        mse = float(np.mean((level - self._t) ** 2))
+        return mse / self._truth_var if self._truth_var > 0 else np.nan

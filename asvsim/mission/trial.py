@@ -63,7 +63,12 @@ class SampleMetrics:
 
     sample: 1-based sample count; sim_time_s [s], distance_m [m]: the platform's clock and true
     path length then; mse [m^2], nmse, mean_var [m^2]: the map's scores; n_bv: basis vectors;
-    reestimated: whether the hyperparameters were re-estimated after this sample.
+    reestimated: whether a re-estimation of the hyperparameters was accepted after this sample;
+    replacements: BV replacements since rho's last reset (Algorithm 2), rejected_newcomers
+    and removed_redundant: cumulative counts of pings deleted at once and of near-duplicate
+    BVs removed (learning.SparseOnlineGP); nlpd, coverage95: the predictive density's mean
+    negative log density of the truth and its 95 % interval coverage (mission.scoring), scored
+    every ``uncertainty_every`` samples and NaN in between.
     """
 
     sample: int
@@ -74,16 +79,23 @@ class SampleMetrics:
     mean_var: float
     n_bv: int
     reestimated: bool
+    replacements: int
+    rejected_newcomers: int
+    removed_redundant: int
+    nlpd: float
+    coverage95: float
 
     def row(self) -> tuple:
         """The metrics.csv row, in METRICS_COLUMNS order (``reestimated`` as 0 / 1)."""
         return (self.sample, self.sim_time_s, self.distance_m, self.mse, self.nmse, self.mean_var,
-                self.n_bv, int(self.reestimated))
+                self.n_bv, int(self.reestimated), self.replacements, self.rejected_newcomers,
+                self.removed_redundant, self.nlpd, self.coverage95)
 
 
 #: The metrics of a trial before its first sample (what its summary reports if it took none).
 NO_SAMPLE = SampleMetrics(sample=0, sim_time_s=0.0, distance_m=0.0, mse=math.nan, nmse=math.nan,
-                          mean_var=math.nan, n_bv=0, reestimated=False)
+                          mean_var=math.nan, n_bv=0, reestimated=False, replacements=0,
+                          rejected_newcomers=0, removed_redundant=0, nlpd=math.nan, coverage95=math.nan)
 METRICS_COLUMNS = tuple(f.name for f in fields(SampleMetrics))
 SAMPLES_COLUMNS = ("ping", "sample", "time_s", "x_true", "y_true", "x_est", "y_est",
                    "depth_measured", "depth_true")
@@ -134,8 +146,11 @@ class Recorder:
     pings: a PingRecord per ping, dropouts included; metrics: a SampleMetrics per sample.
     """
 
-    def __init__(self, world: World):
+    def __init__(self, world: World, uncertainty_every: int = 1):
         self.world = world
+        self.uncertainty_every = uncertainty_every
+        self.sweep_end_sample: int | None = None
+        self.flat_prior_nmse = math.nan
         self.pings: list[PingRecord] = []
         self.metrics: list[SampleMetrics] = []
         self.reestimation_samples: list[int] = []
@@ -164,14 +179,36 @@ class Recorder:
             self._scorer.set_truth(self.truth(n - 1))
             self._frame = frame
         mse, nmse, mean_var = self._scorer.score(model)
+        if n == 1:  # the flat map at the level the model starts from
+            self.flat_prior_nmse = self._scorer.flat_nmse(model.prior_mean)
+        nlpd, coverage = (self._scorer.uncertainty(model) if n % self.uncertainty_every == 0
+                          else (math.nan, math.nan))
         self.metrics.append(SampleMetrics(sample=n, sim_time_s=platform.time, distance_m=platform.distance_m,
                                           mse=mse, nmse=nmse, mean_var=mean_var, n_bv=model.n_bv,
-                                          reestimated=bool(reestimated)))
+                                          reestimated=bool(reestimated), replacements=model.replacements,
+                                          rejected_newcomers=model.rejected_newcomers,
+                                          removed_redundant=model.removed_redundant,
+                                          nlpd=nlpd, coverage95=coverage))
         if reestimated:
             self.reestimation_samples.append(n)
 
     def refit(self, info: dict) -> None:
+        """A re-estimation attempt (learning.RefitReport.to_dict(): accepted, reason, ...)."""
         self.refit_infos.append(info)
+
+    def sweep_end(self, samples: int) -> None:
+        """A sweeping planner's first pass ended after ``samples`` samples (later passes ignored)."""
+        if self.sweep_end_sample is None:
+            self.sweep_end_sample = samples
+
+    def final_uncertainty(self, model) -> tuple[float, float]:
+        """(nlpd, coverage95) of the final model: the last row's if scored there, else scored now."""
+        if not self.metrics:
+            return math.nan, math.nan
+        last = self.metrics[-1]
+        if math.isfinite(last.nlpd):
+            return last.nlpd, last.coverage95
+        return self._scorer.uncertainty(model)
 
     def replan(self, samples: int, wall_s: float, charged_s: float) -> None:
         """A plan made after ``samples`` samples, taking ``wall_s`` of compute, charged ``charged_s``."""
@@ -198,12 +235,15 @@ class Recorder:
         sim_time = self.pings[-1].ping.time if self.pings else 0.0
         sim_time = max(sim_time, last.sim_time_s)
         kernel = model.kernel
+        final_nlpd, final_coverage = self.final_uncertainty(model)
         return {
             "world": cfg.world, "planner": cfg.planner, "platform": cfg.platform, "seed": cfg.seed,
             "rho0": cfg.rho0, "capacity": cfg.capacity,
             "samples": len(self.metrics), "pings": len(self.pings),
             "dropouts": sum(1 for r in self.pings if r.sample == 0),
             "final_mse": last.mse, "final_nmse": last.nmse, "final_mean_var": last.mean_var,
+            "final_nlpd": final_nlpd, "final_coverage95": final_coverage,
+            "flat_prior_nmse": self.flat_prior_nmse, "sweep_end_sample": self.sweep_end_sample,
             "distance_m": last.distance_m, "sim_time_s": sim_time,
             "wall_time_s": wall_time_s,
             "real_time_factor": sim_time / wall_time_s if wall_time_s > 0 else math.nan,
@@ -211,8 +251,11 @@ class Recorder:
                                 "lengthscales_m": kernel.lengthscales.tolist(),
                                 "noise_var": model.noise_var,
                                 "prior_mean_m": model.prior_mean,
+                                "mean_var": kernel.mean_var,
                                 "log_params": kernel.log_params.tolist() + [math.log(model.noise_var)]},
             "reestimations": len(self.reestimation_samples),
+            "reestimations_attempted": len(self.refit_infos),
+            "reestimations_accepted": sum(1 for info in self.refit_infos if info["accepted"]),
             "reestimation_samples": list(self.reestimation_samples),
             "replans": self.replans, "replan_wall_s": self.replan_wall_s,
             "replan_charged_s": self.replan_charged_s, "n_bv": model.n_bv,
