@@ -1,21 +1,25 @@
 """The ``asvsim sweep`` and ``asvsim plot`` subcommands.
 
 ``asvsim.cli`` calls :func:`register` with its subparsers; each subcommand sets
-``func(args) -> int`` (the exit status) as its parser default.
+``func(args) -> int`` (the exit status) as its parser default. A failure is one line on
+stderr; the exit status is 2 for bad input (nothing ran), 1 when trials failed or the run
+could not go on, 130 when interrupted (Ctrl-C or SIGTERM).
 """
 
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
+import threading
+from contextlib import contextmanager
 from datetime import datetime, timezone
 from pathlib import Path
+from typing import Iterator
 
-from asvsim.errors import ConfigError
+from asvsim.errors import ConfigError, ExecutorError, SweepError
 from asvsim.core.config import load_toml
-from asvsim.errors import ExecutorError
 from asvsim.experiments.executors import default_workers, make_executor
-from asvsim.errors import SweepError
 from asvsim.experiments.sweep import (DEFAULT_CONFIG_CLS, DEFAULT_RUNNER, replace_axes,
                                       resolve, run_sweep, sweep_from_dir)
 from asvsim.experiments.config import SweepConfig, check_worlds, expand
@@ -51,7 +55,8 @@ def register(subparsers) -> None:
         "sweep", help="run worlds x planners x platforms x rho0 x seeds, resumably",
         description="Run the product of worlds, planners, platforms, rho0 values and seeds. "
                     "Flags replace the corresponding lists of --config. Rerunning with the "
-                    "same --out skips finished trials and reruns interrupted ones. Trial "
+                    "same --out skips finished trials and reruns interrupted ones; one sweep "
+                    "at a time runs in a folder, and changing its settings needs --force. Trial "
                     "settings not given keep the trial defaults; note that duration_s "
                     "(1200 s) also ends kinematic trials: pass --duration 0 with --samples.")
     p.add_argument("--config", type=Path, help="sweep TOML file (see experiments/)")
@@ -74,6 +79,9 @@ def register(subparsers) -> None:
                                        "workers need the --out directory on a shared disk")
     p.add_argument("--connect-timeout", type=float, default=10.0, metavar="SECONDS",
                    help="how long to try reaching --scheduler (default 10)")
+    p.add_argument("--force", action="store_true",
+                   help="run other settings than the --out folder's sweep.toml (its finished "
+                        "trials stay in results.csv)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_sweep)
 
@@ -117,26 +125,65 @@ def build_sweep(args: argparse.Namespace) -> tuple[SweepConfig, Path]:
     return sweep, out
 
 
-def cmd_sweep(args: argparse.Namespace) -> int:
-    """``asvsim sweep``: validate everything, connect the executor, then run the trials."""
+def _interrupt(signum, frame) -> None:
+    raise KeyboardInterrupt
+
+
+@contextmanager
+def _sigterm_interrupts() -> Iterator[None]:
+    """SIGTERM raises KeyboardInterrupt while the block runs, so a `kill` stops the sweep the
+    way Ctrl-C does (workers stopped, results.csv brought up to date, lock released). Only
+    the main thread may set handlers; elsewhere SIGTERM keeps its own."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGTERM, _interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def cmd_sweep(args: argparse.Namespace, *, runner: str = DEFAULT_RUNNER,
+              config_cls: type | str = DEFAULT_CONFIG_CLS, world_check=check_worlds) -> int:
+    """``asvsim sweep``: validate everything, connect the executor, then run the trials
+    (``runner`` on ``config_cls``, worlds checked by ``world_check``: see
+    :func:`~asvsim.experiments.sweep.run_sweep`)."""
+    try:
+        with _sigterm_interrupts():
+            return _sweep(args, runner, config_cls, world_check)
+    except KeyboardInterrupt:
+        print("asvsim sweep: interrupted; results.csv is up to date, rerun with the same "
+              "--out to resume", file=sys.stderr)
+        return 130
+
+
+def _sweep(args: argparse.Namespace, runner: str, config_cls, world_check) -> int:
     try:
         sweep, out = build_sweep(args)
-        config_cls = resolve(DEFAULT_CONFIG_CLS)
+        if isinstance(config_cls, str):
+            config_cls = resolve(config_cls)
         n = len(expand(sweep, config_cls))
-        check_worlds(sweep.worlds)
+        if world_check is not None:
+            world_check(sweep.worlds)
         executor = make_executor(args.workers, args.scheduler, args.connect_timeout)
     except (ConfigError, ExecutorError, SweepError) as exc:
         return _error("sweep", exc)
-    print(f"sweep: {n} trials into {out} on {executor.description}")
+    print(f"sweep: {n} trials into {out} on {executor.description}", flush=True)
     try:
-        outcome = run_sweep(sweep, out, executor, runner=DEFAULT_RUNNER,
-                            config_cls=config_cls, progress=not args.no_progress)
+        # The worlds are checked already (above).
+        outcome = run_sweep(sweep, out, executor, runner=runner, config_cls=config_cls,
+                            progress=not args.no_progress, force=args.force, world_check=None)
     except (ConfigError, SweepError) as exc:
         return _error("sweep", exc)
+    except OSError as exc:  # e.g. the disk filled up while writing results.csv
+        print(f"asvsim sweep: error: {exc}", file=sys.stderr)
+        return 1
     finally:
         executor.close()
+    kept = f"; {outcome.kept} finished trials of other settings kept" if outcome.kept else ""
     print(f"sweep: {outcome.ran} ran, {outcome.reused} already finished, "
-          f"{outcome.failed} failed; results in {out / 'results.csv'}")
+          f"{outcome.failed} failed{kept}; results in {out / 'results.csv'}")
     return 1 if outcome.failed else 0
 
 

@@ -10,15 +10,69 @@ themselves, so they need the sweep's output directory on a shared filesystem.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import ctypes
 import multiprocessing
 import os
+import signal
+import sys
+import threading
+import time
 from typing import Any, Callable, Iterable, Iterator
+
 from asvsim.errors import ExecutorError
+
+#: prctl(2) option: the signal this process gets when its parent dies (linux/prctl.h).
+_PR_SET_PDEATHSIG = 1
 
 
 def default_workers() -> int:
     """min(2, CPU count): the testbed's machines are small and shared."""
     return max(1, min(2, os.cpu_count() or 1))
+
+
+def _die_with_parent() -> bool:
+    """Ask Linux to SIGKILL this process when its parent dies; False where that is not offered."""
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        args = (ctypes.c_ulong(int(signal.SIGKILL)),) + (ctypes.c_ulong(0),) * 3
+        return libc.prctl(_PR_SET_PDEATHSIG, *args) == 0
+    except (OSError, AttributeError):
+        return False
+
+
+def _watch_parent(parent_pid: int, period_s: float = 1.0) -> None:
+    """End this process once its parent is no longer ``parent_pid`` (it died: we were
+    re-parented). Runs in a daemon thread where prctl is not offered."""
+    while os.getppid() == parent_pid:
+        time.sleep(period_s)
+    os._exit(1)
+
+
+def end_with_parent(parent_pid: int) -> None:
+    """Worker initializer: the worker ends when the sweep process ``parent_pid`` dies, even by
+    SIGKILL (Linux: PR_SET_PDEATHSIG; elsewhere a thread polling the parent pid, best effort),
+    so no orphan runs a trial nobody waits for. Ctrl-C is left to the parent, which stops the
+    workers itself."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if not _die_with_parent():
+        threading.Thread(target=_watch_parent, args=(parent_pid,), daemon=True).start()
+    if os.getppid() != parent_pid:  # the parent died before prctl took effect
+        os._exit(1)
+
+
+def _stop_workers(pool: cf.ProcessPoolExecutor) -> None:
+    """Kill the pool's worker processes, so that no trial goes on after an interrupt.
+
+    ProcessPoolExecutor can stop running items only from Python 3.14 (``kill_workers``);
+    before, its ``_processes`` (pid -> Process) is the only handle on the workers.
+    """
+    if hasattr(pool, "kill_workers"):
+        pool.kill_workers()
+        return
+    for process in list((getattr(pool, "_processes", None) or {}).values()):
+        process.kill()
 
 
 def _died(fut: cf.Future) -> bool:
@@ -32,7 +86,10 @@ class LocalExecutor:
     Trials always run in spawned worker processes, also with one worker, so that a trial
     that crashes its process (a native-code fault) cannot take the sweep down, and one
     worker behaves as N do. The workers inherit the single-threaded BLAS setting that
-    importing asvsim makes. ``in_process=True`` runs the items here, one after the other
+    importing asvsim makes. They end with this process (:func:`end_with_parent`), and on an
+    interrupt (or any exception) in the consumer they are killed at once, mid-trial (what a
+    killed trial leaves is what a later run tidies). Call ``map_unordered`` from a thread that
+    outlives it: Linux ties the workers' lives to the thread that started them. ``in_process=True`` runs the items here, one after the other
     (for tests and debugging; ``workers`` is then ignored).
     """
 
@@ -74,7 +131,8 @@ class LocalExecutor:
         the items that were in flight when a worker died (empty if none did)."""
         # spawn, not fork: MuJoCo, OpenBLAS and tqdm threads do not survive a fork safely.
         ctx = multiprocessing.get_context("spawn")
-        pool = cf.ProcessPoolExecutor(max_workers=min(workers, len(queue)), mp_context=ctx)
+        pool = cf.ProcessPoolExecutor(max_workers=min(workers, len(queue)), mp_context=ctx,
+                                      initializer=end_with_parent, initargs=(os.getpid(),))
         running: dict[cf.Future, Any] = {}
         try:
             while queue or running:
@@ -100,6 +158,9 @@ class LocalExecutor:
                 if broken:
                     return list(running.values())
             return []
+        except BaseException:  # an interrupt, or the consumer closed us (GeneratorExit)
+            _stop_workers(pool)
+            raise
         finally:
             # On an interrupt, an error or a dead worker, do not start the queued items.
             pool.shutdown(wait=True, cancel_futures=True)

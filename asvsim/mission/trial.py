@@ -23,7 +23,6 @@ from __future__ import annotations
 import math
 import os
 import shutil
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -32,6 +31,7 @@ from asvsim._version import __version__
 from asvsim.core.config import dumps_toml, to_mapping
 from asvsim.core.fingerprint import code_fingerprint
 from asvsim.core.io import atomic_write_csv, atomic_write_json, atomic_write_npz, atomic_write_text
+from asvsim.core.lock import make_partial, remove_abandoned
 from asvsim.mission.scoring import MapScorer
 from asvsim.world.catalogue import World
 
@@ -50,7 +50,9 @@ FIGURE_FILES = ("figures/truth.png", "figures/prediction.png", "figures/variance
 class RunFolder:
     """Context manager: ``path`` is a temporary sibling of ``out_dir``, renamed to it on success.
 
-    ``out_dir`` must not exist, or be an empty directory.
+    ``out_dir`` must not exist, or be an empty directory. The sibling's name records its owner
+    (host, pid, start time: :func:`asvsim.core.lock.make_partial`), so the one a killed run
+    leaves is removed by the next run into ``out_dir``, and only once its owner is gone.
     """
 
     def __init__(self, out_dir: str | Path):
@@ -63,7 +65,8 @@ class RunFolder:
     def __enter__(self) -> "RunFolder":
         parent = self.final.absolute().parent
         parent.mkdir(parents=True, exist_ok=True)
-        self.path = Path(tempfile.mkdtemp(prefix=f".{self.final.name}.partial-", dir=parent))
+        remove_abandoned(parent, self.final.name)
+        self.path = make_partial(parent / self.final.name)
         return self
 
     def __exit__(self, exc_type, exc, tb) -> bool:

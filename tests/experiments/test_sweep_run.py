@@ -24,8 +24,10 @@ from asvsim.core.fingerprint import code_fingerprint, source_files
 from asvsim.core.io import atomic_write_csv, atomic_write_json, atomic_write_npz, atomic_write_text
 from asvsim.core.rng import stream
 from asvsim.errors import SweepError
-from asvsim.experiments.sweep import run_sweep
+from asvsim.core.lock import FolderLock, Owner
+from asvsim.experiments.sweep import TrialTask, run_sweep, run_task
 from asvsim.experiments.config import SweepConfig
+from tests.experiments.faults import make_partial_of
 
 RUNNER = "tests.experiments.test_sweep_run:fake_trial"
 FAILING_SEED = 66  # fake_trial raises on it
@@ -103,10 +105,16 @@ def crashing_trial(cfg, out_dir, progress=False, figures=False):
     return fake_trial(cfg, out_dir, progress, figures)
 
 
-def run_fake(sweep, out, executor=None, runner=RUNNER):
+def overtaken_trial(cfg, out_dir, progress=False, figures=False):
+    """A trial another run finishes while it runs: its own final rename then fails."""
+    fake_trial(cfg, out_dir, progress, figures)
+    raise OSError(39, "Directory not empty")
+
+
+def run_fake(sweep, out, executor=None, runner=RUNNER, **kw):
     """Run ``sweep`` with the fake trials (in this process unless an executor is given)."""
     return run_sweep(sweep, out, executor or LocalExecutor(in_process=True), runner=runner,
-                     config_cls=FakeTrialConfig, progress=False)
+                     config_cls=FakeTrialConfig, progress=False, **kw)
 
 
 def read_rows(path):
@@ -140,7 +148,7 @@ def test_results_csv_matches_each_trials_summary(tmp_path):
     assert not list(tmp_path.glob(".*.tmp"))
 
 
-def test_finished_trials_are_not_rerun_and_interrupted_ones_are(tmp_path):
+def test_finished_trials_are_not_rerun_and_interrupted_ones_are(tmp_path, dead_owner):
     sweep = sweep_of()
     run_fake(sweep, tmp_path)
     first = sorted(runs_logged(tmp_path))
@@ -151,26 +159,106 @@ def test_finished_trials_are_not_rerun_and_interrupted_ones_are(tmp_path):
     (victim / "summary.json").unlink()
     (victim / "partial.npz").write_text("half")
     # ...and another was killed while its folder was still being assembled.
-    killed = tmp_path / f".{first[1]}.partial-x1y2"
-    killed.mkdir()
-    (killed / "metrics.csv").write_text("sample\n")
+    killed = make_partial_of(tmp_path / first[1], dead_owner)
     (tmp_path / first[1] / "summary.json").unlink()
     outcome = run_fake(sweep, tmp_path)
     assert (outcome.ran, outcome.reused) == (2, 2)
     assert sorted(runs_logged(tmp_path)) == sorted(first + first[:2])
     assert (victim / "summary.json").is_file() and not (victim / "partial.npz").exists()
     assert not killed.exists()
-    # Extending the sweep by a seed runs only the new trials.
-    outcome = run_fake(sweep_of(seeds=(0, 1, 2)), tmp_path)
+    # Extending the sweep by a seed (a change of its axes, so --force) runs only the new trials.
+    outcome = run_fake(sweep_of(seeds=(0, 1, 2)), tmp_path, force=True)
     assert (outcome.ran, outcome.reused) == (2, 4)
     assert outcome.rows[-1]["seed"] == 2
+
+
+def test_partial_folders_are_removed_only_when_their_owner_is_gone(tmp_path, dead_owner, caplog):
+    """A partial folder whose owner lives (this process), is on another host, or is not
+    recorded (made before owners were) is left alone, named in a warning; a dead owner's goes,
+    also one of a trial no longer in the sweep."""
+    sweep = sweep_of(planners=("random",), seeds=(0,))
+    trial = tmp_path / "lake__random__kinematic__rho0.6__seed0"
+    here = Owner.current()
+    kept = [make_partial_of(trial, here, "live0000"),
+            make_partial_of(trial, Owner("elsewhere.example", dead_owner.pid, dead_owner.start),
+                            "other000"),
+            tmp_path / f".{trial.name}.partial-k3j_x9q2"]
+    kept[-1].mkdir()
+    dead = [make_partial_of(trial, dead_owner, "dead0000"),
+            make_partial_of(trial, Owner(here.host, here.pid, here.start + 1), "reused00"),
+            make_partial_of(tmp_path / "old_trial", dead_owner)]
+    outcome = run_fake(sweep, tmp_path)
+    assert outcome.ran == 1 and read_rows(tmp_path / "results.csv")[0]["status"] == "done"
+    assert all(p.is_dir() for p in kept) and not any(p.exists() for p in dead)
+    warning = [r.getMessage() for r in caplog.records if "partial" in r.getMessage()]
+    assert len(warning) == 1 and all(p.name in warning[0] for p in kept)
+
+
+def test_changed_axes_are_refused_and_force_keeps_every_finished_result(tmp_path):
+    run_fake(sweep_of(planners=("informative", "random", "lawnmower-low")), tmp_path)
+    before = {r["trial_id"]: r for r in read_rows(tmp_path / "results.csv")}
+    toml = (tmp_path / "sweep.toml").read_text()
+    with pytest.raises(SweepError, match=r"holds a sweep with planners = \['informative', "
+                                         r"'random', 'lawnmower-low'\], not \['random'\].*--force"):
+        run_fake(sweep_of(planners=("random",)), tmp_path)
+    with pytest.raises(SweepError, match=r"seeds = \[0, 1\], not \[0, 1, 2\]"):
+        run_fake(sweep_of(planners=("informative", "random", "lawnmower-low"), seeds=(0, 1, 2)),
+                 tmp_path)
+    assert (tmp_path / "sweep.toml").read_text() == toml
+    assert {r["trial_id"]: r for r in read_rows(tmp_path / "results.csv")} == before
+    # With force: the new settings run (one new trial), and no finished row is dropped, now
+    # or on a later resume of the new settings.
+    narrow = sweep_of(planners=("random",), seeds=(0, 1, 2))
+    for _ in range(2):
+        outcome = run_fake(narrow, tmp_path, force=True)
+        rows = {r["trial_id"]: r for r in read_rows(tmp_path / "results.csv")}
+        assert set(rows) == set(before) | {"lake__random__kinematic__rho0.6__seed2"}
+        assert all(rows[t] == before[t] for t in before)
+        assert outcome.kept == 4 and len(outcome.rows) == 7
+    assert runs_logged(tmp_path).count("lake__random__kinematic__rho0.6__seed2") == 1
+    # results.csv lists the sweep's own trials first, in its order, then the kept ones by name.
+    ids = [r["trial_id"] for r in read_rows(tmp_path / "results.csv")]
+    assert ids[:3] == [f"lake__random__kinematic__rho0.6__seed{s}" for s in (0, 1, 2)]
+    assert ids[3:] == sorted(ids[3:])
+
+
+def test_a_second_sweep_into_a_held_folder_is_refused_naming_the_holder(tmp_path):
+    holder = FolderLock(tmp_path)
+    assert holder.acquire() is None
+    try:
+        me = Owner.current()
+        with pytest.raises(SweepError, match=rf"another sweep holds this folder \(pid {me.pid} "
+                                             rf"on host {re.escape(me.host)} since 20"):
+            run_fake(sweep_of(), tmp_path)
+    finally:
+        holder.release()
+    assert not any(p.is_dir() for p in tmp_path.iterdir())  # nothing ran
+    run_fake(sweep_of(), tmp_path)
+    assert not (tmp_path / "sweep.lock").exists()  # released at the end
+
+
+def test_a_trial_finished_meanwhile_is_reported_not_redone(tmp_path):
+    """run_task finds a folder finished by another run: before starting, or when its own
+    rename fails because the other one got there first."""
+    cfg = FakeTrialConfig(seed=5)
+    first = TrialTask("t", str(tmp_path / "t"), cfg, False, RUNNER)
+    assert run_task(first)[2] == ""
+    assert run_task(first) == ("t", json.loads((tmp_path / "t/summary.json").read_text()), "")
+    assert runs_logged(tmp_path) == ["t"]
+    late = TrialTask("u", str(tmp_path / "u"), cfg, False,
+                     "tests.experiments.test_sweep_run:overtaken_trial")
+    tid, summary, error = run_task(late)
+    assert error == "" and summary["seed"] == 5 and not (tmp_path / "u/error.txt").exists()
 
 
 def test_finished_trial_of_another_configuration_is_an_error_before_any_run(tmp_path):
     run_fake(sweep_of(), tmp_path)
     before = runs_logged(tmp_path)
-    with pytest.raises(SweepError, match="samples: expected 50, found 30"):
+    with pytest.raises(SweepError, match=r"trial\.samples = 30, not 50"):
         run_fake(sweep_of(trial={"samples": 50}), tmp_path)
+    # --force changes the sweep's settings, never a finished trial's results.
+    with pytest.raises(SweepError, match="samples: expected 50, found 30"):
+        run_fake(sweep_of(trial={"samples": 50}), tmp_path, force=True)
     assert runs_logged(tmp_path) == before
 
 
@@ -180,9 +268,9 @@ def test_config_difference_names_the_nested_key():
     a = {"gp": {"noise_var": 0.1, "tol": 1.0}, "samples": 5}
     assert _first_difference(a, a) is None
     assert _first_difference(a, {"gp": {"noise_var": 0.2, "tol": 1.0}, "samples": 5}) == \
-        "gp.noise_var: expected 0.1, found 0.2"
+        ("gp.noise_var", 0.1, 0.2)
     assert _first_difference(a, {"gp": {"noise_var": 0.1}, "samples": 5}) == \
-        "gp.tol: expected 1.0, found None"
+        ("gp.tol", 1.0, None)
 
 
 def test_a_failing_trial_is_recorded_and_the_others_finish(tmp_path):
