@@ -47,8 +47,11 @@ class LoggedTrialConfig:
 
 
 def _log(event: str, trial: str, token: str) -> None:
-    """One line appended with a single write (O_APPEND), so lines of concurrent runs never mix."""
-    line = f"{event} {os.environ.get('ASVSIM_TEST_RUN', '-')} {trial} {token}\n"
+    """One line appended with a single write (O_APPEND), so lines of concurrent runs never mix;
+    nothing without ``$ASVSIM_TEST_LOG``."""
+    if "ASVSIM_TEST_LOG" not in os.environ:
+        return
+    line = f"{event} {os.environ.get('ASVSIM_TEST_RUN', '0')} {trial} {token}\n"
     fd = os.open(os.environ["ASVSIM_TEST_LOG"], os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
     try:
         os.write(fd, line.encode())
@@ -81,6 +84,30 @@ def logged_trial(cfg: LoggedTrialConfig, out_dir, progress=False, figures=False)
     _log("done", final.name, token)
     os.replace(part, final)
     return summary
+
+
+DYING_SEED = 13  # dying_trial kills its process on it
+
+
+def dying_trial(cfg: LoggedTrialConfig, out_dir, progress=False, figures=False) -> dict:
+    """logged_trial, except that on seed DYING_SEED it kills its process (as a native fault
+    would) after starting its partial folder, logged as ``died RUN TRIAL PARTIAL_NAME``."""
+    if cfg.seed == DYING_SEED:
+        final = Path(out_dir)
+        final.parent.mkdir(parents=True, exist_ok=True)
+        partial = make_partial(final)
+        (partial / "config.toml").write_text("half")
+        _log("died", final.name, partial.name)
+        os._exit(3)
+    return logged_trial(cfg, out_dir, progress, figures)
+
+
+def read_log(path: Path) -> list[tuple[str, int, str, str]]:
+    """The log's (event, run, trial, token) lines."""
+    if not path.exists():
+        return []
+    lines = [line.split() for line in path.read_text().splitlines()]
+    return [(event, int(run), trial, token) for event, run, trial, token in lines]
 
 
 def main(argv: list[str]) -> int:
