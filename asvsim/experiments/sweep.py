@@ -229,7 +229,9 @@ def finished_elsewhere(out_dir: Path, specs: list[TrialSpec]) -> list[dict]:
     ids = {spec.trial_id for spec in specs}
     rows = []
     for folder in sorted(out_dir.iterdir()):
-        summary = None if folder.name in ids else read_summary(folder)
+        # Hidden ones are partial folders: a killed trial's may hold every file already.
+        hidden = folder.name.startswith(".")
+        summary = None if hidden or folder.name in ids else read_summary(folder)
         if summary is None:
             continue
         check_finished_code(folder, summary)

@@ -231,7 +231,7 @@ def test_a_sweep_killed_at_twenty_random_moments_ends_with_each_trial_run_once(t
         _no_process_left(mark)
         # What this run leaves, before the next one tidies it.
         partials_left += len(list(out.glob(".*.partial-*")))
-        for folder in (p for p in out.glob("*__*") if p.is_dir()):
+        for folder in (p for p in out.glob("*__*") if not p.name.startswith(".")):
             summary = read_summary(folder)
             if summary is not None:
                 finished_by[folder.name].add(summary["token"])

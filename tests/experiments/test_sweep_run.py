@@ -188,7 +188,8 @@ def test_partial_folders_are_removed_only_when_their_owner_is_gone(tmp_path, dea
             make_partial_of(trial, Owner(here.host, here.pid, here.start + 1), "reused00"),
             make_partial_of(tmp_path / "old_trial", dead_owner)]
     outcome = run_fake(sweep, tmp_path)
-    assert outcome.ran == 1 and read_rows(tmp_path / "results.csv")[0]["status"] == "done"
+    assert outcome.ran == 1 and [r["status"] for r in read_rows(tmp_path / "results.csv")] == \
+        ["done"]
     assert all(p.is_dir() for p in kept) and not any(p.exists() for p in dead)
     warning = [r.getMessage() for r in caplog.records if "partial" in r.getMessage()]
     assert len(warning) == 1 and all(p.name in warning[0] for p in kept)
