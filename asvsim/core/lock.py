@@ -139,15 +139,17 @@ def partial_owner(path: Path) -> Owner | None:
     return Owner(match["host"], int(match["pid"]), None if start == "x" else int(start))
 
 
-def remove_abandoned(parent: Path, name: str | None = None) -> list[Path]:
+def remove_abandoned(parent: Path, name: str | None = None, *, ours_too: bool = False) -> list[Path]:
     """Delete the partial folders of ``parent/name`` (of every folder in ``parent`` when
-    ``name`` is None) whose owner is gone; return those left alone (owner alive, on another
-    host, or not recorded)."""
+    ``name`` is None) whose owner is gone, and with ``ours_too`` those of this process (for a
+    caller that knows it is assembling none of them); return those left alone (owner alive,
+    on another host, or not recorded)."""
     pattern = partial_prefix("*" if name is None else glob.escape(name)) + "*"
+    me = Owner.current()
     kept = []
     for path in sorted(Path(parent).glob(pattern)):
         owner = partial_owner(path)
-        if owner is not None and owner.gone():
+        if owner is not None and (owner.gone() or (ours_too and owner == me)):
             shutil.rmtree(path, ignore_errors=True)
         elif path.is_dir():
             kept.append(path)

@@ -203,6 +203,8 @@ def run_task(task: TrialTask) -> tuple[str, dict | None, str]:
         runner: Callable = resolve(task.runner)
         summary = runner(task.config, folder, progress=False, figures=task.figures)
     except Exception as exc:  # one broken trial must not lose the others' results
+        # A runner that failed while renaming leaves its partial folder: this process's own.
+        remove_abandoned(folder.parent, folder.name, ours_too=True)
         finished = read_summary(folder)
         if finished is not None:  # another run put its finished folder in place first
             return task.trial_id, finished, ""

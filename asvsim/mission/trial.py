@@ -52,7 +52,8 @@ class RunFolder:
 
     ``out_dir`` must not exist, or be an empty directory. The sibling's name records its owner
     (host, pid, start time: :func:`asvsim.core.lock.make_partial`), so the one a killed run
-    leaves is removed by the next run into ``out_dir``, and only once its owner is gone.
+    leaves is removed by the next run into the same parent folder, and only once its owner is
+    gone.
     """
 
     def __init__(self, out_dir: str | Path):
@@ -65,7 +66,7 @@ class RunFolder:
     def __enter__(self) -> "RunFolder":
         parent = self.final.absolute().parent
         parent.mkdir(parents=True, exist_ok=True)
-        remove_abandoned(parent, self.final.name)
+        remove_abandoned(parent)  # what killed runs into this folder left (owner gone)
         self.path = make_partial(parent / self.final.name)
         return self
 

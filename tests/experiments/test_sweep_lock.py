@@ -175,24 +175,22 @@ with RunFolder(sys.argv[1]) as folder:
 @linux_only
 def test_run_folder_removes_a_killed_runs_partial_only_once_it_is_gone(tmp_path):
     """`asvsim trial` killed with SIGKILL leaves its hidden partial folder; the next run into
-    the same --out removes it, but not while its owner still runs."""
+    the same parent folder (runs/, where every default --out is new) removes it, but not while
+    its owner still runs."""
     from asvsim.mission.trial import RunFolder
 
-    out = tmp_path / "trial"
-    proc = subprocess.Popen([sys.executable, "-c", HOLD_RUN_FOLDER, str(out)], cwd=REPO,
-                            stdout=subprocess.PIPE, text=True)
+    proc = subprocess.Popen([sys.executable, "-c", HOLD_RUN_FOLDER, str(tmp_path / "first")],
+                            cwd=REPO, stdout=subprocess.PIPE, text=True)
     try:
         theirs = Path(proc.stdout.readline().strip())
         assert theirs.is_dir() and partial_owner(theirs).pid == proc.pid
-        with RunFolder(out) as folder:  # a run beside a live one leaves that one alone
+        with RunFolder(tmp_path / "second") as folder:  # a live run's partial is left alone
             (folder.path / "summary.json").write_text("{}")
-        assert theirs.is_dir() and (out / "summary.json").is_file()
+        assert theirs.is_dir() and (tmp_path / "second/summary.json").is_file()
     finally:
         proc.kill()
         proc.wait()
         proc.stdout.close()
-    shutil.rmtree(out)
-    with RunFolder(out) as folder:
+    with RunFolder(tmp_path / "third") as folder:
         (folder.path / "summary.json").write_text("{}")
-    assert not theirs.exists()
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["trial"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["second", "third"]

@@ -106,7 +106,11 @@ def crashing_trial(cfg, out_dir, progress=False, figures=False):
 
 
 def overtaken_trial(cfg, out_dir, progress=False, figures=False):
-    """A trial another run finishes while it runs: its own final rename then fails."""
+    """A trial another run finishes while it runs: its own final rename then fails, leaving
+    the partial folder it was assembled in."""
+    from asvsim.core.lock import make_partial
+
+    (make_partial(Path(out_dir)) / "metrics.csv").write_text("sample\n")
     fake_trial(cfg, out_dir, progress, figures)
     raise OSError(39, "Directory not empty")
 
@@ -250,6 +254,7 @@ def test_a_trial_finished_meanwhile_is_reported_not_redone(tmp_path):
                      "tests.experiments.test_sweep_run:overtaken_trial")
     tid, summary, error = run_task(late)
     assert error == "" and summary["seed"] == 5 and not (tmp_path / "u/error.txt").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["runs.log", "t", "u"]
 
 
 def test_finished_trial_of_another_configuration_is_an_error_before_any_run(tmp_path):
