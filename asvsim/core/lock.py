@@ -131,7 +131,8 @@ def make_partial(final: Path) -> Path:
 
 
 def partial_owner(path: Path) -> Owner | None:
-    """The owner recorded in a partial folder's name, or None if it records none."""
+    """The owner recorded in a partial folder's name (its host as :meth:`Owner.tag` writes
+    it), or None if it records none."""
     match = _PARTIAL.fullmatch(path.name)
     if match is None:
         return None
@@ -139,17 +140,18 @@ def partial_owner(path: Path) -> Owner | None:
     return Owner(match["host"], int(match["pid"]), None if start == "x" else int(start))
 
 
-def remove_abandoned(parent: Path, name: str | None = None, *, ours_too: bool = False) -> list[Path]:
+def remove_abandoned(parent: Path, name: str | None = None, *,
+                     ours_too: bool = False) -> list[Path]:
     """Delete the partial folders of ``parent/name`` (of every folder in ``parent`` when
     ``name`` is None) whose owner is gone, and with ``ours_too`` those of this process (for a
     caller that knows it is assembling none of them); return those left alone (owner alive,
     on another host, or not recorded)."""
     pattern = partial_prefix("*" if name is None else glob.escape(name)) + "*"
-    me = Owner.current()
+    me = Owner.current().tag()
     kept = []
     for path in sorted(Path(parent).glob(pattern)):
         owner = partial_owner(path)
-        if owner is not None and (owner.gone() or (ours_too and owner == me)):
+        if owner is not None and (owner.gone() or (ours_too and owner.tag() == me)):
             shutil.rmtree(path, ignore_errors=True)
         elif path.is_dir():
             kept.append(path)
@@ -184,7 +186,8 @@ class FolderLock:
         try:
             data = json.loads(self.path.read_text(encoding="utf-8"))
             start = data["start"]
-            owner = Owner(str(data["host"]), int(data["pid"]), None if start is None else int(start))
+            owner = Owner(str(data["host"]), int(data["pid"]),
+                          None if start is None else int(start))
             return owner, f"{owner.describe()} since {data['since']}"
         except FileNotFoundError:
             return None

@@ -88,9 +88,10 @@ class LocalExecutor:
     worker behaves as N do. The workers inherit the single-threaded BLAS setting that
     importing asvsim makes. They end with this process (:func:`end_with_parent`), and on an
     interrupt (or any exception) in the consumer they are killed at once, mid-trial (what a
-    killed trial leaves is what a later run tidies). Call ``map_unordered`` from a thread that
-    outlives it: Linux ties the workers' lives to the thread that started them. ``in_process=True`` runs the items here, one after the other
-    (for tests and debugging; ``workers`` is then ignored).
+    killed trial leaves, a later run tidies). Call ``map_unordered`` from a thread that
+    outlives it: Linux ties the workers' lives to the thread that started them.
+    ``in_process=True`` runs the items here, one after the other (for tests and debugging;
+    ``workers`` is then ignored).
     """
 
     def __init__(self, workers: int | None = None, *, in_process: bool = False) -> None:

@@ -251,7 +251,7 @@ def finished_elsewhere(out_dir: Path, specs: list[TrialSpec]) -> list[dict]:
 def _tidy(out_dir: Path) -> list[Path]:
     """Delete what killed sweeps left in ``out_dir``: the temporary files of the sweep's own
     files (only the lock holder writes those) and the partial trial folders whose owner is
-    gone. Returns the partial folders left alone (owner alive or on another host)."""
+    gone. Returns the partial folders left alone (owner alive, elsewhere or not recorded)."""
     for name in SWEEP_FILES:
         for tmp in out_dir.glob(f".{name}.*.tmp"):  # asvsim.core.io's temporary names
             tmp.unlink(missing_ok=True)
@@ -304,17 +304,18 @@ class SweepOutcome:
 def run_sweep(sweep: SweepConfig, out_dir: str | Path, executor, *,
               runner: str = DEFAULT_RUNNER, config_cls: type | str = DEFAULT_CONFIG_CLS,
               progress: bool = True, force: bool = False,
-              world_check: Callable[[tuple[str, ...]], None] | None = check_worlds) -> SweepOutcome:
+              world_check: Callable[[tuple[str, ...]], None] | None = check_worlds
+              ) -> SweepOutcome:
     """Run every unfinished trial of ``sweep`` under ``out_dir`` on ``executor``.
 
     Configuration errors (unloadable worlds included: ``world_check``, by default
     :func:`~asvsim.experiments.config.check_worlds`, None for a runner that loads no world)
-    raise before any folder is made; a
-    folder another sweep holds, settings other than the folder's sweep.toml (unless
-    ``force``), and finished trials of a different configuration or code version raise
-    SweepError before any trial starts. On an interrupt (KeyboardInterrupt) the running
-    trials are stopped and results.csv is brought up to date before it propagates. Returns
-    the outcome; results.csv beside the trial folders holds the same rows.
+    raise before any folder is made; a folder another sweep holds, settings other than the
+    folder's sweep.toml (unless ``force``), and finished trials of a different configuration
+    or code version raise SweepError before any trial starts. On an interrupt
+    (KeyboardInterrupt) the running trials are stopped and results.csv is brought up to date
+    before it propagates. Returns the outcome; results.csv beside the trial folders holds the
+    same rows.
     """
     if isinstance(config_cls, str):
         config_cls = resolve(config_cls)
@@ -339,9 +340,9 @@ def run_sweep(sweep: SweepConfig, out_dir: str | Path, executor, *,
         atomic_write_text(out / "sweep.toml", dumps_toml(to_mapping(sweep)))
         results_path = out / "results.csv"
         write_results(results_path, rows + kept)
-        ran_failed = _run_tasks(executor, tasks, specs, rows, kept, results_path, progress)
+        failed = _run_tasks(executor, tasks, specs, rows, kept, results_path, progress)
     return SweepOutcome(rows + kept, ran=len(tasks), reused=len(specs) - len(tasks),
-                        failed=ran_failed, kept=len(kept))
+                        failed=failed, kept=len(kept))
 
 
 def _run_tasks(executor, tasks: list[TrialTask], specs: list[TrialSpec], rows: list[dict],
@@ -371,12 +372,11 @@ def _run_tasks(executor, tasks: list[TrialTask], specs: list[TrialSpec], rows: l
     finally:
         results.close()  # stops the executor's running trials (interrupt, error)
         bar.close()
-        folders = results_path.parent
         for i, row in enumerate(rows):
-            summary = read_summary(folders / row["trial_id"]) if row["status"] == "pending" \
-                else None
-            if summary is not None:
-                rows[i] = result_row(specs[i], "done", summary)
+            if row["status"] == "pending":
+                summary = read_summary(results_path.parent / row["trial_id"])
+                if summary is not None:
+                    rows[i] = result_row(specs[i], "done", summary)
         write_results(results_path, rows + kept)
     return failed
 

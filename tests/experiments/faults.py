@@ -148,7 +148,8 @@ def marked_processes(mark: str) -> list[int]:
 
 
 def wait_for(condition, timeout_s: float, what: str, period_s: float = 0.02):
-    """Poll ``condition()`` until it is truthy (returned) or ``timeout_s`` passes (AssertionError)."""
+    """Poll ``condition()`` until it is truthy (then return that) or ``timeout_s`` passes
+    (then raise AssertionError naming ``what``)."""
     deadline = time.monotonic() + timeout_s
     while True:
         value = condition()

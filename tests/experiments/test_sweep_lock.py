@@ -84,7 +84,7 @@ def test_partial_folder_names_record_their_owner(tmp_path):
     final = tmp_path / "lake-x__r-1"
     path = make_partial(final)
     assert path.parent == tmp_path and path.name.startswith(".lake-x__r-1.partial-")
-    assert partial_owner(path) == Owner.current()
+    assert partial_owner(path).tag() == Owner.current().tag()
     assert (path.stat().st_mode & 0o777) == 0o700 and not any(path.iterdir())
     for owner in (Owner("host-with-dashes.local", 12, None), Owner("h", 7, 123456)):
         assert partial_owner(make_partial_of(final, owner, f"{owner.pid:08d}")) == owner
