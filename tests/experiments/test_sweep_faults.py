@@ -144,6 +144,30 @@ def test_a_second_sweep_into_the_same_folder_is_refused_naming_the_first(tmp_pat
     _no_process_left(mark)
 
 
+def test_the_command_refuses_changed_settings_and_unusable_folders_in_one_line(tmp_path,
+                                                                            capsys):
+    out = tmp_path / "sweep"
+    one = ["--out", str(out), "--seeds", "0", "--samples", "1", "--workers", "1",
+           "--no-progress"]
+    assert main([*one, "--planner", "informative,random"]) == 0
+    capsys.readouterr()
+    assert main([*one, "--planner", "random"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert err == [f"asvsim sweep: error: {out}: holds a sweep with planners = ['informative', "
+                   "'random'], not ['random']; resume it unchanged, or pass --force to change "
+                   "it (finished trials are kept in results.csv)"]
+    assert main([*one, "--planner", "random", "--force"]) == 0
+    assert "0 ran, 1 already finished, 0 failed; 1 finished trials of other settings kept" \
+        in capsys.readouterr().out
+    assert [r["status"] for r in _rows(out)] == ["done", "done"]
+    (tmp_path / "file").write_text("x")
+    for bad, why in ((tmp_path / "file", "exists and is not a directory"),
+                     (tmp_path / "file" / "sweep", "cannot write the sweep folder (Not a "
+                                                   "directory)")):
+        assert main(["--out", str(bad), "--seeds", "0", "--no-progress"]) == 2
+        assert capsys.readouterr().err.splitlines() == [f"asvsim sweep: error: {bad}: {why}"]
+
+
 def test_a_task_the_dask_cluster_kills_is_failed_and_leaves_no_partial(tmp_path, monkeypatch):
     """A trial that kills its dask worker process (the nanny restarts it): KilledWorker, the
     trial is recorded failed, the other trials finish, and the partial folder the dead worker
