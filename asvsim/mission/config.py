@@ -44,6 +44,13 @@ class GPConfig:
     at once instead of waiting for the first re-estimation; an accepted re-estimation
     re-centres it on the soundings' mean. history: pings kept (the most recent) and
     replayed into the model after an accepted re-estimation, so it keeps what it learned.
+    Calibration (ours, beyond Algorithm 2, which re-estimates only on rho): before each
+    sounding is absorbed, its standardised innovation z^2 = (y - mean)^2 / (var + sn2) is
+    computed from the model; when the mean z^2 over the last ``calibration_window`` samples
+    (0: off) leaves ``calibration_band`` (1 for a calibrated model), a re-estimation is due
+    too. It reads only the soundings, never the truth, and the window restarts after every
+    attempt. On an over-sampled lake rho rarely reaches rho0 (few pings replace a BV) and
+    the initial hyperparameters would otherwise be kept for the whole trial.
     A world may supply its own initial signal_var, noise_var and lengthscales (the ocean:
     the paper's e^2, e^-2, e^1 px); they replace these defaults unless set here.
     """
@@ -59,10 +66,15 @@ class GPConfig:
     refit_min_var: float = field(default=1.0, metadata=bounds(gt=0))
     refit_min_lengthscale_m: float = field(default=5.0, metadata=bounds(gt=0))
     refit_min_noise_var: float = field(default=1e-4, metadata=bounds(gt=0))
-    mean_var_factor: float = field(default=1.0, metadata=bounds(ge=0, le=3))
+    mean_var_factor: float = field(default=0.25, metadata=bounds(ge=0, le=3))
     history: int = field(default=2000, metadata=bounds(ge=0))
+    calibration_window: int = field(default=50, metadata=bounds(ge=0))
+    calibration_band: tuple[float, float] = field(default=(0.25, 4.0), metadata=bounds(gt=0))
 
     def __post_init__(self) -> None:
+        if not self.calibration_band[0] < 1.0 < self.calibration_band[1]:
+            raise ConfigError(f"{dotted_key(self, 'calibration_band')}: need low < 1 < high, "
+                              f"got {self.calibration_band}")
         low, high = self.refit_signal_var_factors
         if low >= high:
             raise ConfigError(f"{dotted_key(self, 'refit_signal_var_factors')}: need low < high, "

@@ -33,11 +33,12 @@ from __future__ import annotations
 import logging
 import math
 import time
+from collections import deque
 from dataclasses import replace
 
 import numpy as np
 
-from learning import SparseOnlineGP, SquaredExponentialARD
+from learning import MAX_MEAN_VAR_RATIO, SparseOnlineGP, SquaredExponentialARD
 from planning import make_planner
 
 from asvsim.core import rng
@@ -99,14 +100,20 @@ def refit_bounds(cfg: TrialConfig, world: World, depths) -> np.ndarray:
     spread of the soundings); each lengthscale [m] between
     gp.refit_min_lengthscale_m and the world's larger side (shorter cannot be
     resolved by the sampling, longer than the world is a plane); sn2 [m^2]
-    between gp.refit_min_noise_var and v (the noise cannot exceed the spread).
+    between gp.refit_min_noise_var and v (the noise cannot exceed the spread). sf2 never
+    goes below mean_var / learning.MAX_MEAN_VAR_RATIO (a fit pressed there is refused as
+    pinned).
     """
     v = max(float(np.var(depths)), cfg.gp.refit_min_var)
     low_f, high_f = cfg.gp.refit_signal_var_factors
     xmin, xmax, ymin, ymax = world.bathymetry.bounds
     extent = max(xmax - xmin, ymax - ymin)
     l_min = min(cfg.gp.refit_min_lengthscale_m, extent)
-    rows = [(low_f * v, high_f * v), (l_min, extent), (l_min, extent), (cfg.gp.refit_min_noise_var, v)]
+    # learning keeps sf2 >= mean_var / 3 (the SOGP's numerically safe range for the mean
+    # term), and the mean term is fixed at its initial size: the box starts no lower.
+    sf2_low = max(low_f * v, (1 + 1e-6) * cfg.gp.mean_var_factor * cfg.gp.signal_var / MAX_MEAN_VAR_RATIO)
+    rows = [(sf2_low, max(high_f * v, sf2_low)), (l_min, extent), (l_min, extent),
+            (cfg.gp.refit_min_noise_var, v)]
     return np.log(np.array(rows))
 
 
@@ -233,6 +240,7 @@ class Mission:
         self._prior_from_first_sounding = model is None
         self.budget = Budget(cfg)
         self.depths: list[float] = []
+        self.innovations: deque[float] = deque(maxlen=max(cfg.gp.calibration_window, 1))
         self.samples = 0
         self.compute_s = 0.0
 
@@ -312,16 +320,34 @@ class Mission:
         if self.samples == 0 and self._prior_from_first_sounding:
             # The map starts from the first sounding's depth, not 0 m (the model is still empty).
             self.model = initial_model(self.cfg, self.world, prior_mean=ping.depth_measured)
+        self._record_innovation(ping)
         self.model.update((ping.x_est, ping.y_est), ping.depth_measured)
         self.depths.append(ping.depth_measured)
         self.samples += 1
         # rho = BV replacements since the reset / capacity (learning.SparseOnlineGP.rho)
-        due = self.model.rho > self.cfg.rho0 and self.model.n_bv >= self.cfg.gp.min_refit_bv
+        due = (self.model.rho > self.cfg.rho0 or self._miscalibrated()) \
+            and self.model.n_bv >= self.cfg.gp.min_refit_bv
         reestimated = self.reestimate() if due else False
         self.recorder.sample(self.model, self.platform, reestimated)
         if self.progress is not None:
             self.progress(self.samples, self.platform.time)
         return reestimated
+
+    def _record_innovation(self, ping: Ping) -> None:
+        """Keep the sounding's standardised innovation z^2 under the model before it learns it."""
+        if self.cfg.gp.calibration_window == 0 or self.samples == 0:
+            return  # the first sounding sets the prior mean: no prediction to test
+        mean, var = self.model.predict(np.array([[ping.x_est, ping.y_est]]))
+        z2 = (ping.depth_measured - float(mean[0])) ** 2 / (float(var[0]) + self.model.noise_var)
+        self.innovations.append(z2)
+
+    def _miscalibrated(self) -> bool:
+        """Whether the mean z^2 over a full calibration window lies outside gp.calibration_band."""
+        window = self.cfg.gp.calibration_window
+        if window == 0 or len(self.innovations) < window:
+            return False
+        low, high = self.cfg.gp.calibration_band
+        return not low <= float(np.mean(self.innovations)) <= high
 
     # ----------------------------------------------------------------- re-estimate
     def reestimate(self) -> bool:
@@ -342,5 +368,6 @@ class Mission:
             log.info("re-estimation after sample %d refused (%s; pinned: %s)", self.samples,
                      report.reason, ", ".join(report.pinned) or "none")
         self.model.reset_replacements()
+        self.innovations.clear()
         self.compute_s += time.perf_counter() - t0
         return report.accepted
