@@ -18,8 +18,9 @@ import time
 
 import mujoco
 
-from asvsim.physics.environment import CurrentConfig, WindConfig
-from asvsim.physics.vessel import VesselConfig, VesselSim
+from asvsim.physics.config import CurrentConfig, WindConfig
+from asvsim.physics.config import VesselConfig
+from asvsim.physics.vessel import VesselSim
 
 
 def run(argv: list[str]) -> dict:

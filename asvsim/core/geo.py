@@ -10,9 +10,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
-from pyproj import Transformer
+
+if TYPE_CHECKING:
+    from pyproj import Transformer
 
 WGS84 = "WGS84"
 
@@ -44,6 +47,10 @@ class LocalFrame:
     _transformer: Transformer = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
+        # Imported here, not at the top: a config that names the datum (asvsim.navigation.config)
+        # must not pay pyproj's import.
+        from pyproj import Transformer
+
         d = self.datum
         pipeline = (
             "+proj=pipeline +step +proj=axisswap +order=2,1 "

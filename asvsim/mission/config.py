@@ -12,7 +12,7 @@ from dataclasses import field
 
 from asvsim.core.config import bounds, config_class, dotted_key, load_toml
 from asvsim.errors import ConfigError
-from asvsim.platforms.carriers import MujocoConfig
+from asvsim.platforms.config import MujocoConfig
 
 PLANNER_NAMES = ("informative", "lawnmower-high", "lawnmower-low", "random")
 PLATFORM_NAMES = ("kinematic", "mujoco")

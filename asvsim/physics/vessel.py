@@ -24,15 +24,15 @@ See docs/physics.md for the derivations and the choice of the timestep.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
 from asvsim.errors import SimulationDiverged
-from asvsim.core.config import bounds, config_class
+from asvsim.physics.config import VesselConfig
 from asvsim.core.frames import euler_zyx, quat_rotation_rows
-from asvsim.physics.environment import Current, CurrentConfig, Wind, WindConfig
+from asvsim.physics.environment import Current, Wind
 from asvsim.physics.hydrodynamics import crossflow, wind_constants, wind_loads
 from asvsim.physics.hydrostatics import build_table, trilinear
 from asvsim.physics.thrusters import lag_factor
@@ -55,18 +55,6 @@ _BADQPOS, _BADQVEL, _BADQACC = (int(w) for w in (mujoco.mjtWarning.mjWARN_BADQPO
 _BAD_STATE_NAMES = {_BADQPOS: "qpos", _BADQVEL: "qvel", _BADQACC: "qacc"}
 
 
-@config_class
-class VesselConfig:
-    """Simulator configuration (TOML table ``[vessel]``); checked when built, also in Python
-    (non-finite or out-of-range values raise ConfigError naming ``vessel.<key>``)."""
-
-    model: str = "asv"                                                     # "asv", "otter" or an MJCF path
-    timestep: float = field(default=0.01, metadata=bounds(gt=0, le=0.05))  # physics step [s]
-    wind: WindConfig = WindConfig()
-    current: CurrentConfig = CurrentConfig()
-    initial_xy: tuple[float, float] = (0.0, 0.0)                           # body origin, ENU [m]
-    initial_yaw: float = 0.0                                               # [rad], 0 = east, CCW
-    capsize_tilt_deg: float = field(default=75.0, metadata=bounds(gt=0, le=85))
 
 
 @dataclass(frozen=True, eq=False)

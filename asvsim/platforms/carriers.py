@@ -17,17 +17,16 @@ from __future__ import annotations
 
 import logging
 import math
-from dataclasses import field, replace
+from dataclasses import replace
 from typing import Iterator
 
 import numpy as np
 
 from asvsim.errors import WorldError
-from asvsim.core.config import bounds, config_class
+from asvsim.platforms.config import MujocoConfig
 from asvsim.control.waypoint import WaypointController
-from asvsim.control.config import ControllerConfig
 from asvsim.control.model import ManeuveringModel
-from asvsim.platforms.loop import PhysicalLoop, PhysicalLoopConfig
+from asvsim.platforms.loop import PhysicalLoop
 from asvsim.sensors.sounder import Ping
 from asvsim.world.catalogue import World
 
@@ -97,25 +96,6 @@ class KinematicPlatform:
         """Nothing to release."""
 
 
-@config_class
-class MujocoConfig:
-    """The full boat: the physical loop (vessel, sensors, EKF) and the waypoint controller.
-
-    The trial's ``speed_mps`` and ``ping_hz`` replace ``controller.speed`` and
-    ``loop.sensors.sounder.rate_hz``, and the start replaces
-    ``loop.vessel.initial_xy``, so each figure has one source. step_s: how often
-    [s] pings are collected and the route's progress checked (also the
-    odometer's chord length in time). leg_timeout_factor, leg_timeout_margin_s:
-    a waypoint not hit within factor x (straight-line time at the commanded
-    speed) + margin seconds is skipped with a warning, so an unreachable
-    waypoint (a current too strong, a hit radius too small) cannot stall a trial.
-    """
-
-    loop: PhysicalLoopConfig = field(default_factory=PhysicalLoopConfig)
-    controller: ControllerConfig = field(default_factory=ControllerConfig)
-    step_s: float = field(default=0.1, metadata=bounds(gt=0, le=1))
-    leg_timeout_factor: float = field(default=3.0, metadata=bounds(ge=1))
-    leg_timeout_margin_s: float = field(default=60.0, metadata=bounds(ge=0))
 
 
 class MujocoPlatform:

@@ -22,23 +22,22 @@ depth; the true ones are kept for scoring only.
 from __future__ import annotations
 
 import math
-from dataclasses import field
 from typing import Protocol
 
 import numpy as np
 
 from asvsim.world.bathymetry import Bathymetry
 from asvsim.errors import ConfigError
-from asvsim.core.config import bounds, config_class
-from asvsim.navigation.ekf import EkfConfig, NavEkf, NavEstimate
+from asvsim.platforms.config import PhysicalLoopConfig
+from asvsim.navigation.ekf import NavEkf, NavEstimate
 from asvsim.core.frames import euler_zyx, rotation_zyx
 from asvsim.core.geo import Datum, LocalFrame
 from asvsim.sensors.gnss import GnssReceiver
 from asvsim.world.lake import DATUM as DEFAULT_DATUM  # the paper's lake trial site (box centre)
 from asvsim.core.rng import stream
-from asvsim.sensors.imu import HeadingSensor, Imu, SensorsConfig
+from asvsim.sensors.imu import HeadingSensor, Imu
 from asvsim.sensors.sounder import DepthSounder, Ping
-from asvsim.physics.vessel import VesselConfig, VesselSim, VesselState
+from asvsim.physics.vessel import VesselSim, VesselState
 
 
 class Controller(Protocol):
@@ -47,14 +46,6 @@ class Controller(Protocol):
     def command(self, estimate: NavEstimate, t: float) -> tuple[float, float]: ...
 
 
-@config_class
-class PhysicalLoopConfig:
-    """The physical loop: the boat, its sensors, the EKF and the controller's rate."""
-
-    vessel: VesselConfig = field(default_factory=VesselConfig)
-    sensors: SensorsConfig = field(default_factory=SensorsConfig)
-    ekf: EkfConfig = field(default_factory=EkfConfig)
-    control_rate_hz: float = field(default=10.0, metadata=bounds(gt=0))
 
 
 def _ticks(key: str, rate_hz: float, dt: float) -> int:

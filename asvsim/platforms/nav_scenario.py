@@ -20,11 +20,13 @@ from asvsim.core.frames import wrap_angle
 from asvsim.control.waypoint import WaypointController
 from asvsim.control.config import ControllerConfig
 from asvsim.control.model import ManeuveringModel
-from asvsim.physics.environment import CurrentConfig, WindConfig
-from asvsim.sensors.gnss import FixType, GnssConfig
-from asvsim.sensors.imu import SensorsConfig
-from asvsim.platforms.loop import PhysicalLoop, PhysicalLoopConfig
-from asvsim.physics.vessel import VesselConfig
+from asvsim.physics.config import CurrentConfig, WindConfig
+from asvsim.sensors.config import GnssConfig
+from asvsim.sensors.gnss import FixType
+from asvsim.sensors.config import SensorsConfig
+from asvsim.platforms.config import PhysicalLoopConfig
+from asvsim.platforms.loop import PhysicalLoop
+from asvsim.physics.config import VesselConfig
 
 SQUARE = ((60.0, 0.0), (60.0, 60.0), (0.0, 60.0), (0.0, 0.0))
 

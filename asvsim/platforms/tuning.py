@@ -93,9 +93,10 @@ def draw_scenarios(seed: int, count: int, name: str, current_max: float = 0.4,
 
 def physical_loop_factory(model: str = "asv", timestep: float = 0.01) -> Callable:
     """make_loop(scenario) -> (PhysicalLoop, ManeuveringModel) for the boat ``model``."""
-    from asvsim.physics.environment import CurrentConfig, WindConfig
-    from asvsim.platforms.loop import PhysicalLoop, PhysicalLoopConfig
-    from asvsim.physics.vessel import VesselConfig
+    from asvsim.physics.config import CurrentConfig, WindConfig
+    from asvsim.platforms.config import PhysicalLoopConfig
+    from asvsim.platforms.loop import PhysicalLoop
+    from asvsim.physics.config import VesselConfig
 
     def make_loop(scenario: Scenario):
         vessel = VesselConfig(model=model, timestep=timestep,

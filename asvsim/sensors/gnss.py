@@ -34,17 +34,15 @@ The receiver starts FIXED (RTK converged before the run).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from enum import IntEnum
 
 import numpy as np
 
-from asvsim.core.config import bounds, config_class, dotted_key
-from asvsim.errors import ConfigError
+from asvsim.sensors.config import CEP_TO_SIGMA, GnssConfig
 from asvsim.core.geo import WGS84, LocalFrame
 from asvsim.sensors.noise import ErrorProcess
 
-CEP_TO_SIGMA = 1.0 / math.sqrt(2.0 * math.log(2.0))  # circular Gaussian: CEP = 1.1774 sigma
 
 
 class FixType(IntEnum):
@@ -56,47 +54,6 @@ class FixType(IntEnum):
     FLOAT = 5
 
 
-@config_class
-class GnssConfig:
-    """RTK GNSS receiver model; see the module doc for the state machine."""
-
-    rate_hz: float = field(default=10.0, metadata=bounds(gt=0))
-    latency_s: float = field(default=0.05, metadata=bounds(ge=0, lt=1.0))
-    fixed_cep_m: float = field(default=0.01, metadata=bounds(gt=0))
-    fixed_ppm: float = field(default=1.0, metadata=bounds(ge=0))
-    baseline_m: float = field(default=1000.0, metadata=bounds(ge=0))
-    float_cep_m: float = field(default=0.2, metadata=bounds(gt=0))
-    float_tau_s: float = field(default=30.0, metadata=bounds(gt=0))
-    single_cep_m: float = field(default=1.5, metadata=bounds(gt=0))
-    single_tau_s: float = field(default=120.0, metadata=bounds(gt=0))
-    vertical_factor: float = field(default=2.0, metadata=bounds(gt=0))
-    lock_loss_rate_per_h: float = field(default=2.0, metadata=bounds(ge=0))
-    float_to_fixed_mean_s: float = field(default=10.0, metadata=bounds(gt=0))
-    corrections_loss_rate_per_h: float = field(default=0.5, metadata=bounds(ge=0))
-    corrections_loss_mean_s: float = field(default=20.0, metadata=bounds(gt=0))
-    outage_rate_per_h: float = field(default=0.5, metadata=bounds(ge=0))
-    outage_mean_s: float = field(default=5.0, metadata=bounds(gt=0))
-    reacquire_single_s: float = field(default=1.0, metadata=bounds(ge=0))
-    reacquire_float_s: float = field(default=3.0, metadata=bounds(ge=0))
-    glitch_rate_per_h: float = field(default=0.0, metadata=bounds(ge=0))
-    glitch_magnitude_m: float = field(default=5.0, metadata=bounds(ge=0))
-    scheduled_outages: tuple[tuple[float, float], ...] = ()
-    scheduled_glitches: tuple[tuple[float, float, float], ...] = ()
-
-    def __post_init__(self) -> None:
-        for i, (start, duration) in enumerate(self.scheduled_outages):
-            if not (math.isfinite(start) and math.isfinite(duration) and start >= 0 and duration > 0):
-                raise ConfigError(f"{dotted_key(self, 'scheduled_outages')}[{i}]: need start >= 0 and duration > 0 s, "
-                                  f"got {(start, duration)}")
-        for i, glitch in enumerate(self.scheduled_glitches):
-            if not all(math.isfinite(v) for v in glitch) or glitch[0] < 0:
-                raise ConfigError(f"{dotted_key(self, 'scheduled_glitches')}[{i}]: need finite (time >= 0, east, north), "
-                                  f"got {glitch}")
-
-    @property
-    def fixed_sigma(self) -> float:
-        """Per-axis horizontal 1-sigma of an RTK fixed position [m]."""
-        return (self.fixed_cep_m + self.fixed_ppm * 1e-6 * self.baseline_m) * CEP_TO_SIGMA
 
 
 @dataclass(frozen=True)

@@ -20,70 +20,20 @@ Degrees appear only in the config fields that say so; everything past the constr
 from __future__ import annotations
 
 import math
-from dataclasses import field
 from typing import NamedTuple
 
 import numpy as np
 
 from asvsim.core.frames import wrap_angle
-from asvsim.core.config import bounds, config_class
-from asvsim.sensors.gnss import GnssConfig
+from asvsim.sensors.config import HeadingConfig, ImuConfig
 from asvsim.sensors.noise import ErrorProcess, white_sigma_from_density
-from asvsim.sensors.sounder import SounderConfig
-
-G0 = 9.80665  # standard gravity [m/s^2], converts the datasheet's mg
 
 
-@config_class
-class ImuConfig:
-    """IMU error model. Densities per sqrt(Hz); biases are 1-sigma Gauss-Markov with time constants."""
-
-    rate_hz: float = field(default=100.0, metadata=bounds(gt=0))
-    gyro_noise_density_deg_s_rthz: float = field(default=0.0035, metadata=bounds(ge=0))
-    gyro_bias_sigma_deg_h: float = field(default=10.0, metadata=bounds(ge=0))
-    gyro_bias_tau_s: float = field(default=300.0, metadata=bounds(gt=0))
-    accel_noise_density_mg_rthz: float = field(default=0.14, metadata=bounds(ge=0))
-    accel_bias_sigma_mg: float = field(default=0.04, metadata=bounds(ge=0))
-    accel_bias_tau_s: float = field(default=300.0, metadata=bounds(gt=0))
-
-    @property
-    def gyro_noise_density(self) -> float:
-        """Gyro white-noise density [rad/s/sqrt(Hz)]."""
-        return math.radians(self.gyro_noise_density_deg_s_rthz)
-
-    @property
-    def gyro_bias_sigma(self) -> float:
-        """Gyro bias standard deviation [rad/s]."""
-        return math.radians(self.gyro_bias_sigma_deg_h) / 3600.0
-
-    @property
-    def accel_noise_density(self) -> float:
-        """Accelerometer white-noise density [m/s^2/sqrt(Hz)]."""
-        return self.accel_noise_density_mg_rthz * 1e-3 * G0
-
-    @property
-    def accel_bias_sigma(self) -> float:
-        """Accelerometer bias standard deviation [m/s^2]."""
-        return self.accel_bias_sigma_mg * 1e-3 * G0
 
 
-@config_class
-class HeadingConfig:
-    """Heading source: rate, white noise and fixed offset (degrees at this edge)."""
-
-    rate_hz: float = field(default=10.0, metadata=bounds(gt=0))
-    noise_deg: float = field(default=1.0, metadata=bounds(ge=0))
-    offset_deg: float = field(default=0.5, metadata=bounds(ge=-180, le=180))
 
 
-@config_class
-class SensorsConfig:
-    """The sensor suite: IMU, heading source, RTK GNSS and the depth sounder."""
 
-    imu: ImuConfig = field(default_factory=ImuConfig)
-    heading: HeadingConfig = field(default_factory=HeadingConfig)
-    gnss: GnssConfig = field(default_factory=GnssConfig)
-    sounder: SounderConfig = field(default_factory=SounderConfig)
 
 
 class ImuSample(NamedTuple):

@@ -26,31 +26,14 @@ install); a fixed number models a fixed keel offset. No return (NaN): slant rang
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from asvsim.world.bathymetry import Bathymetry
-from asvsim.core.config import bounds, config_class
+from asvsim.sensors.config import SounderConfig
 
 
-@config_class
-class SounderConfig:
-    """Depth sounder model (Furuno 235DST-PWE defaults: 1 Hz, 7 deg beam, 100 m, 0.1 m)."""
-
-    rate_hz: float = field(default=1.0, metadata=bounds(gt=0))
-    beam_deg: float = field(default=7.0, metadata=bounds(gt=0, lt=90))
-    max_range_m: float = field(default=100.0, metadata=bounds(gt=0))
-    resolution_m: float = field(default=0.1, metadata=bounds(ge=0))
-    noise_m: float = field(default=0.03, metadata=bounds(ge=0))
-    sound_speed_water_m_s: float = field(default=1482.0, metadata=bounds(gt=0))
-    sound_speed_assumed_m_s: float = field(default=1500.0, metadata=bounds(gt=0))
-    draft_offset_m: float | None = None
-    dropout_probability: float = field(default=0.02, metadata=bounds(ge=0, le=1))
-    aeration_speed_m_s: float = field(default=2.0, metadata=bounds(ge=0))
-    aeration_dropout_per_m_s: float = field(default=0.3, metadata=bounds(ge=0))
-    rings: int = field(default=3, metadata=bounds(ge=1, le=20))
-    march_step_m: float = field(default=0.5, metadata=bounds(gt=0))
 
 
 @dataclass(frozen=True, slots=True)

@@ -145,7 +145,8 @@ def test_the_boat_platform_refuses_a_waypoint_on_land_and_accepts_the_missions_r
 
     from asvsim.world.fields import StaticField
     from asvsim.world.geofence import Geofence
-    from asvsim.platforms.carriers import MujocoConfig, MujocoPlatform
+    from asvsim.platforms.config import MujocoConfig
+    from asvsim.platforms.carriers import MujocoPlatform
     from asvsim.world.catalogue import load_world
 
     lake = load_world("lake")

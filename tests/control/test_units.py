@@ -68,7 +68,8 @@ def test_poles_slower_than_the_yaw_damping_are_refused_not_given_a_negative_kd()
 @pytest.mark.parametrize("boat", ["asv", "otter"])
 def test_the_tuners_omega_n_range_keeps_kd_non_negative(boat):
     from asvsim.platforms.tuning import TUNABLE
-    from asvsim.physics.vessel import VesselConfig, VesselSim
+    from asvsim.physics.config import VesselConfig
+    from asvsim.physics.vessel import VesselSim
 
     model = ManeuveringModel.from_vessel_params(VesselSim(VesselConfig(model=boat)).params)
     gains = HeadingGains()

@@ -98,8 +98,8 @@ def test_out_of_range_built_in_python_names_the_full_dotted_key(cls, name, op, v
 
 
 def test_issue_examples_are_refused_in_python():
-    from asvsim.navigation.ekf import EkfConfig
-    from asvsim.sensors.sounder import SounderConfig
+    from asvsim.navigation.config import EkfConfig
+    from asvsim.sensors.config import SounderConfig
 
     with pytest.raises(asvsim.ConfigError, match=r"^gp\.signal_var: -1 must be > 0"):
         TrialConfig(gp=GPConfig(signal_var=-1))

@@ -83,7 +83,8 @@ def test_boat_runs_are_reproducible_with_a_fixed_replanning_charge(tmp_path):
 def test_an_unreachable_waypoint_is_skipped_not_waited_for():
     from dataclasses import replace
 
-    from asvsim.platforms.carriers import MujocoConfig, MujocoPlatform
+    from asvsim.platforms.config import MujocoConfig
+    from asvsim.platforms.carriers import MujocoPlatform
     from asvsim.world.catalogue import load_world
 
     world = load_world("lake")

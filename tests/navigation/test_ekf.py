@@ -9,12 +9,16 @@ import numpy as np
 import pytest
 from scipy.stats import chi2
 
-from asvsim.navigation.ekf import HOFF, N_STATES, PITCH, ROLL, YAW, EkfConfig, NavEkf, _InsFilter
+from asvsim.navigation.config import EkfConfig
+from asvsim.navigation.ekf import HOFF, N_STATES, PITCH, ROLL, YAW, NavEkf, _InsFilter
 from asvsim.core.geo import Datum, LocalFrame
-from asvsim.sensors.gnss import FixType, GnssConfig, GnssReceiver
+from asvsim.sensors.config import GnssConfig
+from asvsim.sensors.gnss import FixType, GnssReceiver
 from asvsim.core.rng import stream
 from asvsim.core.frames import rotation_zyx, wrap_angle
-from asvsim.sensors.imu import G0, HeadingConfig, HeadingMeasurement, HeadingSensor, Imu, ImuConfig, ImuSample
+from asvsim.sensors.config import HeadingConfig, ImuConfig
+from asvsim.sensors.config import G0
+from asvsim.sensors.imu import HeadingMeasurement, HeadingSensor, Imu, ImuSample
 
 FRAME = LocalFrame(Datum(34.08825, -117.8092, 0.0))
 LEVER = np.array([-0.5, 0.1, 0.4])  # GNSS antenna from the IMU, body FLU [m]

@@ -8,8 +8,10 @@ import numpy as np
 import pytest
 
 from asvsim.errors import ConfigError
-from asvsim.physics.environment import Current, CurrentConfig
-from asvsim.physics.vessel import VesselConfig, VesselSim
+from asvsim.physics.config import CurrentConfig
+from asvsim.physics.environment import Current
+from asvsim.physics.config import VesselConfig
+from asvsim.physics.vessel import VesselSim
 
 
 def test_uniform_current_direction_and_speed():

@@ -7,9 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from asvsim.physics.environment import Wind, WindConfig
+from asvsim.physics.config import WindConfig
+from asvsim.physics.environment import Wind
 from asvsim.physics.hydrodynamics import wind_constants, wind_loads
-from asvsim.physics.vessel import AIR_DENSITY, VesselConfig, VesselSim
+from asvsim.physics.config import VesselConfig
+from asvsim.physics.vessel import AIR_DENSITY, VesselSim
 
 
 def test_gust_is_ornstein_uhlenbeck_with_configured_std_and_correlation():

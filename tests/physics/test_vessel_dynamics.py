@@ -8,9 +8,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from asvsim.physics.environment import WindConfig
+from asvsim.physics.config import WindConfig
 from asvsim.physics.thrusters import command_for_thrust, thrust
-from asvsim.physics.vessel import AIR_DENSITY, VesselConfig, VesselSim
+from asvsim.physics.config import VesselConfig
+from asvsim.physics.vessel import AIR_DENSITY, VesselSim
 from asvsim.physics.vessel_params import system_mass_matrix
 
 

@@ -8,9 +8,10 @@ import pytest
 
 from asvsim.errors import ConfigError
 from asvsim.core.config import from_mapping
-from asvsim.physics.environment import CurrentConfig, WindConfig
+from asvsim.physics.config import CurrentConfig, WindConfig
 from asvsim.errors import SimulationDiverged
-from asvsim.physics.vessel import VesselConfig, VesselSim
+from asvsim.physics.config import VesselConfig
+from asvsim.physics.vessel import VesselSim
 from asvsim.errors import ModelError
 
 

@@ -10,7 +10,8 @@ import pytest
 import scipy.linalg
 
 from asvsim.physics.hydrostatics import build_table, immersed_moments
-from asvsim.physics.vessel import VesselConfig, VesselSim
+from asvsim.physics.config import VesselConfig
+from asvsim.physics.vessel import VesselSim
 from asvsim.physics.vessel_params import GRAVITY, design_draft, load_model, restoring_matrix, system_mass_matrix
 
 

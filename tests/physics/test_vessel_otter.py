@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from asvsim.physics import otter_reference as ref
-from asvsim.physics.vessel import VesselConfig, VesselSim
+from asvsim.physics.config import VesselConfig
+from asvsim.physics.vessel import VesselSim
 from asvsim.physics.vessel_params import load_model, restoring_matrix, system_mass_matrix
 
 

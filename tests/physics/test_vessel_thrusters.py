@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from asvsim.physics.thrusters import command_for_thrust, lag_factor, thrust
-from asvsim.physics.vessel import VesselConfig, VesselSim
+from asvsim.physics.config import VesselConfig
+from asvsim.physics.vessel import VesselSim
 from asvsim.physics.vessel_params import system_mass_matrix
 
 

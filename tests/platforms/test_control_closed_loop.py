@@ -13,7 +13,8 @@ from asvsim.platforms.control_eval import fly, hold_station, lawnmower_course, t
 from asvsim.control.model import ManeuveringModel, dynamics
 from asvsim.physics.thrusters import command_for_thrust, thrust
 from asvsim.platforms.tuning import Scenario, physical_loop_factory
-from asvsim.physics.vessel import VesselConfig, VesselSim
+from asvsim.physics.config import VesselConfig
+from asvsim.physics.vessel import VesselSim
 
 SPEED = 1.5
 HIT_RADIUS = 3.0

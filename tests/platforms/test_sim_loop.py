@@ -12,9 +12,10 @@ from asvsim.errors import ConfigError
 from asvsim.core.config import from_mapping
 from asvsim.core.frames import rotation_zyx
 from asvsim.platforms.nav_scenario import NavScenario, navigation_figures, run_navigation
-from asvsim.sensors.imu import ImuConfig, SensorsConfig
-from asvsim.platforms.loop import PhysicalLoop, PhysicalLoopConfig
-from asvsim.physics.vessel import VesselConfig
+from asvsim.sensors.config import ImuConfig, SensorsConfig
+from asvsim.platforms.config import PhysicalLoopConfig
+from asvsim.platforms.loop import PhysicalLoop
+from asvsim.physics.config import VesselConfig
 
 
 class Constant:

@@ -8,7 +8,9 @@ import pytest
 from asvsim.errors import ConfigError
 from asvsim.core.config import from_mapping
 from asvsim.core.geo import Datum, LocalFrame
-from asvsim.sensors.gnss import CEP_TO_SIGMA, FixType, GnssConfig, GnssReceiver
+from asvsim.sensors.config import GnssConfig
+from asvsim.sensors.config import CEP_TO_SIGMA
+from asvsim.sensors.gnss import FixType, GnssReceiver
 from asvsim.core.rng import stream
 
 FRAME = LocalFrame(Datum(34.08825, -117.8092, 0.0))

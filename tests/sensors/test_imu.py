@@ -13,7 +13,9 @@ import pytest
 from asvsim.core.rng import stream
 from asvsim.sensors.noise import ErrorProcess, allan_deviation, white_sigma_from_density
 from asvsim.core.frames import wrap_angle
-from asvsim.sensors.imu import G0, HeadingConfig, HeadingSensor, Imu, ImuConfig
+from asvsim.sensors.config import HeadingConfig, ImuConfig
+from asvsim.sensors.config import G0
+from asvsim.sensors.imu import HeadingSensor, Imu
 
 
 def theoretical_avar(m: int, white_sigma: float, bias_sigma: float, a: float) -> float:

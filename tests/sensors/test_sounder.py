@@ -13,7 +13,8 @@ import pytest
 from asvsim.world.bathymetry import Bathymetry
 from asvsim.core.frames import rotation_zyx
 from asvsim.core.rng import stream
-from asvsim.sensors.sounder import DepthSounder, SounderConfig
+from asvsim.sensors.config import SounderConfig
+from asvsim.sensors.sounder import DepthSounder
 
 EXACT = dict(noise_m=0.0, resolution_m=0.0, dropout_probability=0.0, aeration_dropout_per_m_s=0.0,
              sound_speed_water_m_s=1500.0, sound_speed_assumed_m_s=1500.0)
