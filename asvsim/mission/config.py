@@ -36,7 +36,7 @@ class GPConfig:
     the depths sampled so far, floored at ``refit_min_var`` [m^2]:
     sf2 in ``refit_signal_var_factors`` x v; each lengthscale between
     ``refit_min_lengthscale_m`` [m] and the world's larger side; sn2 between
-    ``refit_min_noise_var`` [m^2] and v.
+    ``refit_min_noise_var`` [m^2] (and at least ``refit_min_noise_ratio`` x v) and v.
 
     The prior (docs/learning.md, "The prior"): the constant mean starts at the first
     sounding's depth and is itself uncertain, with variance ``mean_var_factor`` x sf2
@@ -66,6 +66,7 @@ class GPConfig:
     refit_min_var: float = field(default=1.0, metadata=bounds(gt=0))
     refit_min_lengthscale_m: float = field(default=5.0, metadata=bounds(gt=0))
     refit_min_noise_var: float = field(default=1e-4, metadata=bounds(gt=0))
+    refit_min_noise_ratio: float = field(default=1e-4, metadata=bounds(gt=0, lt=1))
     mean_var_factor: float = field(default=0.25, metadata=bounds(ge=0, le=3))
     history: int = field(default=2000, metadata=bounds(ge=0))
     calibration_window: int = field(default=50, metadata=bounds(ge=0))

@@ -100,7 +100,8 @@ def refit_bounds(cfg: TrialConfig, world: World, depths) -> np.ndarray:
     spread of the soundings); each lengthscale [m] between
     gp.refit_min_lengthscale_m and the world's larger side (shorter cannot be
     resolved by the sampling, longer than the world is a plane); sn2 [m^2]
-    between gp.refit_min_noise_var and v (the noise cannot exceed the spread). sf2 never
+    between max(gp.refit_min_noise_var, gp.refit_min_noise_ratio v) and v (the noise cannot
+    exceed the spread, nor be so far below it that the SOGP's updates lose their accuracy). sf2 never
     goes below mean_var / learning.MAX_MEAN_VAR_RATIO (a fit pressed there is refused as
     pinned).
     """
@@ -112,8 +113,12 @@ def refit_bounds(cfg: TrialConfig, world: World, depths) -> np.ndarray:
     # learning keeps sf2 >= mean_var / 3 (the SOGP's numerically safe range for the mean
     # term), and the mean term is fixed at its initial size: the box starts no lower.
     sf2_low = max(low_f * v, (1 + 1e-6) * cfg.gp.mean_var_factor * cfg.gp.signal_var / MAX_MEAN_VAR_RATIO)
+    # A noise far below the signal makes K(BV, BV) + sn2 I near-singular and the SOGP's
+    # rank-one updates diverge (measured: sn2 = 3e-4 against sf2 = 4000 on the ocean's grey
+    # scale blew the map up to 1e250 within 5 samples), so the floor scales with the spread.
+    sn2_low = max(cfg.gp.refit_min_noise_var, cfg.gp.refit_min_noise_ratio * v)
     rows = [(sf2_low, max(high_f * v, sf2_low)), (l_min, extent), (l_min, extent),
-            (cfg.gp.refit_min_noise_var, v)]
+            (sn2_low, max(v, sn2_low))]
     return np.log(np.array(rows))
 
 
@@ -338,8 +343,8 @@ class Mission:
         if self.cfg.gp.calibration_window == 0 or self.samples == 0:
             return  # the first sounding sets the prior mean: no prediction to test
         mean, var = self.model.predict(np.array([[ping.x_est, ping.y_est]]))
-        z2 = (ping.depth_measured - float(mean[0])) ** 2 / (float(var[0]) + self.model.noise_var)
-        self.innovations.append(z2)
+        z2 = np.square(ping.depth_measured - mean[0]) / (var[0] + self.model.noise_var)
+        self.innovations.append(float(z2) if np.isfinite(z2) else math.inf)  # inf: miscalibrated
 
     def _miscalibrated(self) -> bool:
         """Whether the mean z^2 over a full calibration window lies outside gp.calibration_band."""
