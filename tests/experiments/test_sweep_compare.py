@@ -519,7 +519,7 @@ def test_the_scripts_sweeps_are_valid_and_pair_up():
             assert s.worlds == expected[spec.name] and s.platforms == ("kinematic",)
             assert (s.trial["samples"], s.trial["duration_s"]) == (2000, 0.0)
         assert set(main.planners) == {"informative", "lawnmower-high", "lawnmower-low"}
-        assert rnd.planners == ("random",) and rnd.seeds == (0, 1, 2, 3, 4)
+        assert rnd.planners == ("random",) and rnd.seeds == (0, 1, 2)  # three seeds per world
         assert fix.planners == ("informative",) and fix.rho0 == (1.0,)
     boat = sweeps["paper_mujoco"]
     assert boat.seeds == (0, 1, 2, 3, 4) and boat.trial["duration_s"] == 1200.0
