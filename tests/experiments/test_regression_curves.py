@@ -27,7 +27,7 @@ REFERENCES = {name: load_reference(Path(__file__).resolve().parents[1] / "refere
 #: (docs/experiments.md). MuJoCo: no claim; that set runs the informative planner only.
 #: The weakened learners (REFERENCE_SETS[...].weakened) the band must catch, per set. Kinematic:
 #: the mildest ones calibrated (capacity 50 moves the last window x1.66, capacity 30 x2.4,
-#: against a band of x1.45); MuJoCo: capacity 10 only, as each MuJoCo set costs ~4 boat trials.
+#: against a band of x1.45); MuJoCo: one weakened learner only, as each set costs ~4 boat trials.
 # mujoco-short: with the issue-12 learner (mean term, replay refits) capacity 10 stays within
 # the x1.5 band over 600 s of the boat, so the band is checked against the 2 m lengthscale.
 WEAKENED_TESTED = {"kinematic-lake": ("capacity 30", "capacity 50"),
