@@ -150,7 +150,7 @@ class Recorder:
     pings: a PingRecord per ping, dropouts included; metrics: a SampleMetrics per sample.
     """
 
-    def __init__(self, world: World, uncertainty_every: int = 1):
+    def __init__(self, world: World, uncertainty_every: int = 20):
         self.world = world
         self.uncertainty_every = uncertainty_every
         self.sweep_end_sample: int | None = None
