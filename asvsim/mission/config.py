@@ -116,6 +116,8 @@ class KinematicConfig:
     step_m: float | None = field(default=None, metadata=bounds(gt=0))
 
 
+#: Samples between two nlpd / coverage95 scorings (each O(N m^2)), unless a trial sets its own.
+UNCERTAINTY_EVERY = 20
 #: Simulated seconds a trial runs when neither samples nor duration_s is given (the paper's lake trial).
 DEFAULT_DURATION_S = 1200.0
 
@@ -158,7 +160,7 @@ class TrialConfig:
     ping_hz: float = field(default=1.0, metadata=bounds(gt=0))
     start_xy: tuple[float, float] | None = None
     eval_max_nodes: int = field(default=16384, metadata=bounds(ge=4))
-    uncertainty_every: int = field(default=20, metadata=bounds(ge=1))
+    uncertainty_every: int = field(default=UNCERTAINTY_EVERY, metadata=bounds(ge=1))
     dynamic_period_samples: int = field(default=200, metadata=bounds(ge=1))
     gp: GPConfig = field(default_factory=GPConfig)
     planning: PlanningConfig = field(default_factory=PlanningConfig)

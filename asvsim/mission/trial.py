@@ -33,6 +33,7 @@ from asvsim.core.config import dumps_toml, to_mapping
 from asvsim.core.fingerprint import code_fingerprint
 from asvsim.core.io import atomic_write_csv, atomic_write_json, atomic_write_npz, atomic_write_text
 from asvsim.core.lock import make_partial, remove_abandoned
+from asvsim.mission.config import UNCERTAINTY_EVERY
 from asvsim.mission.scoring import MapScorer
 from asvsim.sensors.sounder import Ping
 from asvsim.world.catalogue import World
@@ -150,7 +151,7 @@ class Recorder:
     pings: a PingRecord per ping, dropouts included; metrics: a SampleMetrics per sample.
     """
 
-    def __init__(self, world: World, uncertainty_every: int = 20):
+    def __init__(self, world: World, uncertainty_every: int = UNCERTAINTY_EVERY):
         self.world = world
         self.uncertainty_every = uncertainty_every
         self.sweep_end_sample: int | None = None
