@@ -32,13 +32,24 @@ DEFAULT_LOG_RANGE = 7.0
 _LOG_2PI = np.log(2.0 * np.pi)
 
 
-def _loo_checked(X: np.ndarray, y: np.ndarray, theta: np.ndarray, mean_var: float) -> tuple[float, np.ndarray]:
-    """LOO log-likelihood and gradient at log hyperparameters ``theta`` with the kernel's fixed
-    ``mean_var``; raises LinAlgError."""
-    kernel = SquaredExponentialARD.from_log_params(theta[:-1], mean_var)
+def _kernel_at(theta: np.ndarray, mean_var: float, tied: bool) -> SquaredExponentialARD:
+    """The kernel at log hyperparameters ``theta``: sb2 = ``mean_var``, or ``mean_var`` x sf2 if ``tied``."""
+    return SquaredExponentialARD.from_log_params(theta[:-1], mean_var * np.exp(theta[0]) if tied else mean_var)
+
+
+def _loo_checked(X: np.ndarray, y: np.ndarray, theta: np.ndarray, mean_var: float,
+                 tied: bool = False) -> tuple[float, np.ndarray]:
+    """LOO log-likelihood and gradient at log hyperparameters ``theta``; raises LinAlgError.
+
+    ``tied`` False: sb2 = ``mean_var``, fixed. True: ``mean_var`` is the ratio sb2 / sf2, so
+    sb2 moves with sf2 and dK/dlog sf2 = K_se + sb2 = K.
+    """
+    kernel = _kernel_at(theta, mean_var, tied)
     noise_var = float(np.exp(theta[-1]))
     n = X.shape[0]
     K, dK = kernel.log_param_gradients(X)
+    if tied:
+        dK[0] = K
     Ky = K.copy()
     Ky[np.diag_indices(n)] += noise_var
     Kinv = cho_solve(cho_factor(Ky, lower=True), np.eye(n))
@@ -67,15 +78,29 @@ def _check_data(X, y, kernel, noise_var) -> tuple[np.ndarray, np.ndarray, np.nda
     return X, y, theta
 
 
-def loo_log_likelihood(X, y, kernel: SquaredExponentialARD, noise_var: float) -> tuple[float, np.ndarray]:
+def loo_log_likelihood(X, y, kernel: SquaredExponentialARD, noise_var: float,
+                       tie_mean_var: bool = False) -> tuple[float, np.ndarray]:
     """LOO-CV log-likelihood of targets ``y`` (n,) at inputs ``X`` (n, d), and its gradient.
 
     The gradient is wrt [log sf2, log l_1, ..., log l_d, log sn2]; the kernel's
-    ``mean_var`` enters K and stays fixed. Raises ``numpy.linalg.LinAlgError`` if
-    K + sn2 I is not numerically positive definite.
+    ``mean_var`` sb2 enters K and stays fixed, or with ``tie_mean_var`` moves with sf2
+    (the ratio sb2 / sf2 held, so the sf2 component of the gradient includes it). Raises
+    ``numpy.linalg.LinAlgError`` if K + sn2 I is not numerically positive definite.
     """
     X, y, theta = _check_data(X, y, kernel, noise_var)
-    return _loo_checked(X, y, theta, kernel.mean_var)
+    tie_mean_var = _tie_flag(tie_mean_var)
+    return _loo_checked(X, y, theta, _mean_term(kernel, tie_mean_var), tie_mean_var)
+
+
+def _tie_flag(tie_mean_var) -> bool:
+    if not isinstance(tie_mean_var, bool):
+        raise ValueError(f"tie_mean_var must be True or False, got {tie_mean_var!r}")
+    return tie_mean_var
+
+
+def _mean_term(kernel: SquaredExponentialARD, tied: bool) -> float:
+    """What _loo_checked holds: sb2, or the ratio sb2 / sf2 when ``tied``."""
+    return kernel.mean_var / kernel.signal_var if tied else kernel.mean_var
 
 
 def search_box(bounds, theta: np.ndarray) -> np.ndarray:
@@ -94,11 +119,12 @@ def search_box(bounds, theta: np.ndarray) -> np.ndarray:
 
 def fit_hyperparameters(X, y, kernel: SquaredExponentialARD, noise_var: float, method: str = "lbfgs",
                         bounds=None, max_iter: int = 200, learning_rate: float = 0.05,
-                        tol: float = 1e-6) -> tuple[SquaredExponentialARD, float, dict]:
+                        tol: float = 1e-6, tie_mean_var: bool = False) -> tuple[SquaredExponentialARD, float, dict]:
     """Maximise the LOO-CV log-likelihood over the log hyperparameters, from (kernel, noise_var).
 
-    The kernel's ``mean_var`` sb2 is held fixed (a modelling choice, not fitted); the
-    returned kernel carries it.
+    The kernel's ``mean_var`` sb2 is not fitted: it is held fixed (default), or with
+    ``tie_mean_var`` held in proportion to sf2 (the start's ratio sb2 / sf2 kept, so the
+    mean's prior spread scales with the signal's). The returned kernel carries it.
 
     method: "lbfgs" (default, scipy L-BFGS-B on the box ``bounds``) or
         "gradient_ascent" (the paper's theta += eta * dL/dtheta, projected onto
@@ -121,7 +147,12 @@ def fit_hyperparameters(X, y, kernel: SquaredExponentialARD, noise_var: float, m
     tol = _checks.scalar(tol, "tol", positive=True)
     eta = _checks.scalar(learning_rate, "learning_rate", positive=True)
     theta0 = np.clip(theta0, box[:, 0], box[:, 1])
-    loo = _fixed_mean_var(X, y, kernel.mean_var)
+    tied = _tie_flag(tie_mean_var)
+    mean_term = _mean_term(kernel, tied)
+
+    def loo(theta):
+        return _loo_checked(X, y, theta, mean_term, tied)
+
     value0, _ = loo(theta0)
     if method == "lbfgs":
         theta, info = _fit_lbfgs(loo, X.shape[0], theta0, value0, box, max_iter, tol)
@@ -129,13 +160,7 @@ def fit_hyperparameters(X, y, kernel: SquaredExponentialARD, noise_var: float, m
         theta, info = _fit_gradient_ascent(loo, X.shape[0], theta0, box, max_iter, tol, eta)
     info.update(method=method, loo_initial=value0, loo=loo(theta)[0], log_params=theta.tolist(),
                 bounds=box.tolist())
-    fitted = SquaredExponentialARD.from_log_params(theta[:-1], kernel.mean_var)
-    return fitted, float(np.exp(theta[-1])), info
-
-
-def _fixed_mean_var(X: np.ndarray, y: np.ndarray, mean_var: float):
-    """theta -> (LOO value, gradient) on (X, y) with sb2 held at ``mean_var``."""
-    return lambda theta: _loo_checked(X, y, theta, mean_var)
+    return _kernel_at(theta, mean_term, tied), float(np.exp(theta[-1])), info
 
 
 def _fit_lbfgs(loo, n, theta0, value0, box, max_iter, tol) -> tuple[np.ndarray, dict]:

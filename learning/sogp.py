@@ -434,20 +434,24 @@ class SparseOnlineGP(GPPrior):
 
     def refit_hyperparameters(self, method: str = "lbfgs", bounds=None, recentre: bool = True,
                               pin_tol: float = PIN_TOL, min_improvement: float = MIN_IMPROVEMENT,
-                              **options) -> RefitReport:
+                              noise_floor: bool = False, tie_mean_var: bool = False, **options) -> RefitReport:
         """Re-estimate (kernel, noise_var) by LOO-CV on the BV set; apply the fit only if it is sound.
 
         The fit runs on the BV inputs and the BV targets less the new prior mean:
         their mean with ``recentre`` (default), else the current prior mean. The
-        kernel's ``mean_var`` is held fixed. ``method`` ("lbfgs" or the paper's
+        kernel's ``mean_var`` is held fixed, or with ``tie_mean_var`` in proportion to
+        sf2 (``learning.loo``). ``method`` ("lbfgs" or the paper's
         "gradient_ascent"), ``bounds`` and ``options`` (max_iter, learning_rate,
         tol) go to ``fit_hyperparameters``.
 
         The fit is rejected (``learning.refit``) when a fitted log hyperparameter
-        lies within ``pin_tol`` of its bound (with sb2 > 0 the box's low end for
-        log sf2 is raised to log(sb2 / MAX_MEAN_VAR_RATIO)), or when it raises
+        lies within ``pin_tol`` of its bound (with a fixed sb2 > 0 the box's low end for
+        log sf2 is raised to log(sb2 / MAX_MEAN_VAR_RATIO); a tied sb2 keeps its ratio,
+        which the model already satisfies), or when it raises
         the LOO log-likelihood of the BV set over the current hyperparameters'
-        by less than ``min_improvement`` nats. A rejected fit changes nothing, not even
+        by less than ``min_improvement`` nats; with ``noise_floor`` the low end of the
+        box's noise row is a stated floor, and a fit there is accepted (``learning.refit``).
+        A rejected fit changes nothing, not even
         ``replacements``: the caller resets rho if it wants to (Algorithm 2 does).
         An accepted fit rebuilds the model in place by ``with_hyperparameters``
         (replaying the buffered pings: O(history m^2)) and so zeroes
@@ -461,8 +465,10 @@ class SparseOnlineGP(GPPrior):
         targets = self.bv_targets
         centre = float(np.mean(targets)) if recentre else self._prior_mean
         report = judged_fit(self.bv_inputs, targets - centre, self._kernel, self._noise_var,
-                            (self._prior_mean, centre), method=method, bounds=self._fit_box(bounds),
-                            pin_tol=pin_tol, min_improvement=min_improvement, **options)
+                            (self._prior_mean, centre), method=method,
+                            bounds=self._fit_box(bounds, tie_mean_var), pin_tol=pin_tol,
+                            min_improvement=min_improvement, noise_floor=noise_floor,
+                            tie_mean_var=tie_mean_var, **options)
         if not report.accepted:
             return report
         fit = report.hyperparameters_after
@@ -470,13 +476,13 @@ class SparseOnlineGP(GPPrior):
         self.__dict__.update(self.with_hyperparameters(fit.kernel, fit.noise_var, fit.prior_mean).__dict__)
         return replace(report, n_replayed=n_replayed)
 
-    def _fit_box(self, bounds) -> np.ndarray:
-        """The refit's search box: ``bounds`` (or the default around the current values) with
-        log sf2 kept above log(sb2 / MAX_MEAN_VAR_RATIO), so no fit leaves the SOGP's valid
-        range (a fit pressed against that floor is pinned, hence rejected)."""
+    def _fit_box(self, bounds, tie_mean_var: bool) -> np.ndarray:
+        """The refit's search box: ``bounds`` (or the default around the current values) with,
+        for a fixed sb2, log sf2 kept above log(sb2 / MAX_MEAN_VAR_RATIO), so no fit leaves the
+        SOGP's valid range (a fit pressed against that floor is pinned, hence rejected)."""
         theta = np.concatenate((self._kernel.log_params, [np.log(self._noise_var)]))
         box = search_box(bounds, theta)
-        if self._kernel.mean_var > 0.0:
+        if self._kernel.mean_var > 0.0 and not tie_mean_var:
             floor = np.log(self._kernel.mean_var / MAX_MEAN_VAR_RATIO) + 1e-9  # + a hair against round-off
             if box[0, 1] < floor:
                 raise ValueError(f"bounds: the signal_var row ends at log sf2 = {box[0, 1]!r}, below "

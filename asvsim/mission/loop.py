@@ -38,7 +38,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from learning import MAX_MEAN_VAR_RATIO, SparseOnlineGP, SquaredExponentialARD
+from learning import SparseOnlineGP, SquaredExponentialARD
 from planning import make_planner
 
 from asvsim.core import rng
@@ -101,18 +101,16 @@ def refit_bounds(cfg: TrialConfig, world: World, depths) -> np.ndarray:
     gp.refit_min_lengthscale_m and the world's larger side (shorter cannot be
     resolved by the sampling, longer than the world is a plane); sn2 [m^2]
     between max(gp.refit_min_noise_var, gp.refit_min_noise_ratio v) and v (the noise cannot
-    exceed the spread, nor be so far below it that the SOGP's updates lose their accuracy). sf2 never
-    goes below mean_var / learning.MAX_MEAN_VAR_RATIO (a fit pressed there is refused as
-    pinned).
+    exceed the spread, nor be so far below it that the SOGP's updates lose their accuracy). The
+    noise row's low end is a stated floor (the re-estimation accepts a fit on it, see
+    Mission.reestimate); the mean's variance moves with sf2 (gp.mean_var_factor x sf2).
     """
     v = max(float(np.var(depths)), cfg.gp.refit_min_var)
     low_f, high_f = cfg.gp.refit_signal_var_factors
     xmin, xmax, ymin, ymax = world.bathymetry.bounds
     extent = max(xmax - xmin, ymax - ymin)
     l_min = min(cfg.gp.refit_min_lengthscale_m, extent)
-    # learning keeps sf2 >= mean_var / 3 (the SOGP's numerically safe range for the mean
-    # term), and the mean term is fixed at its initial size: the box starts no lower.
-    sf2_low = max(low_f * v, (1 + 1e-6) * cfg.gp.mean_var_factor * cfg.gp.signal_var / MAX_MEAN_VAR_RATIO)
+    sf2_low = low_f * v
     # A noise far below the signal makes K(BV, BV) + sn2 I near-singular and the SOGP's
     # rank-one updates diverge (measured: sn2 = 3e-4 against sf2 = 4000 on the ocean's grey
     # scale blew the map up to 1e250 within 5 samples), so the floor scales with the spread.
@@ -150,6 +148,16 @@ def build_planner(cfg: TrialConfig, world: World, fence: Geofence):
         speed, ping_rate = cfg.speed_mps, cfg.ping_hz
     return make_planner(cfg.planner, speed=speed, ping_rate=ping_rate,
                         margin=cfg.planning.lawnmower_margin_m, **common)
+
+
+def sounder_noise_var(cfg: TrialConfig) -> float:
+    """Variance [m^2] of a sounding about the true depth that the sounder itself adds: 0 for the
+    kinematic platform (exact soundings); on the boat its white noise plus the rounding to its
+    resolution (uniform: resolution^2 / 12)."""
+    if cfg.platform == "kinematic":
+        return 0.0
+    sounder = cfg.mujoco.loop.sensors.sounder
+    return sounder.noise_m ** 2 + sounder.resolution_m ** 2 / 12.0
 
 
 def make_platform(cfg: TrialConfig, world: World, start: np.ndarray):
@@ -367,7 +375,10 @@ class Mission:
         """
         t0 = time.perf_counter()
         box = refit_bounds(self.cfg, self.world, self.depths)
-        report = self.model.refit_hyperparameters(method=self.cfg.gp.refit_method, bounds=box)
+        # The box's noise floor is stated (refit_bounds), not searched: a fit on it is sound. The
+        # mean's variance stays gp.mean_var_factor x sf2, whatever sf2 the fit finds.
+        report = self.model.refit_hyperparameters(method=self.cfg.gp.refit_method, bounds=box,
+                                                  noise_floor=True, tie_mean_var=True)
         self.recorder.refit(report.to_dict())
         if not report.accepted:
             log.info("re-estimation after sample %d refused (%s; pinned: %s)", self.samples,

@@ -8,7 +8,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from asvsim.mission.config import TrialConfig
-from asvsim.mission.loop import run_mission, with_world_gp_defaults
+from asvsim.mission.loop import run_mission, sounder_noise_var, with_world_gp_defaults
 from asvsim.mission.trial import Recorder, RunFolder, write_outputs
 from asvsim.world.catalogue import World, load_world
 
@@ -34,7 +34,7 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, progress: bool = True, figu
     by_samples = cfg.samples is not None
     total = cfg.samples if by_samples else cfg.duration_s
     with RunFolder(out_dir) as folder:
-        recorder = Recorder(world, uncertainty_every=cfg.uncertainty_every)
+        recorder = Recorder(world, uncertainty_every=cfg.uncertainty_every, sounder_noise_var=sounder_noise_var(cfg))
         wall0 = time.perf_counter()
         with tqdm(total=total, disable=not progress, unit="sample" if by_samples else "sim s",
                   desc=f"trial {cfg.planner}/{cfg.platform}", leave=False) as bar:

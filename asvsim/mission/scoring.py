@@ -15,6 +15,15 @@ infinite), over the nodes
     nlpd       = mean_i [ 0.5 log(2 pi s_i^2) + (mean_i - t_i)^2 / (2 s_i^2) ]
     coverage95 = mean_i [ |mean_i - t_i| <= 1.959964 s_i ]
 
+and the same two with the model's *nugget* added to s_i^2 (``nlpd_nugget``,
+``coverage95_nugget``): the part of the fitted noise variance sn2 that the sounder's
+own stated noise does not explain, max(sn2 - sounder noise variance, 0). With exact
+soundings (the kinematic platform) LOO-CV still fits sn2 ~ 0.1-0.5 m^2 on the lakes:
+depth structure finer than the lengthscale, which the latent map cannot carry but the
+truth has, so the truth at a node is latent + nugget (the geostatistical nugget of
+micro-scale variation). The first pair is the issue's definition, fixed before measuring;
+the second is reported beside it, not instead of it.
+
 K and G change only when a BV input changes (an addition/deletion moves one
 row of the BV set) or the kernel does (a re-estimation); only those columns
 are recomputed, O(N m) each, and the kernel is not re-evaluated otherwise.
@@ -90,19 +99,20 @@ class MapScorer:
         nmse = mse / self._truth_var if self._truth_var > 0 else np.nan
         return float(mse), float(nmse), float(mean_var)
 
-    def uncertainty(self, model) -> tuple[float, float]:
-        """(nlpd, coverage95) of ``model``'s predictive density (latent variance + NLPD_VAR_FLOOR)
-        against the current truth, over every node: O(N m^2)."""
+    def uncertainty(self, model, nugget: float = 0.0) -> tuple[float, float, float, float]:
+        """(nlpd, coverage95, nlpd_nugget, coverage95_nugget) of ``model`` against the current
+        truth, over every node: O(N m^2) once for both pairs. The first pair's variance is the
+        latent one + NLPD_VAR_FLOOR; the second adds ``nugget`` [m^2] (see the module)."""
         if self._t is None:
             raise ValueError("set_truth must be called before uncertainty")
+        if not (np.isfinite(nugget) and nugget >= 0.0):
+            raise ValueError(f"nugget must be a finite variance >= 0, got {nugget!r}")
         self._sync(model)
         mean = model.prior_mean + self._K @ model.alpha
         latent = model.kernel.prior_var + np.einsum("ij,ij->i", self._K @ model.C, self._K)
         s2 = np.maximum(latent, 0.0) + NLPD_VAR_FLOOR
         err2 = (mean - self._t) ** 2
-        nlpd = float(np.mean(0.5 * np.log(2.0 * np.pi * s2) + err2 / (2.0 * s2)))
-        coverage = float(np.mean(err2 <= Z95 * Z95 * s2))
-        return nlpd, coverage
+        return (*_density_scores(err2, s2), *_density_scores(err2, s2 + nugget))
 
     def flat_nmse(self, level: float) -> float:
         """NMSE of the flat map at ``level`` (e.g. the prior mean a model starts from)."""
@@ -110,3 +120,9 @@ class MapScorer:
             raise ValueError("set_truth must be called before flat_nmse")
         mse = float(np.mean((level - self._t) ** 2))
         return mse / self._truth_var if self._truth_var > 0 else np.nan
+
+
+def _density_scores(err2: np.ndarray, s2: np.ndarray) -> tuple[float, float]:
+    """(mean negative log normal density, 95 % coverage) of errors^2 ``err2`` under variances ``s2``."""
+    nlpd = float(np.mean(0.5 * np.log(2.0 * np.pi * s2) + err2 / (2.0 * s2)))
+    return nlpd, float(np.mean(err2 <= Z95 * Z95 * s2))

@@ -69,7 +69,8 @@ class SampleMetrics:
     and removed_redundant: cumulative counts of pings deleted at once and of near-duplicate
     BVs removed (learning.SparseOnlineGP); nlpd, coverage95: the predictive density's mean
     negative log density of the truth and its 95 % interval coverage (mission.scoring), scored
-    every ``uncertainty_every`` samples and NaN in between.
+    every ``uncertainty_every`` samples and NaN in between; nlpd_nugget, coverage95_nugget: the
+    same with the model's nugget added to the variance (mission.scoring), on the same rows.
     """
 
     sample: int
@@ -85,19 +86,24 @@ class SampleMetrics:
     removed_redundant: int
     nlpd: float
     coverage95: float
+    nlpd_nugget: float
+    coverage95_nugget: float
 
     def row(self) -> tuple:
         """The metrics.csv row, in METRICS_COLUMNS order (``reestimated`` as 0 / 1)."""
         return (self.sample, self.sim_time_s, self.distance_m, self.mse, self.nmse, self.mean_var,
                 self.n_bv, int(self.reestimated), self.replacements, self.rejected_newcomers,
-                self.removed_redundant, self.nlpd, self.coverage95)
+                self.removed_redundant, self.nlpd, self.coverage95, self.nlpd_nugget, self.coverage95_nugget)
 
 
 #: The metrics of a trial before its first sample (what its summary reports if it took none).
 NO_SAMPLE = SampleMetrics(sample=0, sim_time_s=0.0, distance_m=0.0, mse=math.nan, nmse=math.nan,
                           mean_var=math.nan, n_bv=0, reestimated=False, replacements=0,
-                          rejected_newcomers=0, removed_redundant=0, nlpd=math.nan, coverage95=math.nan)
+                          rejected_newcomers=0, removed_redundant=0, nlpd=math.nan, coverage95=math.nan,
+                          nlpd_nugget=math.nan, coverage95_nugget=math.nan)
 METRICS_COLUMNS = tuple(f.name for f in fields(SampleMetrics))
+#: The SampleMetrics scored at the uncertainty cadence, in MapScorer.uncertainty's order.
+UNCERTAINTY_FIELDS = ("nlpd", "coverage95", "nlpd_nugget", "coverage95_nugget")
 SAMPLES_COLUMNS = ("ping", "sample", "time_s", "x_true", "y_true", "x_est", "y_est",
                    "depth_measured", "depth_true")
 #: summary.json keys whose values depend on the machine's speed (wall clock); with
@@ -151,9 +157,10 @@ class Recorder:
     pings: a PingRecord per ping, dropouts included; metrics: a SampleMetrics per sample.
     """
 
-    def __init__(self, world: World, uncertainty_every: int = UNCERTAINTY_EVERY):
+    def __init__(self, world: World, uncertainty_every: int = UNCERTAINTY_EVERY, sounder_noise_var: float = 0.0):
         self.world = world
         self.uncertainty_every = uncertainty_every
+        self.sounder_noise_var = sounder_noise_var
         self.sweep_end_sample: int | None = None
         self.flat_prior_nmse = math.nan
         self.pings: list[PingRecord] = []
@@ -186,34 +193,39 @@ class Recorder:
         mse, nmse, mean_var = self._scorer.score(model)
         if n == 1:  # the flat map at the level the model starts from
             self.flat_prior_nmse = self._scorer.flat_nmse(model.prior_mean)
-        nlpd, coverage = (self._scorer.uncertainty(model) if n % self.uncertainty_every == 0
-                          else (math.nan, math.nan))
+        scores = (self._uncertainty(model) if n % self.uncertainty_every == 0 else (math.nan,) * 4)
         self.metrics.append(SampleMetrics(sample=n, sim_time_s=platform.time, distance_m=platform.distance_m,
                                           mse=mse, nmse=nmse, mean_var=mean_var, n_bv=model.n_bv,
                                           reestimated=bool(reestimated), replacements=model.replacements,
                                           rejected_newcomers=model.rejected_newcomers,
                                           removed_redundant=model.removed_redundant,
-                                          nlpd=nlpd, coverage95=coverage))
+                                          **dict(zip(UNCERTAINTY_FIELDS, scores))))
         if reestimated:
             self.reestimation_samples.append(n)
 
     def refit(self, info: dict) -> None:
-        """A re-estimation attempt (learning.RefitReport.to_dict(): accepted, reason, ...)."""
-        self.refit_infos.append(info)
+        """A re-estimation attempt (learning.RefitReport.to_dict(): accepted, reason, ...), made
+        while absorbing the next sample; kept with that sample's number as ``sample``."""
+        self.refit_infos.append({"sample": len(self.metrics) + 1, **info})
 
     def sweep_end(self, samples: int) -> None:
         """A sweeping planner's first pass ended after ``samples`` samples (later passes ignored)."""
         if self.sweep_end_sample is None:
             self.sweep_end_sample = samples
 
-    def final_uncertainty(self, model) -> tuple[float, float]:
-        """(nlpd, coverage95) of the final model: the last row's if scored there, else scored now."""
+    def _uncertainty(self, model) -> tuple[float, float, float, float]:
+        """UNCERTAINTY_FIELDS of ``model``; its nugget is the fitted noise the sounder's own
+        noise variance does not explain."""
+        return self._scorer.uncertainty(model, nugget=max(model.noise_var - self.sounder_noise_var, 0.0))
+
+    def final_uncertainty(self, model) -> tuple[float, float, float, float]:
+        """UNCERTAINTY_FIELDS of the final model: the last row's if scored there, else scored now."""
         if not self.metrics:
-            return math.nan, math.nan
+            return (math.nan,) * 4
         last = self.metrics[-1]
         if math.isfinite(last.nlpd):
-            return last.nlpd, last.coverage95
-        return self._scorer.uncertainty(model)
+            return tuple(getattr(last, name) for name in UNCERTAINTY_FIELDS)
+        return self._uncertainty(model)
 
     def replan(self, samples: int, wall_s: float, charged_s: float) -> None:
         """A plan made after ``samples`` samples, taking ``wall_s`` of compute, charged ``charged_s``."""
@@ -240,7 +252,7 @@ class Recorder:
         sim_time = self.pings[-1].ping.time if self.pings else 0.0
         sim_time = max(sim_time, last.sim_time_s)
         kernel = model.kernel
-        final_nlpd, final_coverage = self.final_uncertainty(model)
+        final_nlpd, final_coverage, final_nlpd_nugget, final_coverage_nugget = self.final_uncertainty(model)
         return {
             "world": cfg.world, "planner": cfg.planner, "platform": cfg.platform, "seed": cfg.seed,
             "rho0": cfg.rho0, "capacity": cfg.capacity,
@@ -248,6 +260,7 @@ class Recorder:
             "dropouts": sum(1 for r in self.pings if r.sample == 0),
             "final_mse": last.mse, "final_nmse": last.nmse, "final_mean_var": last.mean_var,
             "final_nlpd": final_nlpd, "final_coverage95": final_coverage,
+            "final_nlpd_nugget": final_nlpd_nugget, "final_coverage95_nugget": final_coverage_nugget,
             "flat_prior_nmse": self.flat_prior_nmse, "sweep_end_sample": self.sweep_end_sample,
             "distance_m": last.distance_m, "sim_time_s": sim_time,
             "wall_time_s": wall_time_s,
@@ -262,6 +275,7 @@ class Recorder:
             "reestimations_attempted": len(self.refit_infos),
             "reestimations_accepted": sum(1 for info in self.refit_infos if info["accepted"]),
             "reestimation_samples": list(self.reestimation_samples),
+            "refits": list(self.refit_infos),
             "replans": self.replans, "replan_wall_s": self.replan_wall_s,
             "replan_charged_s": self.replan_charged_s, "n_bv": model.n_bv,
             "eval_nodes": int(self.world.eval_grid.points.shape[0]),

@@ -56,6 +56,45 @@ def test_gradient_equals_central_differences(seed, mean_var):
     np.testing.assert_allclose(grad, fd, rtol=1e-5, atol=1e-7 * np.linalg.norm(fd))
 
 
+@pytest.mark.parametrize("seed", [0, 1])
+def test_tied_mean_var_gradient_equals_central_differences_of_the_tied_objective(seed):
+    # Tied: sb2 = r sf2 with r held, so moving log sf2 moves sb2 too; the finite differences
+    # rebuild the kernel with sb2 = r exp(theta_0) at every probe, independently of the code path.
+    X, y = _gp_draw(seed, 40, 100.0)
+    y = y + 1.5
+    ratio = 0.25
+    theta = THETA + np.random.default_rng(seed + 30).normal(0, 0.5, THETA.size)
+
+    def value(t):
+        return loo_log_likelihood(X, y, *_split(t, ratio * np.exp(t[0])))[0]
+
+    _, grad = loo_log_likelihood(X, y, *_split(theta, ratio * np.exp(theta[0])), tie_mean_var=True)
+    h = 1e-5
+    fd = np.array([(value(theta + h * e) - value(theta - h * e)) / (2 * h) for e in np.eye(theta.size)])
+    np.testing.assert_allclose(grad, fd, rtol=1e-5, atol=1e-7 * np.linalg.norm(fd))
+    # Chain rule: tied d/dlog sf2 = untied d/dlog sf2 + sb2 dL/dsb2 (dL/dlog sb2 by differences).
+    sb2 = ratio * np.exp(theta[0])
+    _, untied = loo_log_likelihood(X, y, *_split(theta, sb2))
+    d_log_sb2 = (loo_log_likelihood(X, y, *_split(theta, sb2 * np.exp(h)))[0]
+                 - loo_log_likelihood(X, y, *_split(theta, sb2 * np.exp(-h)))[0]) / (2 * h)
+    assert grad[0] - untied[0] == pytest.approx(d_log_sb2, rel=1e-4, abs=1e-8)
+    np.testing.assert_allclose(untied[1:], grad[1:], rtol=1e-12)
+
+
+def test_a_tied_fit_keeps_the_ratio_and_maximises_the_tied_objective():
+    X, y = _gp_draw(8, 60, 150.0)
+    y = y + 4.0
+    start = SquaredExponentialARD(1.0, (30.0, 30.0), mean_var=0.25)
+    kern, sn2, info = fit_hyperparameters(X, y, start, 0.1, tie_mean_var=True)
+    assert kern.mean_var == pytest.approx(0.25 * kern.signal_var, rel=1e-12)
+    assert info["converged"] and info["loo"] > info["loo_initial"]
+    # At the optimum the tied gradient vanishes (interior point), the untied one need not.
+    _, grad = loo_log_likelihood(X, y, kern, sn2, tie_mean_var=True)
+    assert np.max(np.abs(grad)) < 1e-3 * X.shape[0]
+    with pytest.raises(ValueError, match="tie_mean_var"):
+        fit_hyperparameters(X, y, start, 0.1, tie_mean_var=1)
+
+
 def test_mean_var_is_held_fixed_by_the_fit_and_changes_the_objective():
     X, y = _gp_draw(8, 60, 150.0)
     y = y + 4.0

@@ -148,6 +148,63 @@ def test_a_noise_that_runs_to_the_floor_of_the_default_box_is_rejected():
         assert np.array_equal(a, b)
 
 
+def test_with_a_stated_noise_floor_a_fit_on_it_is_accepted_and_applied():
+    # Exact samples (no noise): LOO wants sn2 -> 0 and stops on the floor. Stated as a floor, that
+    # says "noise at most the floor": accepted, reported in at_floor, and applied.
+    rng = np.random.default_rng(4)
+    g = np.arange(9) * 15.0
+    X = np.stack(np.meshgrid(g, g), -1).reshape(-1, 2) + rng.uniform(-2, 2, (81, 2))
+    truth = SquaredExponentialARD(2.0, (10.0, 15.0))
+    y = 6.0 + np.linalg.cholesky(truth(X) + 1e-9 * np.eye(81)) @ rng.standard_normal(81)
+    floor = 1e-3
+    box = np.array([[-3.0, 3.0], [1.0, 5.0], [1.0, 5.0], [np.log(floor), 0.0]])
+    for noise_floor, reason in ((False, "pinned"), (True, "accepted")):
+        model = SparseOnlineGP(GRID_START, 0.3, capacity=100)
+        model.update_batch(X, y)
+        report = model.refit_hyperparameters(bounds=box, noise_floor=noise_floor)
+        assert report.reason == reason
+        assert report.hyperparameters_after.noise_var == pytest.approx(floor, rel=PIN_TOL)
+    assert report.at_floor == ("noise_var",) and report.pinned == ()
+    assert report.improvement > 1.0
+    # Independently: at the floor the LOO still rises towards smaller noise (the optimum lies below it).
+    fit = report.hyperparameters_after
+    _, grad = loo_log_likelihood(X, y - fit.prior_mean, fit.kernel, fit.noise_var)
+    assert grad[-1] < 0.0
+    assert model.noise_var == pytest.approx(floor, rel=PIN_TOL) and model.kernel.signal_var == fit.signal_var
+
+
+def test_a_floor_does_not_excuse_a_signal_variance_pressed_on_its_bound():
+    X, y = _gp_draw(3, 80, 150.0)  # true sf2 = 2
+    model = SparseOnlineGP(START, 0.3, capacity=100)
+    model.update_batch(X, y)
+    box = np.array([[-3.0, np.log(0.2)], [1.0, 6.0], [1.0, 6.0], [np.log(1e-3), 1.0]])  # sf2 <= 0.2
+    report = model.refit_hyperparameters(bounds=box, noise_floor=True)
+    assert report.reason == "pinned" and "signal_var" in report.pinned
+
+
+def test_a_tied_mean_variance_lets_sf2_fall_below_the_fixed_terms_floor():
+    # Start sb2 = sf2 = 30 where LOO finds sf2 ~ 4.3 (truth 2): with sb2 held at 30, learning keeps
+    # sf2 >= 30 / 3 and the fit presses on that floor (refused); tied, sb2 follows sf2 down.
+    X, y = _gp_draw(3, 80, 150.0)
+    start = SquaredExponentialARD(30.0, (50.0, 50.0), mean_var=30.0)
+    fixed = SparseOnlineGP(start, 0.3, capacity=100)
+    fixed.update_batch(X, y)
+    refused = fixed.refit_hyperparameters()
+    assert refused.reason == "pinned" and refused.pinned == ("signal_var",)
+    assert refused.hyperparameters_after.signal_var == pytest.approx(30.0 / MAX_MEAN_VAR_RATIO, rel=1e-3)
+    tied = SparseOnlineGP(start, 0.3, capacity=100)
+    tied.update_batch(X, y)
+    fit_set = tied.bv_inputs, tied.bv_targets
+    report = tied.refit_hyperparameters(tie_mean_var=True)
+    assert report.accepted and report.pinned == ()
+    assert tied.kernel.signal_var < 30.0 / MAX_MEAN_VAR_RATIO
+    assert tied.kernel.mean_var == pytest.approx(tied.kernel.signal_var, rel=1e-12)  # the ratio kept
+    # The judged objective is the LOO of the fit set at the fitted kernel (sb2 inside it).
+    fit = report.hyperparameters_after
+    assert report.objective_after == pytest.approx(
+        loo_log_likelihood(fit_set[0], fit_set[1] - fit.prior_mean, fit.kernel, fit.noise_var)[0], rel=1e-10)
+
+
 def test_a_parameter_fixed_by_equal_bounds_is_not_pinned():
     X, y = _gp_draw(3, 80, 150.0)
     model = SparseOnlineGP(START, 0.3, capacity=100)
@@ -219,7 +276,7 @@ def test_the_report_is_deterministic_json_ready_and_holds_no_wall_time():
     assert json.loads(json.dumps(d)) == d
     assert not any("time" in key or "wall" in key for key in d)
     assert set(d) >= {"accepted", "reason", "objective_before", "objective_after", "hyperparameters_before",
-                      "hyperparameters_after", "pinned"}
+                      "hyperparameters_after", "pinned", "at_floor"}
 
 
 def test_bad_refit_arguments_name_the_argument_and_change_nothing():

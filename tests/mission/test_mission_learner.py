@@ -32,13 +32,18 @@ def test_nlpd_and_coverage_equal_the_predictive_density_computed_directly():
     scorer = MapScorer(nodes)
     truth = _field(nodes)
     scorer.set_truth(truth)
-    nlpd, coverage = scorer.uncertainty(model)
+    nugget = 0.03
+    nlpd, coverage, nlpd_nugget, coverage_nugget = scorer.uncertainty(model, nugget=nugget)
     mean, var = model.predict(nodes)
-    sd = np.sqrt(var + NLPD_VAR_FLOOR)
-    assert nlpd == pytest.approx(-np.mean(norm.logpdf(truth, loc=mean, scale=sd)), rel=1e-10)
-    inside = (truth >= norm.ppf(0.025, mean, sd)) & (truth <= norm.ppf(0.975, mean, sd))
-    assert coverage == pytest.approx(np.mean(inside), abs=1.0 / len(nodes))
-    assert 0.0 < coverage < 1.0
+    for extra, got_nlpd, got_coverage in ((0.0, nlpd, coverage), (nugget, nlpd_nugget, coverage_nugget)):
+        sd = np.sqrt(var + NLPD_VAR_FLOOR + extra)
+        assert got_nlpd == pytest.approx(-np.mean(norm.logpdf(truth, loc=mean, scale=sd)), rel=1e-10)
+        inside = (truth >= norm.ppf(0.025, mean, sd)) & (truth <= norm.ppf(0.975, mean, sd))
+        assert got_coverage == pytest.approx(np.mean(inside), abs=1.0 / len(nodes))
+        assert 0.0 < got_coverage < 1.0
+    assert coverage_nugget > coverage  # a wider interval covers more
+    with pytest.raises(ValueError, match="nugget"):
+        scorer.uncertainty(model, nugget=-1.0)
     assert scorer.flat_nmse(7.0) == pytest.approx(np.mean((7.0 - truth) ** 2) / np.var(truth))
 
 
@@ -51,6 +56,9 @@ def test_uncertainty_is_scored_at_its_cadence_and_the_summary_has_the_final_one(
     scored = [int(r["sample"]) for r in rows if r["nlpd"] != "nan"]
     assert scored == [20, 40, 60, 80]
     assert math.isfinite(summary["final_nlpd"]) and 0.0 <= summary["final_coverage95"] <= 1.0
+    assert [int(r["sample"]) for r in rows if r["coverage95_nugget"] != "nan"] == scored
+    # Exact soundings: the whole fitted noise is nugget, so the wider interval covers at least as much.
+    assert summary["final_coverage95_nugget"] >= summary["final_coverage95"]
     world = load_trial_world(cfg)
     first = float(next(csv.DictReader((tmp_path / "run" / "samples.csv").open()))["depth_measured"])
     truth = world.eval_grid.values(world.truth(0))

@@ -98,10 +98,11 @@ def test_recorder_rows_put_each_named_field_under_its_column():
         rec.path("truth")
     m = SampleMetrics(sample=3, sim_time_s=4.0, distance_m=5.0, mse=6.0, nmse=7.0, mean_var=8.0, n_bv=9,
                       reestimated=True, replacements=10, rejected_newcomers=11, removed_redundant=12,
-                      nlpd=13.0, coverage95=0.14)
+                      nlpd=13.0, coverage95=0.14, nlpd_nugget=15.0, coverage95_nugget=0.16)
     by_column = {"sample": 3, "sim_time_s": 4.0, "distance_m": 5.0, "mse": 6.0, "nmse": 7.0, "mean_var": 8.0,
                  "n_bv": 9, "reestimated": 1, "replacements": 10, "rejected_newcomers": 11,
-                 "removed_redundant": 12, "nlpd": 13.0, "coverage95": 0.14}
+                 "removed_redundant": 12, "nlpd": 13.0, "coverage95": 0.14, "nlpd_nugget": 15.0,
+                 "coverage95_nugget": 0.16}
     assert m.row() == tuple(by_column[c] for c in METRICS_COLUMNS)
     assert type(m.row()[METRICS_COLUMNS.index("reestimated")]) is int  # written as 0 / 1, not True / False
 
