@@ -99,6 +99,70 @@ def _trial(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_export(subparsers) -> None:
+    p = subparsers.add_parser(
+        "export", help="a finished trial's route for a real boat (QGC .plan, MAVLink WPL, GeoJSON, GPX) "
+                       "and its maps as GeoTIFF",
+        description="Write the run's planned route (home = the start, geofence = the lake's boundary "
+                    "or the world's rectangle) in each --format, and mean.tif / std.tif, into --out "
+                    "(default RUN/export).")
+    p.add_argument("run", type=Path, metavar="RUN", help="a trial's output folder")
+    p.add_argument("--format", action="append", metavar="FMT",
+                   help="qgc, mavlink, geojson or gpx; repeat or comma-separate (default all)")
+    which = p.add_mutually_exclusive_group()
+    which.add_argument("--plan", type=int, metavar="K", help="only plan K (0 = the first plan)")
+    which.add_argument("--all", action="store_true", help="every plan's waypoints in order (the default)")
+    p.add_argument("--out", type=Path, help="output folder (default RUN/export)")
+    p.set_defaults(func=_export)
+
+
+def _export(args: argparse.Namespace) -> int:
+    from asvsim.mission.export import FORMATS, export_run
+
+    formats = ([f.strip() for value in args.format for f in value.split(",") if f.strip()]
+               if args.format else list(FORMATS))
+    for path in export_run(args.run, formats, plan=args.plan, out=args.out):
+        print(path)
+    return 0
+
+
+def _lat_lon(text: str) -> tuple[float, float]:
+    try:
+        lat, lon = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected LAT,LON in degrees, got {text!r}") from None
+    return lat, lon
+
+
+def _add_plan(subparsers) -> None:
+    p = subparsers.add_parser(
+        "plan", help="the learner and planner on real soundings: the next waypoints for the boat",
+        description="Fit the SOGP to the soundings so far (LOO-CV hyperparameters), plan the next "
+                    "waypoints from the boat's position inside the boundary, and write route.plan, "
+                    "route.geojson, mean.tif, std.tif and map.png into --out.")
+    p.add_argument("--soundings", type=Path, required=True, help="CSV of soundings (lat,lon,depth)")
+    p.add_argument("--boundary", type=Path, required=True, help="lake boundary: GeoJSON polygon or a .plan geofence")
+    p.add_argument("--position", type=_lat_lon, required=True, metavar="LAT,LON", help="the boat's position [deg]")
+    p.add_argument("--waypoints", type=int, help="waypoints to plan (default planning.n_waypoints, 10)")
+    p.add_argument("--config", type=Path, help="TrialConfig TOML: its gp, planning and site tables are used")
+    p.add_argument("--out", type=Path, help="output folder (default runs/plans/<UTC timestamp>)")
+    p.set_defaults(func=_plan)
+
+
+def _plan(args: argparse.Namespace) -> int:
+    from asvsim.mission.config import TrialConfig
+    from asvsim.mission.offline import plan_offline
+
+    cfg = load_toml(TrialConfig, args.config) if args.config is not None else None
+    out = args.out if args.out is not None else default_out_dir(Path("runs") / "plans")
+    result = plan_offline(args.soundings, args.boundary, args.position, out, cfg=cfg, n_waypoints=args.waypoints)
+    for (lat, lon), (x, y) in zip(result.route_latlon, result.route_xy):
+        print(f"  {lat:.8f}, {lon:.8f}   ({x:.1f} m E, {y:.1f} m N)")
+    for path in result.files:
+        print(path)
+    return 0
+
+
 def _register_optional(subparsers) -> None:
     """Subcommands of other modules: asvsim.experiments.commands registers ``sweep`` and ``plot`` when present."""
     try:
@@ -123,6 +187,8 @@ def build_parser() -> argparse.ArgumentParser:
                         help="also log routine events (e.g. EKF outlier gating) at INFO level")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     _add_trial(subparsers)
+    _add_export(subparsers)
+    _add_plan(subparsers)
     _register_optional(subparsers)
     return parser
 

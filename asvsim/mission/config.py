@@ -13,6 +13,7 @@ from dataclasses import field
 from asvsim.core.config import bounds, config_class, dotted_key, load_toml
 from asvsim.errors import ConfigError
 from asvsim.platforms.config import MujocoConfig
+from asvsim.world.config import SiteConfig
 
 PLANNER_NAMES = ("informative", "lawnmower-high", "lawnmower-low", "random")
 PLATFORM_NAMES = ("kinematic", "mujoco")
@@ -145,7 +146,9 @@ class TrialConfig:
     size limit (the default covers every node of the lakes' grids, a stride-3 grid of the
     ocean's); uncertainty_every: nlpd and coverage95 are scored every this many samples
     (and at the end; O(N m^2) each);
-    dynamic_period_samples: samples per frame of a dynamic world.
+    dynamic_period_samples: samples per frame of a dynamic world; site: how the user's own
+    lake files are read (datum, CRS, vertical sign, cell, CSV columns, boundary: see
+    asvsim.world.config.SiteConfig).
     """
 
     world: str = "lake"
@@ -166,6 +169,7 @@ class TrialConfig:
     planning: PlanningConfig = field(default_factory=PlanningConfig)
     kinematic: KinematicConfig = field(default_factory=KinematicConfig)
     mujoco: MujocoConfig = field(default_factory=MujocoConfig)
+    site: SiteConfig = field(default_factory=SiteConfig)
 
     def __post_init__(self) -> None:
         if self.duration_s is None:  # the budget's default depends on whether samples is given

@@ -203,7 +203,8 @@ def run_mission(cfg: TrialConfig, world: World, recorder, progress=None, *, plan
     """Run Algorithm 2 of ``cfg`` on ``world``, feeding ``recorder``; returns the final SOGP.
 
     ``recorder`` receives ``ping(ping, sample_index_or_None)``, ``sample(model,
-    platform, reestimated)``, ``replan(samples, wall_s, charged_s)`` and ``refit(info)``;
+    platform, reestimated)``, ``plan(samples, waypoints)``, ``replan(samples, wall_s,
+    charged_s)`` and ``refit(info)``;
     ``progress(samples, sim_time_s)``, if given, is called after every sample.
 
     The collaborators default to the ones ``cfg`` names; pass them to run the mission with others:
@@ -281,6 +282,7 @@ class Mission:
         if len(waypoints) == 0 and self.planner.exhausted:
             self.planner.reset()
             waypoints = self.planner.plan(self.model, here)
+        self.recorder.plan(self.samples, waypoints)
         route = self.fence.route(here, waypoints)
         if snapped:
             route = np.vstack([here, route])

@@ -53,4 +53,4 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, progress: bool = True, figu
 def load_trial_world(cfg: TrialConfig) -> World:
     """The world of ``cfg`` with its evaluation-grid and dynamic-frame options."""
     return load_world(cfg.world, eval_max_nodes=cfg.eval_max_nodes,
-                      dynamic_period_samples=cfg.dynamic_period_samples)
+                      dynamic_period_samples=cfg.dynamic_period_samples, site=cfg.site)

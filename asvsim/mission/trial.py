@@ -4,10 +4,18 @@ Folder layout (``asvsim trial --out DIR``)::
 
     config.toml    the resolved TrialConfig (loads back to an equal config)
     metrics.csv    one row per sample (SOGP update): METRICS_COLUMNS
-    samples.csv    one row per ping, dropouts included: SAMPLES_COLUMNS
+    samples.csv    one row per ping, dropouts included: SAMPLES_COLUMNS (lat_deg, lon_deg: the
+                   estimated position in WGS84, through the world's datum)
+    waypoints.csv  one row per planned waypoint of every plan: WAYPOINTS_COLUMNS (plan_index from
+                   0; sample_index: samples absorbed when the plan was made; x_m, y_m ENU [m];
+                   lat_deg, lon_deg WGS84) -- the waypoints the planner chose, before any detour
     model.npz      final mean/variance maps on the evaluation grid, truth, BV set, hyperparameters, path
     figures/       truth.png, prediction.png, variance.png, path.png, mse.png
-    summary.json   written last: the figures of the run (SUMMARY_VARYING keys depend on the machine)
+    summary.json   written last: the figures of the run (SUMMARY_VARYING keys depend on the machine),
+                   with the world's datum (lat0, lon0, h0) and the start (x_m, y_m, lat_deg, lon_deg)
+
+config.toml also states the datum and the start in its header comment (they are the world's,
+not configuration, so a config loads back equal and a sweep compares like with like).
 
 Metrics after each sample, over the evaluation grid's water nodes (truth = the
 frame the sample was taken in): mse = mean (mean - truth)^2 [m^2]; nmse = mse /
@@ -30,6 +38,7 @@ import numpy as np
 
 from asvsim._version import __version__
 from asvsim.core.config import dumps_toml, to_mapping
+from asvsim.core.geo import LocalFrame
 from asvsim.core.fingerprint import code_fingerprint
 from asvsim.core.io import atomic_write_csv, atomic_write_json, atomic_write_npz, atomic_write_text
 from asvsim.core.lock import make_partial, remove_abandoned
@@ -99,12 +108,14 @@ NO_SAMPLE = SampleMetrics(sample=0, sim_time_s=0.0, distance_m=0.0, mse=math.nan
                           rejected_newcomers=0, removed_redundant=0, nlpd=math.nan, coverage95=math.nan)
 METRICS_COLUMNS = tuple(f.name for f in fields(SampleMetrics))
 SAMPLES_COLUMNS = ("ping", "sample", "time_s", "x_true", "y_true", "x_est", "y_est",
-                   "depth_measured", "depth_true")
+                   "depth_measured", "depth_true", "lat_deg", "lon_deg")
+#: waypoints.csv's columns (read by the replay: keep them as they are).
+WAYPOINTS_COLUMNS = ("plan_index", "sample_index", "x_m", "y_m", "lat_deg", "lon_deg")
 #: summary.json keys whose values depend on the machine's speed (wall clock); with
 #: ``planning.replan_charge = "wall"`` on the MuJoCo platform the whole run does.
 SUMMARY_VARYING = ("wall_time_s", "real_time_factor", "replan_wall_s")
 #: Every file of a finished trial folder (figures only when asked for).
-TRIAL_FILES = ("config.toml", "summary.json", "metrics.csv", "samples.csv", "model.npz")
+TRIAL_FILES = ("config.toml", "summary.json", "metrics.csv", "samples.csv", "waypoints.csv", "model.npz")
 FIGURE_FILES = ("figures/truth.png", "figures/prediction.png", "figures/variance.png",
                 "figures/path.png", "figures/mse.png")
 
@@ -164,6 +175,7 @@ class Recorder:
         self.replan_samples: list[int] = []
         self.replan_wall_s = 0.0
         self.replan_charged_s = 0.0
+        self.plans: list[tuple[int, np.ndarray]] = []
         self._scorer = MapScorer(world.eval_grid.points)
         self._frame = None
 
@@ -214,6 +226,37 @@ class Recorder:
         if math.isfinite(last.nlpd):
             return last.nlpd, last.coverage95
         return self._scorer.uncertainty(model)
+
+    def plan(self, samples: int, waypoints) -> None:
+        """A plan made after ``samples`` samples: its waypoints (k, 2) [m, ENU] as the planner chose them."""
+        self.plans.append((samples, np.array(waypoints, dtype=float).reshape(-1, 2)))
+
+    def waypoint_rows(self) -> list[tuple]:
+        """waypoints.csv's rows (WAYPOINTS_COLUMNS), every plan in order."""
+        rows = [(k, samples, float(x), float(y)) for k, (samples, wps) in enumerate(self.plans) for x, y in wps]
+        lat, lon = self._geodetic(np.array([r[2:] for r in rows], dtype=float).reshape(-1, 2))
+        return [r + (float(a), float(b)) for r, a, b in zip(rows, lat, lon)]
+
+    def sample_rows(self) -> list[tuple]:
+        """samples.csv's rows (SAMPLES_COLUMNS): each ping's, with its estimated position's lat/lon."""
+        lat, lon = self._geodetic(self.path("est"))
+        return [r.row() + (float(a), float(b)) for r, a, b in zip(self.pings, lat, lon)]
+
+    def _geodetic(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(lat, lon) [deg] of ENU points (k, 2) [m] through the world's datum."""
+        if len(xy) == 0:
+            return np.empty(0), np.empty(0)
+        lat, lon, _ = LocalFrame(self.world.datum).to_geodetic(xy[:, 0], xy[:, 1], np.zeros(len(xy)))
+        return np.atleast_1d(lat), np.atleast_1d(lon)
+
+    def site(self, cfg) -> dict:
+        """summary.json's ``datum`` and ``start`` entries: where the run is on Earth."""
+        d = self.world.datum
+        start = np.asarray(cfg.start_xy if cfg.start_xy is not None else self.world.default_start, dtype=float)
+        lat, lon = self._geodetic(start.reshape(1, 2))
+        return {"datum": {"lat0": d.lat0, "lon0": d.lon0, "h0": d.h0},
+                "start": {"x_m": float(start[0]), "y_m": float(start[1]),
+                          "lat_deg": float(lat[0]), "lon_deg": float(lon[0])}}
 
     def replan(self, samples: int, wall_s: float, charged_s: float) -> None:
         """A plan made after ``samples`` samples, taking ``wall_s`` of compute, charged ``charged_s``."""
@@ -267,15 +310,25 @@ class Recorder:
             "eval_nodes": int(self.world.eval_grid.points.shape[0]),
             "asvsim_version": __version__, "code_fingerprint": code_fingerprint(),
             "status": "complete",
+            **self.site(cfg),
         }
+
+
+def _site_comment(summary: dict) -> str:
+    """config.toml's header: the datum and the start, as TOML comments."""
+    d, s = summary["datum"], summary["start"]
+    return (f"# datum: lat0 = {d['lat0']!r}, lon0 = {d['lon0']!r}, h0 = {d['h0']!r} (WGS84 deg, m)\n"
+            f"# start: x = {s['x_m']!r} m, y = {s['y_m']!r} m (ENU); lat = {s['lat_deg']!r}, "
+            f"lon = {s['lon_deg']!r} deg\n")
 
 
 def write_outputs(folder: Path, cfg, world: World, recorder: Recorder, model, summary: dict,
                   figures: bool = True) -> None:
     """Write every file of the trial into ``folder``; summary.json last."""
-    atomic_write_text(folder / "config.toml", dumps_toml(to_mapping(cfg)))
+    atomic_write_text(folder / "config.toml", _site_comment(summary) + dumps_toml(to_mapping(cfg)))
     atomic_write_csv(folder / "metrics.csv", METRICS_COLUMNS, (m.row() for m in recorder.metrics))
-    atomic_write_csv(folder / "samples.csv", SAMPLES_COLUMNS, (r.row() for r in recorder.pings))
+    atomic_write_csv(folder / "samples.csv", SAMPLES_COLUMNS, recorder.sample_rows())
+    atomic_write_csv(folder / "waypoints.csv", WAYPOINTS_COLUMNS, recorder.waypoint_rows())
     grid = world.eval_grid
     mean, var = model.predict(grid.points)
     truth = recorder.truth(max(len(recorder.metrics) - 1, 0))

@@ -14,7 +14,13 @@ World specifications (``load_world``):
                           a shore start, the paper's initial GP hyperparameters;
                           ``ocean`` is ``ocean:2016``'s map under its own name
 ``PATH.npz``, ``PATH.csv``  the user's grid or soundings (``asvsim.world.files``)
+``PATH.tif|.bag|.nc|.xyz``  a bathymetry raster in any CRS (``asvsim.world.raster``)
 ========================  ====================================================
+
+The user's files are read with the options of a :class:`~asvsim.world.config.SiteConfig`
+(datum, CRS, vertical sign, cell size, CSV columns); its ``boundary`` (GeoJSON or a ``.plan``
+geofence) makes everything outside the lake's polygon land, for any world, and so bounds the
+trial's geofence; the world keeps it (``World.boundary``) for export.
 
 Metrics are computed on the *evaluation grid*: the truth grid's nodes taken
 every ``stride``-th row and column, with the smallest stride that keeps at most
@@ -32,16 +38,19 @@ from pathlib import Path
 
 import numpy as np
 
+from asvsim.core.geo import Datum, LocalFrame
+from asvsim.errors import WorldError
 from asvsim.world import lake, ocean
 from asvsim.world.bathymetry import Bathymetry
-from asvsim.errors import WorldError
-from asvsim.world.files import load_csv, load_npz, load_topobathy
+from asvsim.world.boundary import Boundary, read_boundary
+from asvsim.world.config import SiteConfig
 from asvsim.world.fields import PiecewiseStaticField, StaticField
-from asvsim.core.geo import Datum
+from asvsim.world.files import load_csv, load_npz, load_topobathy
+from asvsim.world.raster import is_raster, load_raster
 
 #: Names accepted by ``load_world`` besides file paths, for help texts.
 WORLD_CHOICES = ("lake", "lake:SEED", "dynamic", "dynamic:SEED", "topobathy", "ocean", "ocean:SEED",
-                 "FILE.npz", "FILE.csv")
+                 "FILE.npz", "FILE.csv", "FILE.tif|.bag|.nc|.xyz")
 
 
 @dataclass(frozen=True, eq=False)
@@ -113,7 +122,8 @@ class World:
     default_start: (2,) [m], used when the trial names none. gp_defaults: the
     world's own initial GP hyperparameters (the ocean: the paper's sn2 = e^-2,
     sf2 = e^2, l = e^1 px), or None for worlds in metres of depth, which keep
-    ``GPConfig``'s defaults (the paper's lake trial).
+    ``GPConfig``'s defaults (the paper's lake trial). boundary: the lake polygon the world
+    was cut to (SiteConfig.boundary), or None.
     """
 
     name: str
@@ -122,6 +132,7 @@ class World:
     eval_grid: EvalGrid
     default_start: np.ndarray
     gp_defaults: GPDefaults | None = None
+    boundary: Boundary | None = None
 
     @property
     def bathymetry(self) -> Bathymetry:
@@ -172,13 +183,39 @@ def _seed_of(spec: str, prefix: str) -> int | None:
     return int(text)
 
 
-def load_world(spec: str, eval_max_nodes: int = 2048, dynamic_period_samples: int = 200) -> World:
-    """The world named by ``spec`` (see the module docstring); WorldError names a bad one."""
+def _with_boundary(bathy: Bathymetry, datum: Datum, boundary: Boundary) -> Bathymetry:
+    """``bathy`` with every node outside ``boundary`` turned to land."""
+    gx, gy = np.meshgrid(bathy.x, bathy.y)
+    depth = np.where(boundary.contains(LocalFrame(datum), gx, gy), bathy.depth, np.nan)
+    if not np.isfinite(depth).any():
+        raise WorldError(f"{boundary.source}: the boundary holds no water of world {bathy.name!r} "
+                         "(is it the right lake?)")
+    return Bathymetry(bathy.x, bathy.y, depth, name=bathy.name)
+
+
+def _load_file(spec: str, site: SiteConfig, boundary: Boundary | None) -> tuple[Bathymetry, Datum]:
+    """A user's file world: its grid and datum (``site.datum`` replaces the file's own)."""
+    if is_raster(spec):
+        return load_raster(spec, site)
+    if spec.lower().endswith(".csv"):
+        return load_csv(spec, site, boundary)
+    bathy, datum = load_npz(spec)
+    return bathy, Datum(*site.datum) if site.datum is not None else datum
+
+
+def load_world(spec: str, eval_max_nodes: int = 2048, dynamic_period_samples: int = 200,
+               site: SiteConfig | None = None) -> World:
+    """The world named by ``spec`` (see the module docstring); WorldError names a bad one.
+
+    ``site``: how the user's files are read, and the lake boundary for any world.
+    """
+    site = SiteConfig() if site is None else site
     if not isinstance(spec, str) or not spec:
         raise WorldError(f"world must be a non-empty string, got {spec!r}")
     if eval_max_nodes < 4:
         raise WorldError(f"eval_max_nodes must be >= 4, got {eval_max_nodes}")
     start, gp_defaults = None, None
+    boundary = read_boundary(site.boundary) if site.boundary is not None else None
     if spec == "lake" or spec.startswith("lake:"):
         field, datum = StaticField(lake.make_lake(_seed_of(spec, "lake"))), lake.DATUM
     elif spec == "ocean" or spec.startswith("ocean:"):
@@ -193,18 +230,19 @@ def load_world(spec: str, eval_max_nodes: int = 2048, dynamic_period_samples: in
     elif spec == "topobathy":
         bathy, datum = load_topobathy()
         field = StaticField(bathy)
-    elif spec.lower().endswith(".npz"):
-        bathy, datum = load_npz(spec)
-        field = StaticField(bathy)
-    elif spec.lower().endswith(".csv"):
-        bathy, datum = load_csv(spec)
+    elif spec.lower().endswith((".npz", ".csv")) or is_raster(spec):
+        bathy, datum = _load_file(spec, site, boundary)
         field = StaticField(bathy)
     else:
         hint = " (no such file)" if not Path(spec).exists() else ""
         raise WorldError(f"unknown world {spec!r}{hint}; expected one of {', '.join(WORLD_CHOICES)}")
+    if boundary is not None:
+        if field.period_samples is not None:
+            raise WorldError(f"world {spec!r}: a boundary (site.boundary) cannot cut a dynamic world")
+        field = StaticField(_with_boundary(field.bathymetry, datum, boundary))
     eval_grid = EvalGrid.of(field.bathymetry, eval_max_nodes)
     if eval_grid.points.shape[0] == 0:
         raise WorldError(f"world {spec!r}: no water node on the evaluation grid")
     return World(name=spec, field=field, datum=datum, eval_grid=eval_grid,
                  default_start=_default_start(field.bathymetry) if start is None else start,
-                 gp_defaults=gp_defaults)
+                 gp_defaults=gp_defaults, boundary=boundary)

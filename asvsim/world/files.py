@@ -8,31 +8,43 @@ and what is wrong with it.
 * ``.npz``: arrays ``depth`` (ny, nx), ``x`` (nx,), ``y`` (ny,), optional scalars
   ``lat0`` and ``lon0`` (degrees; both or neither). Without them the datum is the
   paper's lake site.
-* ``.csv``: header ``x,y,depth``, one sounding per row (metres). A row whose
-  depth is ``nan`` (or empty) marks land. Soundings are gridded by linear
-  interpolation over their Delaunay triangulation (as the paper built its truth
-  from a survey); nodes outside the soundings' convex hull, or whose nearest
-  sounding is a land row, are land. Grid spacing: one node per sounding on
-  average over the bounding box, sqrt(area / n), but no finer than 1/500 of the
-  longer side.
+* ``.csv``: soundings, one per row, with a header naming the columns: ``lat,lon,depth``
+  (WGS84 degrees; used when the header has them), else ``x,y,depth`` (local metres east and
+  north of the datum, or a projected CRS given as ``site.crs``); ``site.columns`` names
+  others. Other columns are ignored. A row whose depth is empty or ``nan`` is a missing ping:
+  it is dropped and counted in the log, never turned into land. A latitude or longitude out of
+  range is an error (swapped columns usually are). The datum: ``site.datum``, else the centre
+  of lat/lon soundings, else the paper's site. Soundings are gridded by linear interpolation
+  over their Delaunay triangulation (as the paper built its truth from a survey). Land: outside
+  the lake boundary (``site.boundary``; inside it, nodes beyond the soundings' hull take the
+  nearest sounding's depth), or without one, outside the soundings' convex hull. Grid spacing:
+  ``site.cell_m``, else one node per sounding on average over the bounding box, sqrt(area / n),
+  but no finer than 1/500 of the longer side; at most ``site.max_nodes`` nodes.
 * topobathy: see :func:`load_topobathy`.
 """
 
 from __future__ import annotations
 
 import csv
+import logging
 import math
 import zipfile
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from scipy.interpolate import griddata
 from scipy.spatial import QhullError, cKDTree
 
+from asvsim.core.geo import Datum, LocalFrame
 from asvsim.errors import WorldError
 from asvsim.world import lake
 from asvsim.world.bathymetry import Bathymetry
-from asvsim.core.geo import Datum, LocalFrame
+from asvsim.world.boundary import Boundary, inside_rings
+from asvsim.world.config import SiteConfig
+from asvsim.world.raster import to_depth
+
+log = logging.getLogger(__name__)
 
 
 def _bathymetry(path: Path, x, y, depth) -> Bathymetry:
@@ -75,51 +87,156 @@ def load_npz(path: str | Path) -> tuple[Bathymetry, Datum]:
         raise WorldError(f"{path}: bad datum: {exc}") from None
 
 
-def _read_soundings(path: Path) -> np.ndarray:
-    """(n, 3) float array of x, y, depth rows; depth NaN marks land."""
+#: Column names of soundings, tried in this order when ``site.columns`` is not given.
+GEODETIC_COLUMNS = ("lon", "lat", "depth")
+LOCAL_COLUMNS = ("x", "y", "depth")
+
+
+@dataclass(frozen=True)
+class Soundings:
+    """Soundings read from a CSV: ``xy`` (n, 2) ENU [m] about ``datum``, ``depth`` (n,) [m, positive down].
+
+    dropped: rows whose depth was missing (empty or nan), left out.
+    """
+
+    xy: np.ndarray
+    depth: np.ndarray
+    datum: Datum
+    dropped: int
+
+
+def _columns(path: Path, header: list[str], site: SiteConfig) -> tuple[tuple[str, str, str], bool]:
+    """(east-or-lon, north-or-lat, depth) column names and whether they are geodetic."""
+    if site.columns is not None:
+        names = tuple(c.strip().lower() for c in site.columns)
+        geodetic = site.crs is None and names[:2] in (("lon", "lat"), ("longitude", "latitude"))
+    elif set(GEODETIC_COLUMNS) <= set(header):
+        names, geodetic = GEODETIC_COLUMNS, True
+    elif set(LOCAL_COLUMNS) <= set(header):
+        names, geodetic = LOCAL_COLUMNS, False
+    else:
+        raise WorldError(f"{path}: header must have lat,lon,depth or x,y,depth (or set site.columns), "
+                         f"got {','.join(header)!r}")
+    missing = [c for c in names if c not in header]
+    if missing:
+        raise WorldError(f"{path}: no column {missing[0]!r} in the header {','.join(header)!r}")
+    return names, geodetic
+
+
+def _read_table(path: Path, site: SiteConfig):
+    """(rows (n, 3) of the named columns with NaN for a missing depth, geodetic?, dropped count)."""
     try:
         with path.open(newline="", encoding="utf-8") as fh:
             rows = list(csv.reader(fh))
     except (OSError, UnicodeDecodeError) as exc:
         raise WorldError(f"{path}: cannot read ({exc})") from None
     if not rows:
-        raise WorldError(f"{path}: empty file (need the header x,y,depth)")
+        raise WorldError(f"{path}: empty file (need a header such as lat,lon,depth or x,y,depth)")
     header = [h.strip().lower() for h in rows[0]]
-    if header != ["x", "y", "depth"]:
-        raise WorldError(f"{path}: header must be 'x,y,depth', got {','.join(rows[0])!r}")
+    names, geodetic = _columns(path, header, site)
+    idx = [header.index(c) for c in names]
     values = []
     for lineno, row in enumerate(rows[1:], start=2):
         if not any(cell.strip() for cell in row):
             continue
-        if len(row) != 3:
-            raise WorldError(f"{path}, line {lineno}: expected 3 values x,y,depth, got {len(row)}")
+        if len(row) != len(header):
+            raise WorldError(f"{path}, line {lineno}: expected {len(header)} values, got {len(row)}")
+        cells = [row[i].strip() for i in idx]
         try:
-            xv, yv = float(row[0]), float(row[1])
-            dv = float(row[2]) if row[2].strip() else math.nan
+            a, b = float(cells[0]), float(cells[1])
+            d = float(cells[2]) if cells[2] else math.nan
         except ValueError:
             raise WorldError(f"{path}, line {lineno}: not a number in {','.join(row)!r}") from None
-        if not (math.isfinite(xv) and math.isfinite(yv)):
-            raise WorldError(f"{path}, line {lineno}: x and y must be finite, got {xv}, {yv}")
-        if math.isinf(dv):
-            raise WorldError(f"{path}, line {lineno}: depth must be finite or nan (land), got {dv}")
-        values.append((xv, yv, dv))
-    return np.array(values, dtype=float).reshape(-1, 3)
+        if not (math.isfinite(a) and math.isfinite(b)) or math.isinf(d):
+            raise WorldError(f"{path}, line {lineno}: {names[0]}, {names[1]} must be finite and "
+                             f"{names[2]} finite or empty, got {','.join(cells)}")
+        if geodetic and not (-90.0 <= b <= 90.0 and -180.0 <= a <= 180.0):
+            raise WorldError(f"{path}, line {lineno}: lat {b:g}, lon {a:g} out of range "
+                             "(latitude -90..90, longitude -180..180; are the columns swapped?)")
+        values.append((a, b, d))
+    return np.array(values, dtype=float).reshape(-1, 3), geodetic
 
 
-def load_csv(path: str | Path) -> tuple[Bathymetry, Datum]:
-    """Grid ``x,y,depth`` soundings by linear interpolation (see the module docstring)."""
+def read_soundings(path: str | Path, site: SiteConfig | None = None) -> Soundings:
+    """Soundings of a CSV in lat/lon, a projected CRS (``site.crs``) or local metres (see the module docstring).
+
+    Rows without a depth are dropped and counted (logged); depths follow ``site.vertical``.
+    """
     path = Path(path)
+    site = SiteConfig() if site is None else site
     if not path.is_file():
         raise WorldError(f"{path}: soundings file not found")
-    pts = _read_soundings(path)
-    water = np.isfinite(pts[:, 2])
-    if water.sum() < 3:
-        raise WorldError(f"{path}: need at least 3 soundings with a depth, got {int(water.sum())}")
-    xmin, ymin = pts[:, :2].min(axis=0)
-    xmax, ymax = pts[:, :2].max(axis=0)
+    pts, geodetic = _read_table(path, site)
+    has_depth = np.isfinite(pts[:, 2])
+    dropped = int((~has_depth).sum())
+    if dropped:
+        log.info("%s: %d of %d soundings have no depth and are left out", path, dropped, len(pts))
+    pts = pts[has_depth]
+    if len(pts) < 3:
+        raise WorldError(f"{path}: need at least 3 soundings with a depth, got {len(pts)}")
+    if geodetic or site.crs is not None:
+        lon, lat = pts[:, 0], pts[:, 1]
+        if not geodetic:
+            lon, lat = _projected_to_lonlat(path, site.crs, lon, lat)
+        datum = _datum(path, site, lat, lon)
+        e, n, _ = LocalFrame(datum).to_enu(lat, lon, np.zeros(len(pts)))
+        xy = np.column_stack([e, n])
+    else:
+        datum = Datum(*site.datum) if site.datum is not None else lake.DATUM
+        xy = pts[:, :2]
+    depth = to_depth(pts[:, 2], site.vertical)
+    water = np.isfinite(depth)
+    return Soundings(xy=xy[water], depth=depth[water], datum=datum, dropped=dropped)
+
+
+def _projected_to_lonlat(path: Path, crs: str, x: np.ndarray, y: np.ndarray):
+    from pyproj import Transformer
+    from pyproj.exceptions import CRSError
+
+    try:
+        to_wgs = Transformer.from_crs(crs, "EPSG:4326", always_xy=True)
+    except CRSError as exc:
+        raise WorldError(f"{path}: bad site.crs {crs!r} ({exc})") from None
+    lon, lat = to_wgs.transform(x, y)
+    lon, lat = np.asarray(lon), np.asarray(lat)
+    if not (np.all(np.isfinite(lat)) and np.all(np.abs(lat) <= 90)):
+        raise WorldError(f"{path}: the x,y soundings do not fall on Earth in site.crs {crs!r}")
+    return lon, lat
+
+
+def _datum(path: Path, site: SiteConfig, lat: np.ndarray, lon: np.ndarray) -> Datum:
+    """``site.datum``, else the centre of the soundings' lat/lon box."""
+    if site.datum is not None:
+        return Datum(*site.datum)
+    return Datum(lat0=0.5 * float(lat.min() + lat.max()), lon0=0.5 * float(lon.min() + lon.max()))
+
+
+def grid_soundings(path: Path, soundings: Soundings, site: SiteConfig,
+                   boundary: Boundary | None = None) -> Bathymetry:
+    """Grid soundings by linear interpolation over their Delaunay triangulation (module docstring).
+
+    Without a boundary, nodes outside the soundings' convex hull are land; with one, nodes inside
+    it but outside the hull take the nearest sounding's depth and nodes outside it are land.
+    """
+    pts = soundings.xy
+    if boundary is not None:
+        rings = boundary.local_rings(LocalFrame(soundings.datum))
+        ring_pts = np.vstack(rings)
+        lo, hi = ring_pts.min(axis=0), ring_pts.max(axis=0)
+    else:
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+    (xmin, ymin), (xmax, ymax) = lo, hi
     if not (xmax > xmin and ymax > ymin):
         raise WorldError(f"{path}: soundings span no area (all on one line)")
-    spacing = max(math.sqrt((xmax - xmin) * (ymax - ymin) / len(pts)), max(xmax - xmin, ymax - ymin) / 500.0)
+    if site.cell_m is not None:
+        spacing = site.cell_m
+    else:
+        spacing = max(math.sqrt((xmax - xmin) * (ymax - ymin) / len(pts)), max(xmax - xmin, ymax - ymin) / 500.0)
+    nodes = ((xmax - xmin) / spacing + 1) * ((ymax - ymin) / spacing + 1)
+    if nodes > site.max_nodes:
+        spacing *= math.sqrt(nodes / site.max_nodes) * 1.001
+        log.warning("%s: gridded at %.3g m to keep at most site.max_nodes = %d nodes", path, spacing,
+                    site.max_nodes)
     gx = xmin + spacing * np.arange(int((xmax - xmin) / spacing) + 1)
     gy = ymin + spacing * np.arange(int((ymax - ymin) / spacing) + 1)
     if gx.size < 2 or gy.size < 2:
@@ -127,13 +244,24 @@ def load_csv(path: str | Path) -> tuple[Bathymetry, Datum]:
                          f"{xmax - xmin:.1f} m x {ymax - ymin:.1f} m)")
     mx, my = np.meshgrid(gx, gy)
     try:
-        depth = griddata(pts[water, :2], pts[water, 2], (mx, my), method="linear")
+        depth = griddata(pts, soundings.depth, (mx, my), method="linear")
     except (QhullError, ValueError) as exc:
         raise WorldError(f"{path}: cannot triangulate the soundings ({str(exc).splitlines()[0]})") from None
-    if not water.all():
-        _, nearest = cKDTree(pts[:, :2]).query(np.column_stack([mx.ravel(), my.ravel()]))
-        depth[~water[nearest].reshape(depth.shape)] = np.nan
-    return _bathymetry(path, gx, gy, depth), lake.DATUM
+    if boundary is not None:
+        gaps = ~np.isfinite(depth)
+        _, nearest = cKDTree(pts).query(np.column_stack([mx[gaps], my[gaps]]))
+        depth[gaps] = soundings.depth[nearest]
+        depth[~inside_rings(rings, mx, my)] = np.nan
+    return _bathymetry(path, gx, gy, depth)
+
+
+def load_csv(path: str | Path, site: SiteConfig | None = None,
+             boundary: Boundary | None = None) -> tuple[Bathymetry, Datum]:
+    """Read and grid soundings (see the module docstring)."""
+    path = Path(path)
+    site = SiteConfig() if site is None else site
+    soundings = read_soundings(path, site)
+    return grid_soundings(path, soundings, site, boundary), soundings.datum
 
 
 #: The topobathy crop: rows (south to north) and columns (west to east) of
