@@ -71,6 +71,13 @@ def to_depth(values: np.ndarray, vertical: str) -> np.ndarray:
     return np.where(depth >= 0, depth, np.nan)
 
 
+def _apply(transform, col, row) -> tuple[np.ndarray, np.ndarray]:
+    """The affine ``transform`` applied to pixel coordinates (col, row) (arrays broadcast)."""
+    col, row = np.asarray(col, dtype=float), np.asarray(row, dtype=float)
+    return (transform.a * col + transform.b * row + transform.c,
+            transform.d * col + transform.e * row + transform.f)
+
+
 def _read_band(path: Path, site: SiteConfig):
     """(values (rows, cols) float with NaN for nodata, affine transform, pyproj CRS)."""
     rasterio = import_rasterio()
@@ -127,15 +134,15 @@ def load_raster(path: str | Path, site: SiteConfig | None = None) -> tuple[Bathy
         raise WorldError(f"{path}: no cell is below the water surface under site.vertical = {site.vertical!r}")
     rows, cols = depth.shape
     to_wgs = Transformer.from_crs(crs, "EPSG:4326", always_xy=True)
-    # The outline of pixel centres, in the raster's CRS (pixel (c, r) centre = transform * (c+.5, r+.5)).
+    # The outline of pixel centres, in the raster's CRS (pixel (c, r)'s centre is at (c + .5, r + .5)).
     t = np.linspace(0.0, 1.0, _OUTLINE_POINTS)
     c = np.concatenate([t * (cols - 1), np.full_like(t, cols - 1), (1 - t) * (cols - 1), np.zeros_like(t)])
     r = np.concatenate([np.zeros_like(t), t * (rows - 1), np.full_like(t, rows - 1), (1 - t) * (rows - 1)])
-    ox, oy = transform * (c + 0.5, r + 0.5)
+    ox, oy = _apply(transform, c + 0.5, r + 0.5)
     if site.datum is not None:
         datum = Datum(*site.datum)
     else:
-        cx, cy = transform * (cols / 2.0, rows / 2.0)
+        cx, cy = _apply(transform, cols / 2.0, rows / 2.0)
         lon0, lat0 = to_wgs.transform(cx, cy)
         try:
             datum = Datum(lat0=float(lat0), lon0=float(lon0))
@@ -152,7 +159,7 @@ def load_raster(path: str | Path, site: SiteConfig | None = None) -> tuple[Bathy
     mx, my = np.meshgrid(gx, gy)
     nlat, nlon, _ = frame.to_geodetic(mx.ravel(), my.ravel(), np.zeros(mx.size))
     px, py = to_wgs.transform(nlon, nlat, direction="INVERSE")
-    col, row = ~transform * (np.asarray(px), np.asarray(py))
+    col, row = _apply(~transform, px, py)
     pixels = Bathymetry(np.arange(cols, dtype=float), np.arange(rows, dtype=float), depth, name=path.name)
     grid = pixels.depth_at(np.asarray(col) - 0.5, np.asarray(row) - 0.5).reshape(mx.shape)
     return _trimmed(path, gx, gy, grid), datum
@@ -161,7 +168,7 @@ def load_raster(path: str | Path, site: SiteConfig | None = None) -> tuple[Bathy
 def _native_cell(transform, to_wgs, frame: LocalFrame, rows: int, cols: int) -> float:
     """The raster's pixel size [m] at its centre: the smaller of its two sides, measured in ENU."""
     c, r = cols / 2.0, rows / 2.0
-    x, y = transform * (np.array([c, c + 1, c]), np.array([r, r, r + 1]))
+    x, y = _apply(transform, [c, c + 1, c], [r, r, r + 1])
     lon, lat = to_wgs.transform(x, y)
     e, n, _ = frame.to_enu(lat, lon, np.zeros(3))
     return float(min(np.hypot(e[1] - e[0], n[1] - n[0]), np.hypot(e[2] - e[0], n[2] - n[0])))

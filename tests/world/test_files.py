@@ -7,7 +7,8 @@ from matplotlib import cbook
 from asvsim.world import files as bio
 from asvsim.world import lake
 from asvsim.errors import WorldError
-from asvsim.core.geo import Datum
+from asvsim.core.geo import Datum, LocalFrame
+from asvsim.world.config import SiteConfig
 from asvsim.world.catalogue import EvalGrid, load_world
 
 
@@ -56,17 +57,90 @@ def test_csv_soundings_of_a_plane_are_gridded_exactly(tmp_path):
     assert b.depth.size == pytest.approx(len(pts), rel=0.15)
 
 
-def test_csv_land_rows_make_land(tmp_path):
-    rows = ["x,y,depth"]
-    for xv in range(0, 101, 5):
-        for yv in range(0, 101, 5):
-            rows.append(f"{xv},{yv},{'nan' if xv >= 80 else 4.0}")
+def _plane_rows(step=5):
+    """Soundings of depth 3 + 0.04 x + 0.07 y on a 0..100 m lattice: (x, y, depth) rows."""
+    return [(xv, yv, 3 + 0.04 * xv + 0.07 * yv) for xv in range(0, 101, step) for yv in range(0, 101, step)]
+
+
+def test_csv_rows_without_depth_are_dropped_not_land(tmp_path, caplog):
+    # Missing pings in the middle of the survey: no island appears, the plane is interpolated over them.
+    rows = ["x,y,depth"] + [f"{x},{y}," + ("" if 40 <= x <= 60 and 40 <= y <= 60 else f"{d:.17g}")
+                            for x, y, d in _plane_rows()]
     p = tmp_path / "s.csv"
     p.write_text("\n".join(rows) + "\n")
-    b = load_world(str(p)).bathymetry
-    gx, _ = np.meshgrid(b.x, b.y)
-    assert np.all(np.isnan(b.depth[gx > 85]))
-    assert np.all(np.isfinite(b.depth[gx < 75]))
+    with caplog.at_level("INFO", logger="asvsim.world.files"):
+        b = load_world(str(p)).bathymetry
+    assert "25 of 441 soundings have no depth" in caplog.text
+    gx, gy = np.meshgrid(b.x, b.y)
+    wet = np.isfinite(b.depth)
+    assert wet.all()
+    np.testing.assert_allclose(b.depth, 3 + 0.04 * gx + 0.07 * gy, atol=1e-9)
+
+
+def test_csv_in_lat_lon_is_gridded_in_the_local_frame(tmp_path):
+    # ENU soundings of a plane, written as lat/lon about a datum; read back, the plane is exact.
+    datum = Datum(45.0, 10.0)
+    pts = np.array(_plane_rows(), dtype=float)
+    pts[:, :2] -= 50.0                                   # centred on the datum
+    lat, lon, _ = LocalFrame(datum).to_geodetic(pts[:, 0], pts[:, 1], np.zeros(len(pts)))
+    p = tmp_path / "ll.csv"
+    p.write_text("time,lat,lon,depth\n" + "".join(f"0,{a:.17g},{o:.17g},{d:.17g}\n" for a, o, d in zip(lat, lon, pts[:, 2])))
+    centre = load_world(str(p)).datum                    # the centre of the lat/lon box (1e-8 deg ~ 1 mm)
+    assert (centre.lat0, centre.lon0) == pytest.approx((45.0, 10.0), abs=1e-8)
+    b = load_world(str(p), site=SiteConfig(datum=(45.0, 10.0))).bathymetry
+    gx, gy = np.meshgrid(b.x, b.y)
+    wet = np.isfinite(b.depth)
+    assert wet[(abs(gx) < 48) & (abs(gy) < 48)].all()    # the hull's edge nodes may fall either side
+    np.testing.assert_allclose(b.depth[wet], (3 + 0.04 * (gx + 50) + 0.07 * (gy + 50))[wet], atol=1e-6)
+
+
+def test_csv_in_a_projected_crs_with_named_columns(tmp_path):
+    from pyproj import Transformer
+
+    to_utm = Transformer.from_crs("EPSG:4326", "EPSG:32632", always_xy=True)
+    datum = Datum(45.0, 10.0)
+    pts = np.array(_plane_rows(10), dtype=float)
+    lat, lon, _ = LocalFrame(datum).to_geodetic(pts[:, 0], pts[:, 1], np.zeros(len(pts)))
+    east, north = to_utm.transform(lon, lat)
+    p = tmp_path / "utm.csv"
+    p.write_text("E,N,Z\n" + "".join(f"{e:.17g},{n:.17g},{-d:.17g}\n" for e, n, d in zip(east, north, pts[:, 2])))
+    site = SiteConfig(crs="EPSG:32632", columns=("E", "N", "Z"), datum=(45.0, 10.0))
+    b = load_world(str(p), site=site).bathymetry          # Z is elevation: "auto" flips it
+    gx, gy = np.meshgrid(b.x, b.y)
+    wet = np.isfinite(b.depth)
+    np.testing.assert_allclose(b.depth[wet], (3 + 0.04 * gx + 0.07 * gy)[wet], atol=1e-6)
+
+
+def test_boundary_makes_land_and_islands(tmp_path):
+    from tests.world.test_boundary import FRAME, lake_rings, write_geojson
+
+    rings = lake_rings(outer_m=60.0, island_m=10.0)       # lake +-60 m, island at (30, 0) +-10 m
+    pts = np.array(_plane_rows(), dtype=float)
+    pts[:, :2] = (pts[:, :2] - 50.0) * 0.8                # soundings over +-40 m only
+    lat, lon, _ = FRAME.to_geodetic(pts[:, 0], pts[:, 1], np.zeros(len(pts)))
+    p = tmp_path / "s.csv"
+    p.write_text("lat,lon,depth\n" + "".join(f"{a:.17g},{o:.17g},{d:.17g}\n" for a, o, d in zip(lat, lon, pts[:, 2])))
+    bpath = write_geojson(tmp_path / "lake.geojson", rings)
+    w = load_world(str(p), site=SiteConfig(boundary=str(bpath), datum=(FRAME.datum.lat0, FRAME.datum.lon0)))
+    b = w.bathymetry
+    assert w.boundary is not None
+    assert not b.in_water(30.0, 0.0)                       # the island
+    assert b.in_water(-50.0, 0.0)                          # beyond the soundings' hull, inside the lake
+    # There the nearest sounding's depth: the hull's west edge at x = -40 m, y = 0.
+    assert b.depth_at(-50.0, 0.0) == pytest.approx(3 + 0.04 * 0 + 0.07 * 50, abs=0.3)
+    assert not b.in_water(-70.0, 0.0)                      # outside the lake
+
+
+@pytest.mark.parametrize("text,match", [
+    ("lat,lon,depth\n45,10,3\n45.001,10,3\n95,10.001,3\n", r"line 4: lat 95, lon 10.001 out of range"),
+    ("lat,lon,depth\n45,10,3\n45,200,3\n", r"line 3: lat 45, lon 200 out of range"),
+    ("a,b,c\n1,2,3\n", "header must have lat,lon,depth or x,y,depth"),
+])
+def test_bad_soundings_name_the_line(tmp_path, text, match):
+    p = tmp_path / "bad.csv"
+    p.write_text(text)
+    with pytest.raises(WorldError, match=match):
+        load_world(str(p))
 
 
 def test_topobathy_is_a_lake_sized_crop_of_the_sample():
