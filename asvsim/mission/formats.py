@@ -1,9 +1,9 @@
 """Mission files for real boats and GIS: QGroundControl ``.plan``, MAVLink WPL, GeoJSON, GPX, GeoTIFF.
 
 Each writer takes a :class:`Route` (waypoints in WGS84 degrees, the home position, the geofence)
-and returns the file's text; the readers parse the waypoints back (lat, lon) [deg] for the
-round-trip checks and for ``asvsim plan --boundary FILE.plan``. Coordinates are written with
-10 decimals of a degree (about 0.01 mm) in WPL and GPX, and as exact float reprs in JSON.
+and returns the file's text (a ``.plan``'s geofence is read back by asvsim.world.boundary).
+Coordinates are written with 10 decimals of a degree (about 0.01 mm) in WPL and GPX, and as
+exact float reprs in JSON.
 
 QGroundControl ``.plan`` (its documented JSON format, version 1): mission items are
 ``SimpleItem`` MAV_CMD_NAV_WAYPOINT (command 16) in MAV_FRAME_GLOBAL_RELATIVE_ALT (frame 3) at
@@ -27,7 +27,6 @@ import numpy as np
 
 from asvsim.core.geo import Datum
 from asvsim.core.io import atomic_write_bytes
-from asvsim.errors import WorldError
 from asvsim.world.boundary import Boundary
 
 #: MAVLink numbers used in the mission files.
@@ -74,17 +73,6 @@ def plan_text(route: Route) -> str:
     return json.dumps(plan, indent=4, allow_nan=False) + "\n"
 
 
-def read_plan_waypoints(text: str, where: str) -> np.ndarray:
-    """(k, 2) (lat, lon) [deg] of a ``.plan``'s waypoint items (command 16)."""
-    try:
-        items = json.loads(text)["mission"]["items"]
-        rows = [(item["params"][4], item["params"][5]) for item in items
-                if item.get("command") == MAV_CMD_NAV_WAYPOINT]
-    except (ValueError, KeyError, TypeError, IndexError) as exc:
-        raise WorldError(f"{where}: not a QGroundControl mission ({exc!r})") from None
-    return np.array(rows, dtype=float).reshape(-1, 2)
-
-
 def _deg(value: float) -> str:
     return f"{float(value):.{DECIMALS}f}"
 
@@ -97,18 +85,6 @@ def wpl_text(route: Route) -> str:
     lines = ["QGC WPL 110", line(0, 1, MAV_FRAME_GLOBAL, *route.home)]
     lines += [line(k + 1, 0, MAV_FRAME_GLOBAL_RELATIVE_ALT, lat, lon) for k, (lat, lon) in enumerate(route.waypoints)]
     return "\n".join(lines) + "\n"
-
-
-def read_wpl_waypoints(text: str, where: str) -> np.ndarray:
-    """(k, 2) (lat, lon) [deg] of a WPL file's waypoints (home, line 0, left out)."""
-    lines = [ln for ln in text.splitlines() if ln.strip()]
-    if not lines or not lines[0].startswith("QGC WPL"):
-        raise WorldError(f"{where}: not a MAVLink waypoint file (no 'QGC WPL' header)")
-    try:
-        rows = [ln.split("\t") for ln in lines[2:]]
-        return np.array([(float(r[8]), float(r[9])) for r in rows], dtype=float).reshape(-1, 2)
-    except (IndexError, ValueError) as exc:
-        raise WorldError(f"{where}: bad waypoint line ({exc})") from None
 
 
 def geojson_text(route: Route, samples: np.ndarray | None = None) -> str:
@@ -135,16 +111,6 @@ def geojson_text(route: Route, samples: np.ndarray | None = None) -> str:
     return json.dumps({"type": "FeatureCollection", "features": features}, indent=1, allow_nan=False) + "\n"
 
 
-def read_geojson_waypoints(text: str, where: str) -> np.ndarray:
-    """(k, 2) (lat, lon) [deg] of the ``waypoint`` features, in their ``order``."""
-    try:
-        feats = [f for f in json.loads(text)["features"] if f["properties"].get("kind") == "waypoint"]
-        feats.sort(key=lambda f: f["properties"]["order"])
-        return np.array([f["geometry"]["coordinates"][::-1] for f in feats], dtype=float).reshape(-1, 2)
-    except (ValueError, KeyError, TypeError) as exc:
-        raise WorldError(f"{where}: not an asvsim route GeoJSON ({exc!r})") from None
-
-
 def gpx_text(route: Route) -> str:
     """The route as GPX 1.1: one ``rte`` of ``rtept`` waypoints (home first is not repeated)."""
     ET.register_namespace("", GPX_NS)
@@ -155,16 +121,6 @@ def gpx_text(route: Route) -> str:
         pt = ET.SubElement(rte, f"{{{GPX_NS}}}rtept", {"lat": _deg(lat), "lon": _deg(lon)})
         ET.SubElement(pt, f"{{{GPX_NS}}}name").text = f"WP{k + 1}"
     return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(gpx, encoding="unicode") + "\n"
-
-
-def read_gpx_waypoints(text: str, where: str) -> np.ndarray:
-    """(k, 2) (lat, lon) [deg] of a GPX file's route points."""
-    try:
-        root = ET.fromstring(text)
-    except ET.ParseError as exc:
-        raise WorldError(f"{where}: not a GPX file ({exc})") from None
-    pts = root.iter(f"{{{GPX_NS}}}rtept")
-    return np.array([(float(p.get("lat")), float(p.get("lon"))) for p in pts], dtype=float).reshape(-1, 2)
 
 
 def datum_crs(datum: Datum) -> str:
