@@ -97,7 +97,7 @@ def _enu(frame, latlon):
 def test_export_round_trips_within_a_millimetre(utm_run, tmp_path):
     from pymavlink import mavwp
 
-    cfg, run, summary = utm_run
+    _, run, summary = utm_run
     out = tmp_path / "exp"
     written = export_run(run, out=out, plan=1)
     assert sorted(p.name for p in written) == sorted(["route.plan", "route.waypoints", "route.geojson",
@@ -138,7 +138,7 @@ def test_export_round_trips_within_a_millimetre(utm_run, tmp_path):
 
 
 def test_exported_geotiff_reads_back_as_the_predicted_map(utm_run, tmp_path):
-    cfg, run, summary = utm_run
+    _, run, summary = utm_run
     export_run(run, formats=(), out=tmp_path)
     with np.load(run / "model.npz") as z:
         x, y, mean, var = z["x"], z["y"], z["mean"], z["var"]
@@ -157,7 +157,7 @@ def test_exported_geotiff_reads_back_as_the_predicted_map(utm_run, tmp_path):
 
 
 def test_export_refuses_a_plan_it_does_not_have_and_writes_nothing(utm_run, tmp_path, capsys):
-    _, run, summary = utm_run
+    _, run, _ = utm_run
     with pytest.raises(WorldError, match=r"waypoints\.csv: no plan 99"):
         export_run(run, plan=99, out=tmp_path / "x")
     assert not (tmp_path / "x").exists()

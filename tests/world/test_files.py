@@ -4,12 +4,12 @@ import numpy as np
 import pytest
 from matplotlib import cbook
 
+from asvsim.core.geo import Datum, LocalFrame
+from asvsim.errors import WorldError
 from asvsim.world import files as bio
 from asvsim.world import lake
-from asvsim.errors import WorldError
-from asvsim.core.geo import Datum, LocalFrame
-from asvsim.world.config import SiteConfig
 from asvsim.world.catalogue import EvalGrid, load_world
+from asvsim.world.config import SiteConfig
 
 
 def _grid_npz(path, **extra):

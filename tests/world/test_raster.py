@@ -15,7 +15,7 @@ from asvsim.world.catalogue import load_world
 from asvsim.world.config import SiteConfig
 
 rasterio = pytest.importorskip("rasterio")
-from rasterio.transform import from_origin  # noqa: E402
+from rasterio.transform import from_origin
 
 UTM33 = "EPSG:32633"
 E0, N0 = 500_000.0, 5_000_000.0       # the UTM raster's north-west corner [m]
