@@ -179,9 +179,12 @@ def _write_maps(out: Path, world: World, model, soundings_xy: np.ndarray, route:
     write_geotiff(out / "std.tif", b.x, b.y, std, world.datum)
     from matplotlib.figure import Figure
 
+    from asvsim.mission.figures import DPI, LAND_COLOUR
+
     fig = Figure(figsize=(11.0, 4.8))
     for k, (values, label) in enumerate(((mean, "predicted depth [m]"), (std, "standard deviation [m]"))):
         ax = fig.add_subplot(1, 2, k + 1)
+        ax.set_facecolor(LAND_COLOUR)
         mesh = ax.pcolormesh(b.x, b.y, values, shading="nearest", cmap="viridis_r" if k == 0 else "magma")
         fig.colorbar(mesh, ax=ax, label=label)
         ax.plot(soundings_xy[:, 0], soundings_xy[:, 1], ".", color="white", ms=2, label="soundings")
@@ -191,5 +194,5 @@ def _write_maps(out: Path, world: World, model, soundings_xy: np.ndarray, route:
         ax.set_aspect("equal")
     fig.axes[0].legend(loc="upper right", fontsize=7)
     fig.tight_layout()
-    atomic_write_png(out / "map.png", fig, 110)
+    atomic_write_png(out / "map.png", fig, DPI)
     return [out / "mean.tif", out / "std.tif", out / "map.png"]

@@ -61,7 +61,7 @@ class PingRecord:
     ping: Ping
 
     def row(self) -> tuple:
-        """The samples.csv row, in SAMPLES_COLUMNS order."""
+        """The samples.csv row up to depth_true, in SAMPLES_COLUMNS order (the Recorder adds lat/lon)."""
         p = self.ping
         return (self.number, self.sample, p.time, p.x_true, p.y_true, p.x_est, p.y_est,
                 p.depth_measured, p.depth_true)

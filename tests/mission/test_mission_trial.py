@@ -9,6 +9,7 @@ import pytest
 from asvsim.errors import WorldError
 from asvsim.errors import ConfigError
 from asvsim.core.config import load_toml
+from asvsim.core.geo import LocalFrame
 from asvsim.mission.config import TrialConfig
 from asvsim.mission.loop import build_planner
 from asvsim.mission.run import load_trial_world, run_trial
@@ -19,7 +20,7 @@ from asvsim.world.catalogue import load_world
 from asvsim.world.geofence import Geofence
 
 # The list of outputs, checked against the module's.
-FILES = ("config.toml", "summary.json", "metrics.csv", "samples.csv", "model.npz",
+FILES = ("config.toml", "summary.json", "metrics.csv", "samples.csv", "waypoints.csv", "model.npz",
          "figures/truth.png", "figures/prediction.png", "figures/variance.png", "figures/path.png",
          "figures/mse.png")
 SUMMARY_KEYS = ("world", "planner", "platform", "seed", "samples", "final_mse", "final_nmse", "distance_m",
@@ -87,9 +88,10 @@ def test_recorder_rows_put_each_named_field_under_its_column():
                depth_true=17.0, status="ok")
     rec.ping(drop, None)
     rec.ping(hit, 0)
+    lat, lon, _ = LocalFrame(world.datum).to_geodetic(14.0, 15.0, 0.0)   # the estimated position's
     by_column = {"ping": 2, "sample": 1, "time_s": 2.5, "x_true": 12.0, "y_true": 13.0, "x_est": 14.0,
-                 "y_est": 15.0, "depth_measured": 16.0, "depth_true": 17.0}
-    assert rec.pings[1].row() == tuple(by_column[c] for c in SAMPLES_COLUMNS)
+                 "y_est": 15.0, "depth_measured": 16.0, "depth_true": 17.0, "lat_deg": lat, "lon_deg": lon}
+    assert rec.sample_rows()[1] == tuple(by_column[c] for c in SAMPLES_COLUMNS)
     assert rec.pings[0].row()[:2] == (1, 0)                       # a dropout is ping 1, no sample
     assert rec.pings[1].ping is hit                               # the platform's ping, unchanged
     np.testing.assert_array_equal(rec.path("true"), [[2.0, 3.0], [12.0, 13.0]])

@@ -125,3 +125,19 @@ def test_raster_without_crs_all_nodata_and_bad_files_fail_clearly(tmp_path):
     junk.write_text("not a raster")
     with pytest.raises(WorldError, match=r"junk\.tif: not a readable raster"):
         load_world(str(junk))
+
+
+def test_gridded_xyz_needs_a_crs_given(tmp_path):
+    # GDAL's XYZ: "X Y Z" rows, row by row from the north; elevations (negative), no CRS in the file.
+    xs, ys = E0 + 5.0 * np.arange(20), N0 - 5.0 * np.arange(15)
+    p = tmp_path / "grid.xyz"
+    p.write_text("X Y Z\n" + "".join(f"{x} {y} {-(3 + 0.01 * (x - E0))}\n" for y in ys for x in xs))
+    with pytest.raises(WorldError, match=r"grid\.xyz: the raster has no CRS"):
+        load_world(str(p))
+    w = load_world(str(p), site=SiteConfig(crs=UTM33))
+    b = w.bathymetry
+    gx, gy = np.meshgrid(b.x, b.y)
+    ue, _ = enu_to_crs(w.datum, gx, gy, UTM33)
+    wet = np.isfinite(b.depth)
+    assert wet.mean() > 0.7
+    np.testing.assert_allclose(b.depth[wet], 3 + 0.01 * (ue[wet] - E0), atol=1e-6)
