@@ -175,3 +175,29 @@ def test_the_utm_lake_runs_on_the_boat(utm_run, tmp_path):
     summary = run_trial(boat, tmp_path / "boat", progress=False, figures=False)
     assert summary["samples"] >= 5 and summary["distance_m"] > 5.0
     assert len(_dicts(tmp_path / "boat" / "waypoints.csv")) >= cfg.planning.n_waypoints
+
+
+def test_a_plan_geofence_bounds_a_trial(utm_run, tmp_path):
+    # A .plan's geofence (an inclusion rectangle and an exclusion island) as the trial's boundary.
+    from matplotlib.path import Path as MplPath
+
+    cfg, _, _ = utm_run
+    datum = load_world(cfg.world).datum
+    frame = LocalFrame(datum)
+    lake = np.array([[-50.0, -35.0], [50.0, -35.0], [50.0, 35.0], [-50.0, 35.0]])
+    island = np.array([[10.0, -10.0], [30.0, -10.0], [30.0, 10.0], [10.0, 10.0]])
+    polys = []
+    for inclusion, ring in ((True, lake), (False, island)):
+        lat, lon, _ = frame.to_geodetic(ring[:, 0], ring[:, 1], np.zeros(4))
+        polys.append({"inclusion": inclusion, "polygon": np.column_stack([lat, lon]).tolist(), "version": 1})
+    fence = tmp_path / "fence.plan"
+    fence.write_text(json.dumps({"fileType": "Plan", "geoFence": {"polygons": polys, "version": 2}}))
+    fenced = TrialConfig(world=cfg.world, platform="kinematic", samples=40, capacity=30, seed=2,
+                         planning=cfg.planning, site=SiteConfig(boundary=str(fence)), start_xy=(-30.0, 0.0))
+    run_trial(fenced, tmp_path / "run", progress=False, figures=False)
+    pings = np.array([[float(r["x_true"]), float(r["y_true"])] for r in _dicts(tmp_path / "run" / "samples.csv")])
+    assert MplPath(lake).contains_points(pings).all() and not MplPath(island).contains_points(pings).any()
+    export_run(tmp_path / "run", formats=("qgc",), out=tmp_path / "exp")
+    got = json.loads((tmp_path / "exp" / "route.plan").read_text())["geoFence"]["polygons"]
+    assert [p["inclusion"] for p in got] == [True, False]
+    np.testing.assert_allclose(got[1]["polygon"], polys[1]["polygon"], atol=1e-12)

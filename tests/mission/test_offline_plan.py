@@ -8,6 +8,7 @@ import pytest
 from asvsim.cli import main
 from asvsim.core.geo import Datum, LocalFrame
 from asvsim.errors import WorldError
+from asvsim.mission.config import TrialConfig
 from asvsim.mission.offline import plan_offline
 from asvsim.world.boundary import inside_rings
 from asvsim.world.catalogue import load_world
@@ -22,6 +23,8 @@ FRAME = LocalFrame(DATUM)
 OUTER = np.array([[-100.0, -70.0], [100.0, -70.0], [100.0, 70.0], [-100.0, 70.0]])
 ISLAND = np.array([[30.0, -15.0], [30.0, 15.0], [60.0, 15.0], [60.0, -15.0]])
 POSITION_XY = (-80.0, -50.0)
+#: A 4 m water grid keeps the maps small (the default, 1/150 of the longer side, is 1.3 m).
+CFG = TrialConfig(planner="informative", samples=1, site=SiteConfig(cell_m=4.0))
 
 
 def _latlon(xy):
@@ -59,7 +62,7 @@ def _position():
 def planned(lake_files):
     root, boundary, soundings = lake_files
     out = root / "plan"
-    return out, plan_offline(soundings, boundary, _position(), out, n_waypoints=6)
+    return out, plan_offline(soundings, boundary, _position(), out, cfg=CFG, n_waypoints=6)
 
 
 def test_plan_goes_where_the_map_is_uncertain_inside_the_lake(planned):
@@ -99,11 +102,11 @@ def test_plan_files_carry_the_route_home_and_fence(planned, lake_files):
     np.testing.assert_allclose(np.column_stack([e, n]), ISLAND, atol=1e-6)
     # The .plan is itself a boundary for the next plan (its geofence).
     root, _, soundings = lake_files
-    again = plan_offline(soundings, out / "route.plan", _position(), root / "again", n_waypoints=6)
+    again = plan_offline(soundings, out / "route.plan", _position(), root / "again", cfg=CFG, n_waypoints=6)
     np.testing.assert_allclose(again.waypoints_xy, result.waypoints_xy, atol=1e-6)
     # mean.tif is the model's map: read back as a world, it equals the prediction at its nodes.
     b = load_world(str(out / "mean.tif"), site=SiteConfig(datum=(result.datum.lat0, result.datum.lon0),
-                                                          vertical="depth")).bathymetry
+                                                          vertical="depth", cell_m=4.0)).bathymetry
     gx, gy = np.meshgrid(b.x, b.y)
     wet = np.isfinite(b.depth)
     mean, _ = result.model.predict(np.column_stack([gx[wet], gy[wet]]))
