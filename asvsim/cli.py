@@ -14,14 +14,14 @@ import argparse
 import importlib
 import logging
 import sys
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 from tqdm.contrib.logging import logging_redirect_tqdm
 
 from asvsim._version import __version__
-from asvsim.errors import ConfigError, ModelError, SimulationDiverged, WorldError
 from asvsim.core.config import from_mapping, load_toml
+from asvsim.errors import ConfigError, ModelError, SimulationDiverged, WorldError
 from asvsim.world.catalogue import WORLD_CHOICES
 
 #: Flag -> TrialConfig field, for the options that override the config file.
@@ -69,7 +69,7 @@ def resolve_config(args: argparse.Namespace):
 
 def default_out_dir(root: Path = Path("runs")) -> Path:
     """runs/<UTC timestamp>, with a -N suffix if that exists already."""
-    stamp = datetime.now(timezone.utc).strftime("%Y%m%d-%H%M%SZ")
+    stamp = datetime.now(UTC).strftime("%Y%m%d-%H%M%SZ")
     out, n = root / stamp, 1
     while out.exists():
         out, n = root / f"{stamp}-{n}", n + 1
@@ -82,8 +82,8 @@ def format_summary(summary: dict, out: Path) -> str:
     return "\n".join([
         f"{s['world']} / {s['planner']} / {s['platform']} / seed {s['seed']}",
         f"  samples {s['samples']}  final MSE {s['final_mse']:.4g} m^2  NMSE {s['final_nmse']:.4g}",
-        f"  distance {s['distance_m']:.1f} m  sim time {s['sim_time_s']:.1f} s  wall {s['wall_time_s']:.1f} s "
-        f"({s['real_time_factor']:.0f}x real time)",
+        (f"  distance {s['distance_m']:.1f} m  sim time {s['sim_time_s']:.1f} s  wall {s['wall_time_s']:.1f} s "
+        f"({s['real_time_factor']:.0f}x real time)"),
         f"  re-estimations {s['reestimations']}  re-plans {s['replans']}  BV {s['n_bv']}",
         f"  written to {out}",
     ])

@@ -33,14 +33,20 @@ import os
 import shutil
 from dataclasses import dataclass, fields
 from pathlib import Path
+from typing import Self
 
 import numpy as np
 
 from asvsim._version import __version__
 from asvsim.core.config import dumps_toml, to_mapping
-from asvsim.core.geo import LocalFrame
 from asvsim.core.fingerprint import code_fingerprint
-from asvsim.core.io import atomic_write_csv, atomic_write_json, atomic_write_npz, atomic_write_text
+from asvsim.core.geo import LocalFrame
+from asvsim.core.io import (
+    atomic_write_csv,
+    atomic_write_json,
+    atomic_write_npz,
+    atomic_write_text,
+)
 from asvsim.core.lock import make_partial, remove_abandoned
 from asvsim.mission.config import UNCERTAINTY_EVERY
 from asvsim.mission.scoring import MapScorer
@@ -136,7 +142,7 @@ class RunFolder:
                                   "(choose another --out or remove it)")
         self.path: Path | None = None
 
-    def __enter__(self) -> "RunFolder":
+    def __enter__(self) -> Self:
         parent = self.final.absolute().parent
         parent.mkdir(parents=True, exist_ok=True)
         remove_abandoned(parent)  # what killed runs into this folder left (owner gone)
@@ -340,7 +346,9 @@ def write_outputs(folder: Path, cfg, world: World, recorder: Recorder, model, su
                      noise_var=model.noise_var, prior_mean=model.prior_mean,
                      path_true=path_true, path_est=recorder.path("est"))
     if figures:
-        from asvsim.mission.figures import draw_trial_figures  # matplotlib only when figures are asked for
+        from asvsim.mission.figures import (
+            draw_trial_figures,  # matplotlib only when figures are asked for
+        )
 
         draw_trial_figures(folder / "figures", grid.x, grid.y, maps, model.bv_inputs, path_true,
                            recorder.metrics_table(),

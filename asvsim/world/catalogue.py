@@ -68,7 +68,7 @@ class EvalGrid:
     points: np.ndarray
 
     @classmethod
-    def of(cls, bathymetry: Bathymetry, max_nodes: int) -> "EvalGrid":
+    def of(cls, bathymetry: Bathymetry, max_nodes: int) -> EvalGrid:
         """The sub-sampled grid of ``bathymetry`` with at most ``max_nodes`` nodes."""
         ny, nx = bathymetry.depth.shape
         stride = max(1, math.ceil(math.sqrt(nx * ny / max_nodes)))

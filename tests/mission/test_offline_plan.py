@@ -1,6 +1,7 @@
 """``asvsim plan``: the learner and planner on real soundings, offline; and its bad inputs."""
 
 import json
+from itertools import pairwise
 
 import numpy as np
 import pytest
@@ -76,7 +77,7 @@ def test_plan_goes_where_the_map_is_uncertain_inside_the_lake(planned):
     assert inside_rings(rings, wps[:, 0], wps[:, 1]).all()                      # water: not the island
     # Every leg of the route stays over water (sampled every 0.5 m against the polygons).
     pts = np.vstack([result.start_xy, result.route_xy])
-    for a, b in zip(pts[:-1], pts[1:]):
+    for a, b in pairwise(pts):
         s = np.linspace(0, 1, int(np.hypot(*(b - a)) / 0.5) + 2)[:, None]
         leg = a + s * (b - a)
         assert inside_rings(rings, leg[:, 0], leg[:, 1]).all()
@@ -114,7 +115,7 @@ def test_plan_files_carry_the_route_home_and_fence(planned, lake_files):
 
 
 def test_bad_inputs_fail_naming_the_problem_and_write_nothing(lake_files, tmp_path):
-    root, boundary, soundings = lake_files
+    _, boundary, soundings = lake_files
     out = tmp_path / "none"
     lat, lon = _latlon(np.array([[0.0, 100.0]]))[0]                              # north of the lake
     with pytest.raises(WorldError, match="--position .* is outside the boundary"):
