@@ -12,8 +12,10 @@ geofence is the lake's polygons (inclusion) and islands (exclusion); no rally po
 MAVLink WPL (``QGC WPL 110``): tab-separated; line 0 is home, then one line per waypoint.
 
 GeoTIFF maps are written in a CRS centred on the world's datum: PROJ's ellipsoidal
-orthographic projection at (lat0, lon0), whose easting/northing is the local ENU frame's east
-and north on the ellipsoid, so ``.npz``/``.csv`` worlds, which have no CRS, export too.
+orthographic projection at (lat0, lon0), so ``.npz``/``.csv`` worlds, which have no CRS, export
+too. Its easting/northing equal the local ENU frame's east/north to 12 um at 1 km from the datum
+and 12 mm at 10 km (measured; the ENU grid lies in the tangent plane), so a map's pixels sit on
+the evaluation grid's nodes.
 """
 
 from __future__ import annotations

@@ -12,6 +12,8 @@ from asvsim.errors import ConfigError
 
 #: Vertical conventions of a raster or soundings file: detect, or say which it is.
 VERTICAL_CHOICES = ("auto", "depth", "elevation")
+#: How soundings are gridded (scipy.interpolate.griddata's methods).
+GRIDDING_CHOICES = ("linear", "cubic", "nearest")
 
 
 @config_class
@@ -27,6 +29,9 @@ class SiteConfig:
     (elevation when most valid values are <= 0, as a lake-bed elevation below the surface is).
     cell_m: grid spacing [m] of the local ENU grid; None: a raster's own pixel size, or
     sqrt(area / n) for soundings (one node per sounding on average).
+    gridding: how soundings are interpolated onto the grid: "linear" (on their Delaunay
+    triangulation, the default), "cubic" (Clough-Tocher) or "nearest" (the nearest sounding; it
+    has no hull, so land then comes from the boundary alone).
     max_nodes: cap on the ENU grid's nodes; a finer grid is coarsened to fit (logged).
     columns: CSV column names (east-or-lon, north-or-lat, depth); None: ``lat,lon,depth``
     when the header has them, else ``x,y,depth``.
@@ -39,6 +44,7 @@ class SiteConfig:
     crs: str | None = None
     vertical: str = field(default="auto", metadata=bounds(choices=VERTICAL_CHOICES))
     cell_m: float | None = field(default=None, metadata=bounds(gt=0))
+    gridding: str = field(default="linear", metadata=bounds(choices=GRIDDING_CHOICES))
     max_nodes: int = field(default=250_000, metadata=bounds(ge=16))
     columns: tuple[str, str, str] | None = None
     boundary: str | None = None

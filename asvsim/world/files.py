@@ -15,7 +15,8 @@ and what is wrong with it.
   it is dropped and counted in the log, never turned into land. A latitude or longitude out of
   range is an error (swapped columns usually are). The datum: ``site.datum``, else the centre
   of lat/lon soundings, else the paper's site. Soundings are gridded by linear interpolation
-  over their Delaunay triangulation (as the paper built its truth from a survey). Land: outside
+  over their Delaunay triangulation (as the paper built its truth from a survey; ``site.gridding``
+  may choose "cubic" or "nearest" instead). Land: outside
   the lake boundary (``site.boundary``; inside it, nodes beyond the soundings' hull take the
   nearest sounding's depth), or without one, outside the soundings' convex hull. Grid spacing:
   ``site.cell_m``, else one node per sounding on average over the bounding box, sqrt(area / n),
@@ -213,7 +214,7 @@ def _datum(path: Path, site: SiteConfig, lat: np.ndarray, lon: np.ndarray) -> Da
 
 def grid_soundings(path: Path, soundings: Soundings, site: SiteConfig,
                    boundary: Boundary | None = None) -> Bathymetry:
-    """Grid soundings by linear interpolation over their Delaunay triangulation (module docstring).
+    """Grid soundings by ``site.gridding`` (default linear, over their Delaunay triangulation; module docstring).
 
     Without a boundary, nodes outside the soundings' convex hull are land; with one, nodes inside
     it but outside the hull take the nearest sounding's depth and nodes outside it are land.
@@ -244,7 +245,7 @@ def grid_soundings(path: Path, soundings: Soundings, site: SiteConfig,
                          f"{xmax - xmin:.1f} m x {ymax - ymin:.1f} m)")
     mx, my = np.meshgrid(gx, gy)
     try:
-        depth = griddata(pts, soundings.depth, (mx, my), method="linear")
+        depth = griddata(pts, soundings.depth, (mx, my), method=site.gridding)
     except (QhullError, ValueError) as exc:
         raise WorldError(f"{path}: cannot triangulate the soundings ({str(exc).splitlines()[0]})") from None
     if boundary is not None:

@@ -131,6 +131,18 @@ def test_boundary_makes_land_and_islands(tmp_path):
     assert not b.in_water(-70.0, 0.0)                      # outside the lake
 
 
+def test_nearest_gridding_takes_the_nearest_sounding(tmp_path):
+    g = np.random.default_rng(5)
+    pts = g.uniform(0, 60, size=(50, 2))
+    depth = g.uniform(1, 9, size=50)
+    p = tmp_path / "s.csv"
+    p.write_text("x,y,depth\n" + "".join(f"{a:.17g},{b:.17g},{d:.17g}\n" for (a, b), d in zip(pts, depth)))
+    b = load_world(str(p), site=SiteConfig(gridding="nearest", cell_m=2.0)).bathymetry
+    gx, gy = np.meshgrid(b.x, b.y)
+    d2 = (gx.ravel()[:, None] - pts[None, :, 0]) ** 2 + (gy.ravel()[:, None] - pts[None, :, 1]) ** 2
+    np.testing.assert_array_equal(b.depth.ravel(), depth[np.argmin(d2, axis=1)])     # brute force
+
+
 @pytest.mark.parametrize("text,match", [
     ("lat,lon,depth\n45,10,3\n45.001,10,3\n95,10.001,3\n", r"line 4: lat 95, lon 10.001 out of range"),
     ("lat,lon,depth\n45,10,3\n45,200,3\n", r"line 3: lat 45, lon 200 out of range"),
