@@ -8,7 +8,7 @@ from .exact import ExactGP
 from .kernels import SquaredExponentialARD
 from .loo import DEFAULT_LOG_RANGE, fit_hyperparameters, loo_log_likelihood
 from .refit import MIN_IMPROVEMENT, PIN_TOL, Hyperparameters, RefitReport, parameter_names
-from .sogp import GAMMA_FLOOR, MAX_MEAN_VAR_RATIO, SparseOnlineGP
+from .sogp import GAMMA_FLOOR, MAX_MEAN_VAR_RATIO, SOGPBreakdown, SparseOnlineGP
 
 __all__ = [
     "DEFAULT_LOG_RANGE",
@@ -19,6 +19,7 @@ __all__ = [
     "MIN_IMPROVEMENT",
     "PIN_TOL",
     "RefitReport",
+    "SOGPBreakdown",
     "SparseOnlineGP",
     "SquaredExponentialARD",
     "fit_hyperparameters",

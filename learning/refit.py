@@ -44,6 +44,8 @@ PIN_TOL = 1e-3
 MIN_IMPROVEMENT = 1.0
 
 ACCEPTED, PINNED, NOT_IMPROVING = "accepted", "pinned", "not_improving"
+#: The reason of an accepted fit whose rebuilt model broke down numerically (set by the SOGP).
+UNSTABLE = "unstable"
 
 
 def parameter_names(dim: int) -> tuple[str, ...]:
@@ -82,7 +84,7 @@ class RefitReport:
     """What a refit attempt found and did.
 
     accepted: whether the model now has ``hyperparameters_after``; reason: "accepted",
-    "pinned" or "not_improving"; objective_before / objective_after: LOO
+    "pinned", "not_improving" or "unstable" (the rebuild broke down); objective_before / objective_after: LOO
     log-likelihood [nats] of the fit set at the current and the fitted
     hyperparameters (same points, same targets); pinned: names (``parameter_names``)
     of the fitted parameters within the pin tolerance of a bound; at_floor: the

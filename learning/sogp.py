@@ -60,7 +60,7 @@ from .exact import GPPrior, check_hyperparameters
 from .history import PingHistory
 from .kernels import SquaredExponentialARD
 from .loo import search_box
-from .refit import MIN_IMPROVEMENT, PIN_TOL, RefitReport, judged_fit
+from .refit import MIN_IMPROVEMENT, PIN_TOL, UNSTABLE, RefitReport, judged_fit
 
 #: Novelty, relative to k(x, x), below which a point never joins the BV set, whatever
 #: the tolerance. gamma = k(x,x) - k^T Q k carries a rounding error of about
@@ -89,6 +89,12 @@ def check_mean_var_ratio(kernel: SquaredExponentialARD) -> None:
 def _symmetric(upper: np.ndarray) -> np.ndarray:
     """Full symmetric matrix from the upper triangle of a square block (a new array)."""
     return np.triu(upper) + np.triu(upper, 1).T
+
+
+class SOGPBreakdown(FloatingPointError):
+    """The SOGP's state (alpha) left the finite numbers: its rank-one updates lost accuracy,
+    typically with a noise variance many orders below the prior variance. The model that
+    raised it is broken and must not be used further."""
 
 
 class SparseOnlineGP(GPPrior):
@@ -282,6 +288,9 @@ class SparseOnlineGP(GPPrior):
             self._restore_conditioning()
             if self._q_changes >= self._recondition_every:
                 self._recondition()
+        if not np.isfinite(self._alpha).all():  # O(capacity): cheap beside the update itself
+            raise SOGPBreakdown(f"SOGP state is no longer finite after ping {ping_no} (noise_var "
+                                f"{self._noise_var:.3g} against prior variance {kxx:.3g})")
 
     def _delete_for_capacity(self) -> None:
         """Delete the lowest-score entry of an over-full set and count what it was."""
@@ -449,7 +458,9 @@ class SparseOnlineGP(GPPrior):
         log sf2 is raised to log(sb2 / MAX_MEAN_VAR_RATIO); a tied sb2 keeps its ratio,
         which the model already satisfies), or when it raises
         the LOO log-likelihood of the BV set over the current hyperparameters'
-        by less than ``min_improvement`` nats; with ``noise_floor`` the low end of the
+        by less than ``min_improvement`` nats, or when the rebuild with the fit breaks down
+        numerically (reason "unstable", ``SOGPBreakdown``'s message kept; measured on an ocean
+        trial at sn2 / (sf2 + sb2) ~ 4e-5); with ``noise_floor`` the low end of the
         box's noise row is a stated floor, and a fit there is accepted (``learning.refit``).
         A rejected fit changes nothing, not even
         ``replacements``: the caller resets rho if it wants to (Algorithm 2 does).
@@ -473,7 +484,11 @@ class SparseOnlineGP(GPPrior):
             return report
         fit = report.hyperparameters_after
         n_replayed = len(self.replay_pings()[1])
-        self.__dict__.update(self.with_hyperparameters(fit.kernel, fit.noise_var, fit.prior_mean).__dict__)
+        try:
+            rebuilt = self.with_hyperparameters(fit.kernel, fit.noise_var, fit.prior_mean)
+        except SOGPBreakdown as err:
+            return replace(report, accepted=False, reason=UNSTABLE, message=str(err))
+        self.__dict__.update(rebuilt.__dict__)
         return replace(report, n_replayed=n_replayed)
 
     def _fit_box(self, bounds, tie_mean_var: bool) -> np.ndarray:

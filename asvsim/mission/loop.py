@@ -38,11 +38,12 @@ from dataclasses import replace
 
 import numpy as np
 
-from learning import SparseOnlineGP, SquaredExponentialARD
+from learning import SOGPBreakdown, SparseOnlineGP, SquaredExponentialARD
 from planning import make_planner
 
 from asvsim.core import rng
 from asvsim.core.geo import Datum, LocalFrame
+from asvsim.errors import SimulationDiverged
 from asvsim.world.geofence import Geofence
 from asvsim.platforms.carriers import KinematicPlatform, MujocoPlatform
 from asvsim.mission.config import GPConfig, TrialConfig
@@ -336,7 +337,12 @@ class Mission:
             # The map starts from the first sounding's depth, not 0 m (the model is still empty).
             self.model = initial_model(self.cfg, self.world, prior_mean=ping.depth_measured)
         self._record_innovation(ping)
-        self.model.update((ping.x_est, ping.y_est), ping.depth_measured)
+        try:
+            self.model.update((ping.x_est, ping.y_est), ping.depth_measured)
+        except SOGPBreakdown as err:
+            raise SimulationDiverged(f"the map's SOGP broke down at sample {self.samples + 1}: {err}; "
+                                     f"raise gp.refit_min_noise_ratio (now {self.cfg.gp.refit_min_noise_ratio:g})"
+                                     ) from err
         self.depths.append(ping.depth_measured)
         self.samples += 1
         # rho = BV replacements since the reset / capacity (learning.SparseOnlineGP.rho)

@@ -6,7 +6,8 @@ import json
 import numpy as np
 import pytest
 
-from learning import (MAX_MEAN_VAR_RATIO, PIN_TOL, ExactGP, RefitReport, SparseOnlineGP, SquaredExponentialARD,
+from learning import (MAX_MEAN_VAR_RATIO, PIN_TOL, ExactGP, RefitReport, SOGPBreakdown, SparseOnlineGP,
+                      SquaredExponentialARD,
                       fit_hyperparameters, loo_log_likelihood)
 from tests.learning.test_loo import _gp_draw
 from tests.learning.test_sogp import _field, _state
@@ -311,3 +312,27 @@ def test_with_a_mean_term_no_fit_may_take_sf2_below_the_sogp_range():
     assert plain.signal_var < 0.1
     with pytest.raises(ValueError, match="bounds"):
         model.refit_hyperparameters(bounds=[(-5.0, -1.0), (1.0, 4.0), (1.0, 4.0), (-9.0, 0.0)])
+
+
+def test_a_fit_whose_rebuild_breaks_down_is_refused_as_unstable_and_changes_nothing(monkeypatch):
+    X, y = _gp_draw(3, 80, 150.0)
+    model = SparseOnlineGP(START, 0.3, capacity=100)
+    model.update_batch(X, y)
+    before = _state(model)
+
+    def broken(*args, **kwargs):
+        raise SOGPBreakdown("state is no longer finite after ping 7")
+
+    monkeypatch.setattr(model, "with_hyperparameters", broken)
+    report = model.refit_hyperparameters()
+    assert not report.accepted and report.reason == "unstable" and "ping 7" in report.message
+    assert report.improvement > 1.0  # a fit that would have been accepted
+    for a, b in zip(before, _state(model)):
+        assert np.array_equal(a, b)
+
+
+def test_an_update_that_overflows_the_state_raises_a_breakdown():
+    model = SparseOnlineGP(SquaredExponentialARD(1.0, (1.0,)), 1e-3, capacity=5)
+    model.update([0.0], 1.0)
+    with pytest.raises(SOGPBreakdown, match="no longer finite after ping 1"):
+        model.update([0.01], 1e308)  # a finite target whose innovation overflows alpha

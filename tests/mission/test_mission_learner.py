@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 from scipy.stats import norm
 
-from learning import SparseOnlineGP, SquaredExponentialARD
+from learning import SOGPBreakdown, SparseOnlineGP, SquaredExponentialARD
 from asvsim.core.config import load_toml
+from asvsim.errors import SimulationDiverged
 from asvsim.mission.config import GPConfig, TrialConfig
 from asvsim.mission.loop import initial_model, run_mission, with_world_gp_defaults
 from asvsim.mission.run import load_trial_world, run_trial
@@ -140,3 +141,20 @@ def test_the_ocean_brings_the_papers_initial_hyperparameters_into_config_toml(tm
     run_trial(TrialConfig(world="ocean:1", platform="kinematic", samples=30), tmp_path / "o",
               progress=False, figures=False)
     assert load_toml(TrialConfig, tmp_path / "o" / "config.toml").gp == cfg.gp
+
+
+class _BreaksAtTen(SparseOnlineGP):
+    """An SOGP whose 10th update breaks down numerically."""
+
+    def update(self, x, y):
+        if self.n_updates == 9:
+            raise SOGPBreakdown("SOGP state is no longer finite after ping 9")
+        super().update(x, y)
+
+
+def test_a_breakdown_of_the_sogp_stops_the_trial_naming_the_sample_and_the_key():
+    cfg = TrialConfig(platform="kinematic", planner="random", samples=30, duration_s=0.0)
+    world = load_trial_world(cfg)
+    model = _BreaksAtTen(initial_model(cfg, world).kernel, cfg.gp.noise_var, capacity=cfg.capacity)
+    with pytest.raises(SimulationDiverged, match=r"sample 10: .*gp\.refit_min_noise_ratio"):
+        run_mission(cfg, world, Recorder(world), model=model)
