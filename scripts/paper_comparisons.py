@@ -47,12 +47,15 @@ ALL_EXPERIMENTS = tuple(n for sweeps, fixed in FAMILIES.values() for n in (*swee
 
 def run_experiments(runs: Path, workers: int, names: list[str]) -> None:
     """Run (or resume) the sweeps of experiments/<name>.toml into runs/<name>/."""
-    for name in names:
+    failed = []
+    for name in names:  # every sweep runs, so one failed trial costs no other sweep its run
         sweep = load_toml(SweepConfig, EXPERIMENTS / f"{name}.toml")
         print(f"== {name}: {sweep.n_trials} trials", file=sys.stderr)
         outcome = run_sweep(sweep, runs / name, LocalExecutor(workers))
         if outcome.failed:
-            raise SystemExit(f"{name}: {outcome.failed} trial(s) failed; see {runs / name}")
+            failed.append(f"{name}: {outcome.failed} trial(s) failed; see {runs / name}")
+    if failed:
+        raise SystemExit("; ".join(failed))
 
 
 def read_family(runs: Path, names: tuple[str, ...]):

@@ -382,11 +382,11 @@ def check_below_random_median(family: Family, start: int = 100) -> Check:
                  f"from sample {start} on", n_bad == 0 if n_window else None, measured)
 
 
-def coverage_fraction(t: Trial, after: int, band: tuple[float, float]) -> float:
-    """The fraction of scored samples > ``after`` (coverage95 not NaN: it is scored every
-    ``uncertainty_every`` samples) whose coverage95 lies in ``band`` (inclusive); NaN if the
+def coverage_fraction(t: Trial, after: int, band: tuple[float, float], column: str = "coverage95") -> float:
+    """The fraction of scored samples > ``after`` (``column`` not NaN: it is scored every
+    ``uncertainty_every`` samples) whose ``column`` lies in ``band`` (inclusive); NaN if the
     trial has no scored sample after ``after``."""
-    samples, cov = t.column("sample"), t.column("coverage95")
+    samples, cov = t.column("sample"), t.column(column)
     window = (samples > after) & np.isfinite(cov)  # coverage95 is scored at a cadence
     if not window.any():
         return math.nan
@@ -394,22 +394,22 @@ def coverage_fraction(t: Trial, after: int, band: tuple[float, float]) -> float:
 
 
 def coverage(family: Family, after: int = 200, band: tuple[float, float] = (0.85, 0.99),
-             need: float = 0.9) -> tuple[Row, Check]:
+             need: float = 0.9, column: str = "coverage95") -> tuple[Row, Check]:
     """Honest uncertainty: per world, the fraction of informative's samples after ``after``
-    whose coverage95 lies in ``band`` (median over seeds); the check asks the median over
-    worlds to be >= ``need``."""
-    what = (f"informative: fraction of samples after {after} with coverage95 in "
+    whose ``column`` (coverage95, or coverage95_nugget: with the model's nugget) lies in
+    ``band`` (median over seeds); the check asks the median over worlds to be >= ``need``."""
+    what = (f"informative: fraction of samples after {after} with {column} in "
             f"[{band[0]}, {band[1]}]")
 
     def per_world(world: str) -> tuple[Bounded, dict]:
-        f = float(np.median([coverage_fraction(t, after, band)
+        f = float(np.median([coverage_fraction(t, after, band, column)
                              for t in runs_of(family, world, INFORMATIVE)]))
         return (UNKNOWN if math.isnan(f) else Bounded.exact(f)), {}
 
-    row = _row("coverage95", what, "—", family, per_world)
+    row = _row(column, what, "—", family, per_world)
     median = row.spread.median
     passed = median.lo >= need if median.is_exact else None
-    return row, Check("coverage95", f"coverage95 in [{band[0]}, {band[1]}]",
+    return row, Check(column, f"{column} in [{band[0]}, {band[1]}]",
                       f"≥ {need:.0%} of samples after {after} (median over worlds)", passed,
                       f"median {row.spread.text()}")
 
@@ -529,9 +529,10 @@ def family_report(spec: FamilySpec, family: Family, fixed: Family | None = None,
         raise SweepError(f"{spec.name}: no trials")
     budget = budget_of(family)
     cover_row, cover_check = coverage(family)
+    nugget_row, _ = coverage(family, column="coverage95_nugget")  # reported beside, not a check
     rows = [claim1_paper(family, at), claim1_strict(family), claim2(family),
             own_sweep_end_nmse(family, LAWNMOWER_HIGH), own_sweep_end_nmse(family, LAWNMOWER_LOW),
-            versus_random(family, at), versus_random(family, budget), cover_row]
+            versus_random(family, at), versus_random(family, budget), cover_row, nugget_row]
     checks = [check_claim1(rows[0], spec.claim1_median_max, spec.claim1_unreached_max),
               check_claim1_strict(rows[1], spec.strict_reached_min),
               check_below_flat_prior(family), check_below_one(family),

@@ -67,7 +67,7 @@ class GPConfig:
     refit_min_var: float = field(default=1.0, metadata=bounds(gt=0))
     refit_min_lengthscale_m: float = field(default=5.0, metadata=bounds(gt=0))
     refit_min_noise_var: float = field(default=1e-4, metadata=bounds(gt=0))
-    refit_min_noise_ratio: float = field(default=1e-3, metadata=bounds(gt=0, lt=1))
+    refit_min_noise_ratio: float = field(default=1e-4, metadata=bounds(gt=0, lt=1))
     mean_var_factor: float = field(default=0.25, metadata=bounds(ge=0, le=3))
     history: int = field(default=2000, metadata=bounds(ge=0))
     calibration_window: int = field(default=50, metadata=bounds(ge=0))

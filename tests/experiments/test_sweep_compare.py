@@ -43,7 +43,7 @@ class FakeSweep:
         tid = f"{world.replace(':', '-')}__{planner}__{platform}__rho{rho0:g}__seed{seed}"
         cols = {"sample": np.arange(1, nmse.size + 1), "mse": 4 * nmse, "nmse": nmse,
                 "reestimated": np.zeros(nmse.size, dtype=int),
-                "coverage95": np.full(nmse.size, 0.95)}
+                "coverage95": np.full(nmse.size, 0.95), "coverage95_nugget": np.full(nmse.size, 0.97)}
         cols.update(columns or {})
         cols = {k: v for k, v in cols.items() if v is not DROP}
         atomic_write_csv(self.folder / tid / "metrics.csv", list(cols), zip(*cols.values()))
@@ -264,6 +264,9 @@ def test_coverage_fraction_after_200_with_inclusive_band(tmp_path):
     assert row.values["w1"] == Bounded.exact(0.98) and row.values["w2"] == Bounded.exact(0.78)
     assert check.passed is False  # median over worlds 0.88 < 0.9
     assert row.spread.median.lo == pytest.approx(0.88)
+    # The nugget column is read as its own: 0.97 everywhere, so every sample after 200 is in.
+    nugget, _ = coverage(family_of(sweep), column="coverage95_nugget")
+    assert nugget.key == "coverage95_nugget" and nugget.values["w1"] == Bounded.exact(1.0)
 
 
 def test_reestimation_rule_on_a_synthetic_curve(tmp_path):
