@@ -55,6 +55,11 @@ class ReferenceSet:
     metric: str = "nmse"
 
 
+#: The reference trials score on a stride of the lake grid (~1600 of its 13,764 water nodes)
+#: and the uncertainty once, at the end: a regression band compares a curve with itself, so
+#: it needs the same grid each time, not the finest one, and this halves the tests' cost.
+REGRESSION_SCORING = {"eval_max_nodes": 1600, "uncertainty_every": 100000}
+
 REFERENCE_SETS = {
     "kinematic-lake": ReferenceSet(
         name="kinematic-lake",
@@ -63,7 +68,7 @@ REFERENCE_SETS = {
         sweep=SweepConfig(worlds=("lake", "lake:1", "lake:2", "lake:3"),
                           planners=("informative", "lawnmower-high", "lawnmower-low", "random"),
                           platforms=("kinematic",), rho0=(0.6,), seeds=(0,),
-                          trial={"samples": 1500, "duration_s": 0.0}),
+                          trial={"samples": 1500, "duration_s": 0.0, **REGRESSION_SCORING}),
         windows=((1, 300), (301, 800), (801, 1500)),
         # Sized from ``update_reference_curves.py --calibrate`` (docs/experiments.md): the
         # swing under harmless perturbations (start moved 1.5 m, novelty threshold x10) is
@@ -86,7 +91,7 @@ REFERENCE_SETS = {
         # prior mean there scores *better* (measured; docs/experiments.md).
         sweep=SweepConfig(worlds=("lake",), planners=("informative",),
                           platforms=("mujoco",), rho0=(0.6,), seeds=(0, 1, 2, 3),
-                          trial={"duration_s": 600.0}),
+                          trial={"duration_s": 600.0, **REGRESSION_SCORING}),
         windows=((1, 250), (251, 550)),
         # Calibrated as above: harmless perturbations up to x1.91 (start moved 1.5 m);
         # capacity 10 x5.4 and lengthscales of 2 m x5.0 (samples 251-550).
