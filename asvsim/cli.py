@@ -20,8 +20,9 @@ from pathlib import Path
 from tqdm.contrib.logging import logging_redirect_tqdm
 
 from asvsim._version import __version__
-from asvsim.errors import ConfigError, ModelError, SimulationDiverged, WorldError
 from asvsim.core.config import from_mapping, load_toml
+from asvsim.errors import (ConfigError, ModelError, RenderError, RunFolderError, SimulationDiverged,
+                           WorldError)
 from asvsim.world.catalogue import WORLD_CHOICES
 
 #: Flag -> TrialConfig field, for the options that override the config file.
@@ -112,7 +113,8 @@ def _register_optional(subparsers) -> None:
 
 #: Errors that mean the user's input is wrong (exit status 2, a one-line message).
 #: Anything else is a bug of ours and keeps its traceback.
-USER_ERRORS = (ConfigError, WorldError, ModelError, FileExistsError, FileNotFoundError)
+USER_ERRORS = (ConfigError, WorldError, ModelError, RunFolderError, RenderError, FileExistsError,
+               FileNotFoundError)
 
 
 def build_parser() -> argparse.ArgumentParser:

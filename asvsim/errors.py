@@ -33,3 +33,11 @@ class SweepError(AsvsimError, RuntimeError):
 
 class ExecutorError(AsvsimError, RuntimeError):
     """An executor cannot be set up (e.g. the dask scheduler is unreachable)."""
+
+
+class RunFolderError(AsvsimError, ValueError):
+    """A run folder lacks a file a command needs or holds a malformed one; the message names the file."""
+
+
+class RenderError(AsvsimError, RuntimeError):
+    """Offscreen rendering or video writing cannot work here; the message names what to install or set."""

@@ -24,6 +24,10 @@ from asvsim.errors import SweepError  # noqa: E402
 from asvsim.experiments.analysis import (curve_stats, group_rows, load_curve, load_results,  # noqa: E402
                                    mean_sd)
 from asvsim.experiments.config import slug  # noqa: E402
+from asvsim.mission.figures import (DEPTH_CMAP, DEPTH_LABEL, SD_CMAP, SD_LABEL, draw_map,  # noqa: E402
+                                    draw_overlay, sd_map)
+from asvsim.mission.figures import save as save_figure  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
 
 #: Fixed colours so a planner looks the same in every figure.
 PLANNER_COLOURS = {"informative": "tab:blue", "lawnmower-high": "tab:green",
@@ -119,39 +123,27 @@ def plot_rho0(rows: list[dict], out: Path) -> list[Path]:
 
 def plot_map(folder: Path, out: Path) -> Path:
     """Truth, predicted depth, predictive s.d. and the path with the basis vectors of one trial
-    (from its model.npz: maps on the evaluation grid, ``bv_inputs``, ``path_true``)."""
+    (from its model.npz: maps on the evaluation grid, ``bv_inputs``, ``path_true``), in the
+    trial figures' style (asvsim.mission.figures)."""
     model_path = folder / "model.npz"
     if not model_path.is_file():
         raise SweepError(f"{folder}: no model.npz (not a finished trial folder)")
     with np.load(model_path) as model:
         m = {k: model[k] for k in model.files}
     x, y = m["x"], m["y"]
-    extent = (x[0], x[-1], y[0], y[-1])
     depth_range = (np.nanmin(m["truth"]), np.nanmax(m["truth"]))
-    fig, axes = plt.subplots(1, 4, figsize=(22, 5), layout="constrained")
-    panels = ((m["truth"], "Truth", "true depth [m]", "viridis_r", depth_range),
-              (m["mean"], "Predicted depth (SOGP mean)", "predicted depth [m]", "viridis_r",
-               depth_range),
-              (np.sqrt(np.maximum(m["var"], 0)), "Uncertainty", "predictive s.d. of depth [m]",
-               "magma", (None, None)),
-              (m["mean"], "Path and basis vectors", "predicted depth [m]", "viridis_r",
-               depth_range))
+    fig = Figure(figsize=(24, 5), layout="constrained")
+    axes = fig.subplots(1, 4)
+    panels = ((m["truth"], "Truth", f"true {DEPTH_LABEL}", DEPTH_CMAP, depth_range),
+              (m["mean"], "Predicted depth (SOGP mean)", f"predicted {DEPTH_LABEL}", DEPTH_CMAP, depth_range),
+              (sd_map(m["var"]), "Uncertainty", SD_LABEL, SD_CMAP, (None, None)),
+              (m["mean"], "Path and basis vectors", f"predicted {DEPTH_LABEL}", DEPTH_CMAP, depth_range))
     for ax, (field, title, label, cmap, (vmin, vmax)) in zip(axes, panels):
-        im = ax.imshow(field, origin="lower", extent=extent, cmap=cmap, aspect="equal",
-                       vmin=vmin, vmax=vmax)
-        fig.colorbar(im, ax=ax, label=label, shrink=0.85)
+        draw_map(fig, ax, x, y, field, label, cmap, vmin, vmax)
         ax.set_title(title)
-        ax.set_xlabel("east of datum [m]")
-        ax.set_ylabel("north of datum [m]")
-    ax = axes[3]
-    path = m["path_true"]
-    ax.plot(path[:, 0], path[:, 1], color="k", linewidth=0.6, label="path (true position)")
-    if m["bv_inputs"].size:
-        ax.scatter(m["bv_inputs"][:, 0], m["bv_inputs"][:, 1], s=10, color="tab:red",
-                   label=f"basis vectors ({len(m['bv_inputs'])})")
-    ax.legend(fontsize=8, loc="upper right")
+    draw_overlay(axes[3], path_xy=m["path_true"], bv_inputs=m["bv_inputs"])
     fig.suptitle(f"Trial {folder.name}")
-    return _save(fig, out / f"map_{folder.name}.png")
+    return save_figure(fig, out / f"map_{folder.name}.png")
 
 
 def plot_sweep(sweepdir: str | Path, out: str | Path | None = None,

@@ -9,14 +9,17 @@ from tqdm import tqdm
 
 from asvsim.mission.config import TrialConfig
 from asvsim.mission.loop import run_mission, with_world_gp_defaults
+from asvsim.mission.snapshots import MapSnapshots
 from asvsim.mission.trial import Recorder, RunFolder, write_outputs
 from asvsim.world.catalogue import World, load_world
 
 
 def run_trial(cfg: TrialConfig, out_dir: str | Path, progress: bool = True, figures: bool = True, *,
-              planner=None, platform=None, model=None) -> dict:
+              replay: bool | None = None, planner=None, platform=None, model=None) -> dict:
     """Run the trial ``cfg`` and write its folder ``out_dir`` (see asvsim.mission.trial); returns summary.json's dict.
 
+    ``replay``: store replay.npz, the map snapshots ``asvsim replay`` animates (None: as
+    ``figures``; each snapshot costs a prediction over the grid, see asvsim.mission.snapshots).
     ``planner``, ``platform``, ``model``: collaborators passed on to
     :func:`~asvsim.mission.loop.run_mission` (None: the ones ``cfg`` names).
 
@@ -34,7 +37,9 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, progress: bool = True, figu
     by_samples = cfg.samples is not None
     total = cfg.samples if by_samples else cfg.duration_s
     with RunFolder(out_dir) as folder:
-        recorder = Recorder(world, uncertainty_every=cfg.uncertainty_every)
+        snapshots = MapSnapshots.of_grid(world.eval_grid, cfg.capacity) if (
+            figures if replay is None else replay) else None
+        recorder = Recorder(world, uncertainty_every=cfg.uncertainty_every, snapshots=snapshots)
         wall0 = time.perf_counter()
         with tqdm(total=total, disable=not progress, unit="sample" if by_samples else "sim s",
                   desc=f"trial {cfg.planner}/{cfg.platform}", leave=False) as bar:

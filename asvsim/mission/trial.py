@@ -6,7 +6,9 @@ Folder layout (``asvsim trial --out DIR``)::
     metrics.csv    one row per sample (SOGP update): METRICS_COLUMNS
     samples.csv    one row per ping, dropouts included: SAMPLES_COLUMNS
     model.npz      final mean/variance maps on the evaluation grid, truth, BV set, hyperparameters, path
-    figures/       truth.png, prediction.png, variance.png, path.png, mse.png
+    replay.npz     map and BV snapshots for ``asvsim replay`` (asvsim.mission.snapshots; with figures)
+    figures/       truth.png, prediction.png, variance.png, path.png, mse.png (asvsim.mission.figures)
+    report.html    one offline page: the summary's figures and every figure embedded (with figures)
     summary.json   written last: the figures of the run (SUMMARY_VARYING keys depend on the machine)
 
 Metrics after each sample, over the evaluation grid's water nodes (truth = the
@@ -35,6 +37,7 @@ from asvsim.core.io import atomic_write_csv, atomic_write_json, atomic_write_npz
 from asvsim.core.lock import make_partial, remove_abandoned
 from asvsim.mission.config import UNCERTAINTY_EVERY
 from asvsim.mission.scoring import MapScorer
+from asvsim.mission.snapshots import MapSnapshots
 from asvsim.sensors.sounder import Ping
 from asvsim.world.catalogue import World
 
@@ -106,7 +109,7 @@ SUMMARY_VARYING = ("wall_time_s", "real_time_factor", "replan_wall_s")
 #: Every file of a finished trial folder (figures only when asked for).
 TRIAL_FILES = ("config.toml", "summary.json", "metrics.csv", "samples.csv", "model.npz")
 FIGURE_FILES = ("figures/truth.png", "figures/prediction.png", "figures/variance.png",
-                "figures/path.png", "figures/mse.png")
+                "figures/path.png", "figures/mse.png", "report.html", "replay.npz")
 
 
 class RunFolder:
@@ -148,11 +151,14 @@ class RunFolder:
 class Recorder:
     """Collects pings, per-sample metrics and planning events of one trial on ``world``.
 
-    pings: a PingRecord per ping, dropouts included; metrics: a SampleMetrics per sample.
+    pings: a PingRecord per ping, dropouts included; metrics: a SampleMetrics per sample;
+    snapshots: the replay's map snapshots (None: no replay.npz).
     """
 
-    def __init__(self, world: World, uncertainty_every: int = UNCERTAINTY_EVERY):
+    def __init__(self, world: World, uncertainty_every: int = UNCERTAINTY_EVERY,
+                 snapshots: MapSnapshots | None = None):
         self.world = world
+        self.snapshots = snapshots
         self.uncertainty_every = uncertainty_every
         self.sweep_end_sample: int | None = None
         self.flat_prior_nmse = math.nan
@@ -196,6 +202,8 @@ class Recorder:
                                           nlpd=nlpd, coverage95=coverage))
         if reestimated:
             self.reestimation_samples.append(n)
+        if self.snapshots is not None:
+            self.snapshots.after_sample(n, model)
 
     def refit(self, info: dict) -> None:
         """A re-estimation attempt (learning.RefitReport.to_dict(): accepted, reason, ...)."""
@@ -229,6 +237,18 @@ class Recorder:
         xs, ys = f"x_{which}", f"y_{which}"
         return np.array([(getattr(r.ping, xs), getattr(r.ping, ys)) for r in self.pings],
                         dtype=float).reshape(-1, 2)
+
+    def frame_changes(self) -> tuple[int, ...]:
+        """Samples after which a dynamic world's new frame began (empty for a static world)."""
+        index = [self.world.field.frame_index(i) for i in range(len(self.metrics))]
+        return tuple(i for i in range(1, len(index)) if index[i] != index[i - 1])
+
+    def curves(self):
+        """The curve figure's data (asvsim.mission.figures.Curves): metrics, flat-prior level, frames."""
+        from asvsim.mission.figures import Curves  # matplotlib only when figures are drawn
+
+        return Curves(self.metrics_table(), self.flat_prior_nmse, float(np.var(self.truth(0))),
+                      self.frame_changes())
 
     def metrics_table(self) -> np.ndarray:
         """(samples, len(METRICS_COLUMNS)) array of the metrics rows."""
@@ -286,10 +306,20 @@ def write_outputs(folder: Path, cfg, world: World, recorder: Recorder, model, su
                      signal_var=model.kernel.signal_var, lengthscales=model.kernel.lengthscales,
                      noise_var=model.noise_var, prior_mean=model.prior_mean,
                      path_true=path_true, path_est=recorder.path("est"))
+    if recorder.snapshots is not None:
+        if recorder.metrics:
+            recorder.snapshots.take(len(recorder.metrics), model)  # the final map, off the cadence too
+        atomic_write_npz(folder / "replay.npz", **recorder.snapshots.arrays(recorder.replan_samples))
     if figures:
         from asvsim.mission.figures import draw_trial_figures  # matplotlib only when figures are asked for
+        from asvsim.mission.report import write_report
+        from asvsim.mission.runfolder import read_waypoints
 
+        waypoints = read_waypoints(folder)
+        frame = world.truth(max(len(recorder.metrics) - 1, 0))
         draw_trial_figures(folder / "figures", grid.x, grid.y, maps, model.bv_inputs, path_true,
-                           recorder.metrics_table(),
-                           title=f"{cfg.world} / {cfg.planner} / {cfg.platform} / seed {cfg.seed}")
+                           recorder.curves(), title=f"{cfg.world} / {cfg.planner} / {cfg.platform} / seed {cfg.seed}",
+                           truth_grid=(frame.x, frame.y, frame.depth),
+                           waypoints=None if waypoints is None else waypoints.xy)
+        write_report(folder, summary)
     atomic_write_json(folder / "summary.json", summary)
