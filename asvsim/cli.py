@@ -100,6 +100,28 @@ def _trial(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_replay(subparsers) -> None:
+    p = subparsers.add_parser(
+        "replay", help="animate a finished run folder (no re-simulation)",
+        description="Animate the survey of a finished run folder: the track over the predicted map, the "
+                    "current plan's waypoints, BV points, the uncertainty map and the NMSE curve.")
+    p.add_argument("run", type=Path, help="a finished run folder (written with figures)")
+    p.add_argument("--out", type=Path, required=True, help="FILE.mp4 (imageio-ffmpeg) or FILE.gif (Pillow)")
+    p.add_argument("--fps", type=float, default=10.0, help="frames per second of the video (default 10)")
+    p.add_argument("--every", type=int, default=None,
+                   help="samples between frames (default 10; the last sample is always shown)")
+    p.set_defaults(func=_replay)
+
+
+def _replay(args: argparse.Namespace) -> int:
+    from asvsim.mission.replay import REPLAY_EVERY, render_replay
+
+    every = REPLAY_EVERY if args.every is None else args.every
+    frames = render_replay(args.run, args.out, fps=args.fps, every=every)
+    print(f"{frames} frames written to {args.out}")
+    return 0
+
+
 def _register_optional(subparsers) -> None:
     """Subcommands of other modules: asvsim.experiments.commands registers ``sweep`` and ``plot`` when present."""
     try:
@@ -125,6 +147,7 @@ def build_parser() -> argparse.ArgumentParser:
                         help="also log routine events (e.g. EKF outlier gating) at INFO level")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     _add_trial(subparsers)
+    _add_replay(subparsers)
     _register_optional(subparsers)
     return parser
 
