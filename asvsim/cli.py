@@ -54,6 +54,11 @@ def _add_trial(subparsers) -> None:
     p.add_argument("--out", type=Path, help="output directory (default runs/<UTC timestamp>)")
     p.add_argument("--no-figures", action="store_true", help="skip figures/")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--record", type=Path, metavar="FILE",
+                   help="render the boat in 3D (MuJoCo, offscreen) into FILE.mp4 or FILE.gif; "
+                        "changes no output of the trial")
+    p.add_argument("--record-every", type=float, default=None, metavar="SECONDS",
+                   help="simulated seconds between recorded frames (default 1; played at 20 fps)")
     p.set_defaults(func=_trial)
 
 
@@ -91,11 +96,18 @@ def format_summary(summary: dict, out: Path) -> str:
 
 
 def _trial(args: argparse.Namespace) -> int:
+    if args.record is not None:
+        from asvsim.core.gl import choose_gl_backend
+
+        choose_gl_backend()  # before the first import of mujoco (asvsim.mission.run's)
+    from asvsim.mission.record import RECORD_EVERY_S
     from asvsim.mission.run import run_trial
 
     cfg = resolve_config(args)
     out = args.out if args.out is not None else default_out_dir()
-    summary = run_trial(cfg, out, progress=not args.quiet, figures=not args.no_figures)
+    every = RECORD_EVERY_S if args.record_every is None else args.record_every
+    summary = run_trial(cfg, out, progress=not args.quiet, figures=not args.no_figures, record=args.record,
+                        record_every_s=every)
     print(format_summary(summary, out))
     return 0
 

@@ -3,23 +3,30 @@
 from __future__ import annotations
 
 import time
+from contextlib import nullcontext
 from pathlib import Path
 
 from tqdm import tqdm
 
 from asvsim.mission.config import TrialConfig
 from asvsim.mission.loop import run_mission, with_world_gp_defaults
+from asvsim.mission.record import RECORD_EVERY_S, recorded_platform
 from asvsim.mission.snapshots import MapSnapshots
 from asvsim.mission.trial import Recorder, RunFolder, write_outputs
 from asvsim.world.catalogue import World, load_world
 
 
 def run_trial(cfg: TrialConfig, out_dir: str | Path, progress: bool = True, figures: bool = True, *,
-              replay: bool | None = None, planner=None, platform=None, model=None) -> dict:
+              replay: bool | None = None, record: str | Path | None = None,
+              record_every_s: float = RECORD_EVERY_S, planner=None, platform=None, model=None) -> dict:
     """Run the trial ``cfg`` and write its folder ``out_dir`` (see asvsim.mission.trial); returns summary.json's dict.
 
     ``replay``: store replay.npz, the map snapshots ``asvsim replay`` animates (None: as
     ``figures``; each snapshot costs a prediction over the grid, see asvsim.mission.snapshots).
+    ``record``: a .mp4 / .gif file to render the boat in 3D into, a frame every
+    ``record_every_s`` simulated seconds (MuJoCo platform only; asvsim.mission.record; the
+    GL backend must be chosen before mujoco's first import, see asvsim.core.gl). Recording
+    does not change any output of the trial.
     ``planner``, ``platform``, ``model``: collaborators passed on to
     :func:`~asvsim.mission.loop.run_mission` (None: the ones ``cfg`` names).
 
@@ -36,7 +43,11 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, progress: bool = True, figu
     # The bar counts samples when they are the budget, else simulated seconds.
     by_samples = cfg.samples is not None
     total = cfg.samples if by_samples else cfg.duration_s
-    with RunFolder(out_dir) as folder:
+    if record is not None and platform is not None:
+        raise ValueError("run_trial: record and a platform passed in exclude each other")
+    watched = (recorded_platform(cfg, world, record, record_every_s) if record is not None
+               else nullcontext(platform))
+    with watched as platform, RunFolder(out_dir) as folder:
         snapshots = MapSnapshots.of_grid(world.eval_grid, cfg.capacity) if (
             figures if replay is None else replay) else None
         recorder = Recorder(world, uncertainty_every=cfg.uncertainty_every, snapshots=snapshots)

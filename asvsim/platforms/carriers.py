@@ -105,7 +105,9 @@ class MujocoPlatform:
     sounder's measured depth (NaN on a dropout). ``hold`` parks the boat
     (station keeping at the estimated position) and discards the pings: while
     re-planning it does not sample. ``distance_m`` is the true path length,
-    summed over chords ``step_s`` apart.
+    summed over chords ``step_s`` apart. ``observer``: None, or a callable given the
+    VesselSim after every ``step_s`` chunk (travel and hold alike), to watch the boat
+    (asvsim.mission.record); it must only read the simulation.
     """
 
     def __init__(self, mujoco: MujocoConfig, world: World, start_xy, seed: int, speed_mps: float,
@@ -129,6 +131,7 @@ class MujocoPlatform:
         self.skipped_waypoints = 0
         self.distance_m = 0.0
         self._last_xy = np.array(self.loop.truth.position[:2], dtype=float)
+        self.observer = None
 
     @property
     def position(self) -> np.ndarray:
@@ -143,6 +146,8 @@ class MujocoPlatform:
         xy = np.array(self.loop.truth.position[:2], dtype=float)
         self.distance_m += float(np.hypot(*(xy - self._last_xy)))
         self._last_xy = xy
+        if self.observer is not None:
+            self.observer(self.loop.sim)
 
     def travel(self, route) -> Iterator[Ping]:
         route = np.asarray(route, dtype=float).reshape(-1, 2)
