@@ -17,13 +17,14 @@ REPORT_FIGURES = (("mse.png", "Error (log axes, dotted: the flat map at the prio
                   ("prediction.png", "Predicted mean depth"),
                   ("variance.png", "Predictive standard deviation"),
                   ("truth.png", "Truth at its own resolution"))
-#: summary.json keys shown in the table, with their labels.
+#: summary.json keys shown in the table, with their labels (none of SUMMARY_VARYING: the same
+#: seed and config give the same page).
 REPORT_ROWS = (("world", "world"), ("planner", "planner"), ("platform", "platform"), ("seed", "seed"),
                ("samples", "samples"), ("pings", "pings"), ("dropouts", "dropouts"),
                ("final_mse", "final MSE [m^2]"), ("final_nmse", "final NMSE"),
                ("flat_prior_nmse", "NMSE of the flat prior map"), ("final_nlpd", "final NLPD"),
                ("final_coverage95", "final 95 % coverage"), ("distance_m", "distance [m]"),
-               ("sim_time_s", "simulated time [s]"), ("wall_time_s", "wall time [s]"),
+               ("sim_time_s", "simulated time [s]"),
                ("reestimations", "re-estimations accepted"), ("replans", "re-plans"), ("n_bv", "BV points"),
                ("asvsim_version", "asvsim version"))
 

@@ -21,7 +21,7 @@ from asvsim.world.geofence import Geofence
 # The list of outputs, checked against the module's.
 FILES = ("config.toml", "summary.json", "metrics.csv", "samples.csv", "model.npz",
          "figures/truth.png", "figures/prediction.png", "figures/variance.png", "figures/path.png",
-         "figures/mse.png")
+         "figures/mse.png", "report.html", "replay.npz")
 SUMMARY_KEYS = ("world", "planner", "platform", "seed", "samples", "final_mse", "final_nmse", "distance_m",
                 "sim_time_s", "wall_time_s", "real_time_factor", "hyperparameters", "reestimations")
 
