@@ -154,9 +154,12 @@ def render_replay(run_folder: str | Path, out: str | Path, fps: float = 10.0, ev
     run = Run.load(run_folder)
     if not len(run.snapshots.samples):
         raise RunFolderError(f"{run.folder}: the trial took no samples, nothing to replay")
-    shown = frame_samples(run.metrics.shape[0], every)
-    figure = ReplayFigure(run)
+    return write_frames(ReplayFigure(run), frame_samples(run.metrics.shape[0], every), out, fps)
+
+
+def write_frames(figure: ReplayFigure, samples, out: str | Path, fps: float) -> int:
+    """Write ``figure``'s frames after each of ``samples`` to ``out`` (.mp4 / .gif); returns their number."""
     with VideoWriter(out, fps) as video:
-        for sample in shown:
+        for sample in samples:
             video.add(figure.show(sample))
     return video.frames
