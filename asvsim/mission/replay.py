@@ -79,8 +79,12 @@ class ReplayFigure:
         self.ax_mean.set_title("predicted mean, track, current plan, BV points", fontsize=9)
         self.ax_sd.set_title("predictive standard deviation, track", fontsize=9)
         self._curve_axes()
-        self.title = self.fig.text(0.5, 0.97, "", ha="center", va="top", fontsize=10)
-        self.fig.subplots_adjust(left=0.2, right=0.97, top=0.91, bottom=0.1, hspace=0.35, wspace=0.3)
+        s = run.summary
+        # The static part of the title goes into the background; only the counts change per frame.
+        self.fig.text(0.5, 0.985, f"{s.get('world')} / {s.get('planner')} / {s.get('platform')} / seed {s.get('seed')}",
+                      ha="center", va="top", fontsize=10)
+        self.title = self.fig.text(0.5, 0.95, "", ha="center", va="top", fontsize=9)
+        self.fig.subplots_adjust(left=0.2, right=0.97, top=0.88, bottom=0.1, hspace=0.35, wspace=0.3)
         self._shown = -1
         # Blitting: the axes, ticks, colour bars, legends and curve are drawn once; each frame
         # restores that background and draws only what changes, in this (z) order.
@@ -137,10 +141,7 @@ class ReplayFigure:
             wp = self.run.waypoints.current(sample)
             self.waypoints.set_data(wp[:, 0], wp[:, 1])
         self.cursor.set_xdata([sample, sample])
-        s = self.run.summary
-        self.title.set_text(f"{s.get('world')} / {s.get('planner')} / {s.get('platform')} / seed {s.get('seed')}: "
-                            f"sample {sample} (map and BV set of sample {int(snaps.samples[i])}, "
-                            f"{len(snaps.bv_at(i))} BV points)")
+        self.title.set_text(f"sample {sample}: map of {int(snaps.samples[i])}, {len(snaps.bv_at(i))} BV")
         canvas = self.fig.canvas
         canvas.restore_region(self._background)
         for artist in self._animated:
