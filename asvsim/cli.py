@@ -31,13 +31,30 @@ OVERRIDES = {"world": "world", "planner": "planner", "platform": "platform", "sa
 
 
 def _add_trial(subparsers) -> None:
-    from asvsim.mission.config import PLANNER_NAMES, PLATFORM_NAMES
-
     p = subparsers.add_parser(
         "trial", help="run one closed-loop mapping trial (the paper's Algorithm 2)",
         description="Run one trial and write config.toml, summary.json, metrics.csv, samples.csv, "
-                    "model.npz and figures/ into --out. Defaults: the paper's lake trial on the "
-                    "MuJoCo boat for 1200 s.")
+                    "model.npz, figures/, report.html and replay.npz into --out. Defaults: the paper's "
+                    "lake trial on the MuJoCo boat for 1200 s.")
+    _trial_options(p)
+    p.add_argument("--record", type=Path, metavar="FILE",
+                   help="render the boat in 3D (MuJoCo, offscreen) into FILE.mp4 or FILE.gif; "
+                        "changes no output of the trial")
+    p.add_argument("--record-every", type=float, default=None, metavar="SECONDS",
+                   help="simulated seconds between recorded frames (default 1; played at 20 fps)")
+    p.set_defaults(func=_trial, view=False)
+    v = subparsers.add_parser(
+        "view", help="run a trial on the MuJoCo boat, watched live in MuJoCo's viewer (needs a display)",
+        description="As 'asvsim trial', with MuJoCo's interactive viewer on the live simulation, "
+                    "paced to real time. Without a display, use 'asvsim trial --record boat.mp4'.")
+    _trial_options(v)
+    v.set_defaults(func=_trial, view=True, record=None, record_every=None)
+
+
+def _trial_options(p) -> None:
+    """The options shared by ``trial`` and ``view``: the configuration and the output."""
+    from asvsim.mission.config import PLANNER_NAMES, PLATFORM_NAMES
+
     p.add_argument("--config", type=Path, help="TrialConfig TOML file; the options below override it")
     p.add_argument("--world", help=f"world: {' | '.join(WORLD_CHOICES)} (default lake)")
     p.add_argument("--planner", choices=PLANNER_NAMES, help="planner (default informative)")
@@ -54,12 +71,6 @@ def _add_trial(subparsers) -> None:
     p.add_argument("--out", type=Path, help="output directory (default runs/<UTC timestamp>)")
     p.add_argument("--no-figures", action="store_true", help="skip figures/")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.add_argument("--record", type=Path, metavar="FILE",
-                   help="render the boat in 3D (MuJoCo, offscreen) into FILE.mp4 or FILE.gif; "
-                        "changes no output of the trial")
-    p.add_argument("--record-every", type=float, default=None, metavar="SECONDS",
-                   help="simulated seconds between recorded frames (default 1; played at 20 fps)")
-    p.set_defaults(func=_trial)
 
 
 def resolve_config(args: argparse.Namespace):
@@ -96,6 +107,11 @@ def format_summary(summary: dict, out: Path) -> str:
 
 
 def _trial(args: argparse.Namespace) -> int:
+    cfg = resolve_config(args)  # builds the config only: no mujoco import yet
+    if args.record is not None or args.view:
+        from asvsim.mission.record import check_watchable
+
+        check_watchable(cfg, "--record" if args.record is not None else "view")
     if args.record is not None:
         from asvsim.core.gl import choose_gl_backend
 
@@ -103,11 +119,10 @@ def _trial(args: argparse.Namespace) -> int:
     from asvsim.mission.record import RECORD_EVERY_S
     from asvsim.mission.run import run_trial
 
-    cfg = resolve_config(args)
     out = args.out if args.out is not None else default_out_dir()
     every = RECORD_EVERY_S if args.record_every is None else args.record_every
     summary = run_trial(cfg, out, progress=not args.quiet, figures=not args.no_figures, record=args.record,
-                        record_every_s=every)
+                        record_every_s=every, view=args.view)
     print(format_summary(summary, out))
     return 0
 

@@ -80,7 +80,7 @@ class BoatCamera:
         self._mujoco = mujoco
         try:
             self.renderer = mujoco.Renderer(model, height, width, max_geom=10000)
-        except Exception as exc:  # the GL context: any failure means no usable backend here
+        except Exception as exc:  # noqa: BLE001 - the GL context: any failure means no usable backend here
             raise RenderError(f"offscreen rendering with MUJOCO_GL={os.environ.get('MUJOCO_GL', '')!r} "
                               f"failed ({exc}); {INSTALL_HINT}") from None
         flags = self.renderer.scene.flags
@@ -151,24 +151,37 @@ class BoatRecorder:
 
 
 @contextmanager
-def recorded_platform(cfg, world, path: str | Path, every_s: float = RECORD_EVERY_S, fps: float = RECORD_FPS):
-    """The trial's MuJoCo platform with a BoatRecorder attached, writing ``path`` (.mp4 / .gif).
+def boat_video(path: str | Path, bathymetry, every_s: float = RECORD_EVERY_S, fps: float = RECORD_FPS):
+    """A BoatRecorder writing ``path`` (.mp4 / .gif); the video is finished on exit (none on an error)."""
+    video_kind(path, "--record")
+    choose_gl_backend()
+    with VideoWriter(path, fps) as video:
+        recorder = BoatRecorder(video, bathymetry, every_s)
+        try:
+            yield recorder
+        finally:
+            recorder.close()
 
-    The platform is closed and the video finished on exit (a failed trial leaves no video).
+
+def check_watchable(cfg, option: str) -> None:
+    """A ConfigError unless ``cfg`` runs on the MuJoCo boat (``option``: the flag that asked to watch it)."""
+    if cfg.platform != "mujoco":
+        raise ConfigError(f"{option}: needs platform = \"mujoco\" (the boat in 3D), got {cfg.platform!r}")
+
+
+@contextmanager
+def watched_platform(cfg, world, observer, option: str):
+    """The trial's MuJoCo platform with ``observer`` attached (``option``: the flag that asked, for errors).
+
+    The platform is closed on exit.
     """
     from asvsim.mission.loop import make_platform
 
-    video_kind(path, "--record")
-    if cfg.platform != "mujoco":
-        raise ConfigError(f"--record: needs platform = \"mujoco\" (the boat in 3D), got {cfg.platform!r}")
-    choose_gl_backend()
+    check_watchable(cfg, option)
     start = world.check_start(cfg.start_xy if cfg.start_xy is not None else world.default_start)
     platform = make_platform(cfg, world, start)
-    with VideoWriter(path, fps) as video:
-        recorder = BoatRecorder(video, world.bathymetry, every_s)
-        platform.observer = recorder
-        try:
-            yield platform
-        finally:
-            recorder.close()
-            platform.close()
+    platform.observer = observer
+    try:
+        yield platform
+    finally:
+        platform.close()

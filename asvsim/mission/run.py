@@ -3,14 +3,15 @@
 from __future__ import annotations
 
 import time
-from contextlib import nullcontext
+from contextlib import ExitStack
 from pathlib import Path
 
 from tqdm import tqdm
 
 from asvsim.mission.config import TrialConfig
 from asvsim.mission.loop import run_mission, with_world_gp_defaults
-from asvsim.mission.record import RECORD_EVERY_S, recorded_platform
+from asvsim.mission.record import RECORD_EVERY_S, boat_video, watched_platform
+from asvsim.mission.view import live_viewer
 from asvsim.mission.snapshots import MapSnapshots
 from asvsim.mission.trial import Recorder, RunFolder, write_outputs
 from asvsim.world.catalogue import World, load_world
@@ -18,7 +19,8 @@ from asvsim.world.catalogue import World, load_world
 
 def run_trial(cfg: TrialConfig, out_dir: str | Path, progress: bool = True, figures: bool = True, *,
               replay: bool | None = None, record: str | Path | None = None,
-              record_every_s: float = RECORD_EVERY_S, planner=None, platform=None, model=None) -> dict:
+              record_every_s: float = RECORD_EVERY_S, view: bool = False, planner=None, platform=None,
+              model=None) -> dict:
     """Run the trial ``cfg`` and write its folder ``out_dir`` (see asvsim.mission.trial); returns summary.json's dict.
 
     ``replay``: store replay.npz, the map snapshots ``asvsim replay`` animates (None: as
@@ -26,7 +28,8 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, progress: bool = True, figu
     ``record``: a .mp4 / .gif file to render the boat in 3D into, a frame every
     ``record_every_s`` simulated seconds (MuJoCo platform only; asvsim.mission.record; the
     GL backend must be chosen before mujoco's first import, see asvsim.core.gl). Recording
-    does not change any output of the trial.
+    does not change any output of the trial. ``view``: watch it live in MuJoCo's viewer
+    (asvsim.mission.view; needs a display), paced to real time.
     ``planner``, ``platform``, ``model``: collaborators passed on to
     :func:`~asvsim.mission.loop.run_mission` (None: the ones ``cfg`` names).
 
@@ -40,14 +43,24 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, progress: bool = True, figu
     world = load_trial_world(cfg)
     cfg = with_world_gp_defaults(cfg, world)
     world.check_start(cfg.start_xy if cfg.start_xy is not None else world.default_start)
+    with ExitStack() as stack:
+        if record is not None or view:
+            if platform is not None or (record is not None and view):
+                raise ValueError("run_trial: record, view and a platform passed in exclude each other")
+            observer = stack.enter_context(boat_video(record, world.bathymetry, record_every_s)
+                                           if record is not None else live_viewer())
+            platform = stack.enter_context(watched_platform(cfg, world, observer,
+                                                            "--record" if record is not None else "view"))
+        return _run_into(cfg, world, out_dir, progress, figures, replay, planner, platform, model)
+
+
+def _run_into(cfg: TrialConfig, world: World, out_dir, progress: bool, figures: bool, replay: bool | None,
+              planner, platform, model) -> dict:
+    """run_trial's folder and mission (see there), with the world loaded and checked."""
     # The bar counts samples when they are the budget, else simulated seconds.
     by_samples = cfg.samples is not None
     total = cfg.samples if by_samples else cfg.duration_s
-    if record is not None and platform is not None:
-        raise ValueError("run_trial: record and a platform passed in exclude each other")
-    watched = (recorded_platform(cfg, world, record, record_every_s) if record is not None
-               else nullcontext(platform))
-    with watched as platform, RunFolder(out_dir) as folder:
+    with RunFolder(out_dir) as folder:
         snapshots = MapSnapshots.of_grid(world.eval_grid, cfg.capacity) if (
             figures if replay is None else replay) else None
         recorder = Recorder(world, uncertainty_every=cfg.uncertainty_every, snapshots=snapshots)

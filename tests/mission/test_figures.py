@@ -7,7 +7,13 @@ import numpy as np
 import pytest
 from matplotlib.collections import QuadMesh
 
-from asvsim.mission.figures import BV_STYLE, WAYPOINT_STYLE, Curves, curves_figure, map_figure
+from asvsim.mission.figures import (
+    BV_STYLE,
+    WAYPOINT_STYLE,
+    Curves,
+    curves_figure,
+    map_figure,
+)
 from asvsim.mission.report import REPORT_FIGURES, report_html, write_report
 from asvsim.mission.trial import FIGURE_FILES, METRICS_COLUMNS
 

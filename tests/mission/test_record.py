@@ -67,9 +67,8 @@ def test_floor_slabs_sit_at_the_depth_and_land_stands_above_water():
 def test_recording_renders_the_boat_and_changes_no_output(tmp_path):
     import imageio_ffmpeg
 
-    from asvsim.mission.record import RECORD_H, RECORD_W
-
     from asvsim.mission.config import TrialConfig
+    from asvsim.mission.record import RECORD_H, RECORD_W
     from asvsim.mission.run import run_trial
 
     video = tmp_path / "boat.mp4"
@@ -78,7 +77,7 @@ def test_recording_renders_the_boat_and_changes_no_output(tmp_path):
             "--record", str(video), "--record-every", "0.5"]
     env = {k: v for k, v in os.environ.items() if k != "MUJOCO_GL"}
     recorded = subprocess.run([sys.executable, "-m", "asvsim.cli", *args], capture_output=True, text=True,
-                              env=env, timeout=600)
+                              env=env, timeout=600, check=False)
     assert recorded.returncode == 0, recorded.stderr
     run_trial(TrialConfig(duration_s=4.0, seed=3), tmp_path / "b", progress=False, figures=False)
     for name in ("config.toml", "metrics.csv", "samples.csv", "model.npz"):
@@ -90,3 +89,28 @@ def test_recording_renders_the_boat_and_changes_no_output(tmp_path):
     assert len(frames) == 9                                    # t = 0.1 (the first step), 0.5, 1, ..., 4 s
     centre = frames[-1][RECORD_H // 3: 2 * RECORD_H // 3, RECORD_W // 3: 2 * RECORD_W // 3].astype(float)
     assert centre.max() - centre.min() > 100                   # the white hull on the blue water, not a blank
+
+
+def test_view_needs_a_display(tmp_path, monkeypatch, capsys):
+    from asvsim.cli import main
+    from asvsim.mission.view import has_display, live_viewer
+
+    assert has_display({"DISPLAY": ":0"}) and has_display({"WAYLAND_DISPLAY": "wayland-0"})
+    assert not has_display({})
+    with pytest.raises(RenderError, match="--record boat.mp4"), live_viewer(environ={}):
+        pass
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    assert main(["view", "--duration", "2", "--out", str(tmp_path / "v"), "--quiet"]) == 2
+    assert "needs a display" in capsys.readouterr().err
+    assert not (tmp_path / "v").exists()
+
+
+def test_record_needs_the_boat(tmp_path, capsys):
+    from asvsim.cli import main
+
+    out = tmp_path / "k"
+    assert main(["trial", "--platform", "kinematic", "--samples", "3", "--record", str(tmp_path / "b.mp4"),
+                 "--out", str(out), "--quiet"]) == 2
+    assert '--record: needs platform = "mujoco"' in capsys.readouterr().err
+    assert not out.exists() and not (tmp_path / "b.mp4").exists()

@@ -10,7 +10,14 @@ import pytest
 from asvsim.cli import main
 from asvsim.errors import ConfigError, RunFolderError
 from asvsim.mission.config import TrialConfig
-from asvsim.mission.replay import FRAME_H, FRAME_W, REPLAY_EVERY, ReplayFigure, frame_samples, write_frames
+from asvsim.mission.replay import (
+    FRAME_H,
+    FRAME_W,
+    REPLAY_EVERY,
+    ReplayFigure,
+    frame_samples,
+    write_frames,
+)
 from asvsim.mission.run import run_trial
 from asvsim.mission.runfolder import WAYPOINT_COLUMNS, Run, read_waypoints
 
