@@ -9,8 +9,9 @@ Size budget: each snapshot costs 8 bytes per grid node (mean and variance as flo
 16 bytes per BV slot (float64 east, north), so at most 8 x 4096 + 16 m bytes (34 KB at
 m = 100). Past MAX_SNAPSHOTS the cadence doubles and every other snapshot is dropped, so a
 replay.npz never exceeds MAX_SNAPSHOTS + 1 snapshots (about 8.2 MB at m = 100) however long
-the trial; the default lake trial (about 1100 samples, 56 snapshots on its 42 x 37 grid)
-writes about 0.5 MB. Each snapshot costs one prediction over the grid (O(nodes m^2)).
+the trial. The default lake trial (1171 samples in 1200 s: 59 snapshots on a 62 x 56 grid,
+the evaluation grid at stride 2) writes 1.74 MB. Each snapshot costs one prediction over
+the grid (O(nodes m^2); about 2 s over the default trial).
 
 replay.npz arrays: x (nx,), y (ny,) [m, ENU] the grid axes; samples (k,) the sample count of
 each snapshot (1-based); mean, var (k, ny, nx) float32 [m, m^2]; n_bv (k,); bv_inputs

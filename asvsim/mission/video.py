@@ -11,6 +11,7 @@ import io
 import os
 import tempfile
 from pathlib import Path
+from typing import Self
 
 import numpy as np
 
@@ -47,7 +48,7 @@ class VideoWriter:
         self._ffmpeg = None
         self._tmp: str | None = None
 
-    def __enter__(self) -> VideoWriter:
+    def __enter__(self) -> Self:
         self.path.parent.mkdir(parents=True, exist_ok=True)
         return self
 
