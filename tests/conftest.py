@@ -7,3 +7,15 @@ import os
 # too because some test modules import numpy before asvsim.
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
+
+# MuJoCo reads MUJOCO_GL once, at its first import: choose the offscreen backend now, so that
+# tests/mission/test_record.py can render in this process. No backend found: that test fails
+# with the message naming what to install (the choice is only made here, nothing rendered).
+if "MUJOCO_GL" not in os.environ:
+    from asvsim.core.gl import choose_gl_backend
+    from asvsim.errors import RenderError
+
+    try:
+        choose_gl_backend()
+    except RenderError:
+        pass

@@ -62,8 +62,9 @@ class ReplayFigure:
         grid = self.fig.add_gridspec(2, 2, height_ratios=(2.2, 1.0))
         self.ax_mean, self.ax_sd = self.fig.add_subplot(grid[0, 0]), self.fig.add_subplot(grid[0, 1])
         self.ax_curve = self.fig.add_subplot(grid[1, :])
+        # The truth's depth range, as in the trial figures (the early maps may overshoot it).
         finite = snaps.mean[np.isfinite(snaps.mean)]
-        lo, hi = (float(finite.min()), float(finite.max())) if finite.size else (None, None)
+        lo, hi = run.depth_range or ((float(finite.min()), float(finite.max())) if finite.size else (None, None))
         sd_hi = float(np.nanmax(sd_map(snaps.var))) if np.isfinite(snaps.var).any() else None
         self.mean_mesh = draw_map(self.fig, self.ax_mean, snaps.x, snaps.y, snaps.mean[0],
                                   f"predicted {DEPTH_LABEL}", DEPTH_CMAP, lo, hi)

@@ -99,10 +99,19 @@ def read_snapshots(folder: str | Path) -> Snapshots:
             raise RunFolderError(f"{path}: missing array {exc}") from None
 
 
+def _depth_range(model_npz: Path) -> tuple[float, float] | None:
+    """(min, max) [m] of the true depth in model.npz, or None without one."""
+    if not model_npz.is_file():
+        return None
+    with np.load(model_npz) as z:
+        truth = z["truth"][np.isfinite(z["truth"])] if "truth" in z.files else np.empty(0)
+    return (float(truth.min()), float(truth.max())) if truth.size else None
+
+
 @dataclass(frozen=True)
 class Run:
-    """A finished run folder: summary.json, metrics.csv and samples.csv as arrays, its snapshots
-    and (optionally) its waypoints."""
+    """A finished run folder: summary.json, metrics.csv and samples.csv as arrays, its snapshots,
+    (optionally) its waypoints, and the true depth range [m] of model.npz (None without it)."""
 
     folder: Path
     summary: dict
@@ -110,6 +119,7 @@ class Run:
     samples: np.ndarray
     snapshots: Snapshots
     waypoints: Waypoints | None
+    depth_range: tuple[float, float] | None = None
 
     @classmethod
     def load(cls, folder: str | Path) -> Run:
@@ -120,7 +130,8 @@ class Run:
         summary = json.loads(summary_path.read_text())
         _, metrics = _table(_need(folder / "metrics.csv", "not a finished trial folder"))
         _, samples = _table(_need(folder / "samples.csv", "not a finished trial folder"))
-        return cls(folder, summary, metrics, samples, read_snapshots(folder), read_waypoints(folder))
+        return cls(folder, summary, metrics, samples, read_snapshots(folder), read_waypoints(folder),
+                   _depth_range(folder / "model.npz"))
 
     def track(self, sample: int) -> np.ndarray:
         """(k, 2) [m]: the true positions of the pings up to the one that became ``sample``."""

@@ -1,9 +1,6 @@
 """The boat in 3D: GL backend choice, the scene's geometry, and a recording that changes no output."""
 
 import math
-import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -71,15 +68,11 @@ def test_recording_renders_the_boat_and_changes_no_output(tmp_path):
     from asvsim.mission.record import RECORD_H, RECORD_W
     from asvsim.mission.run import run_trial
 
+    # tests/conftest.py chose the GL backend before mujoco's first import, as the command does.
     video = tmp_path / "boat.mp4"
-    # The command in a fresh interpreter, so that it chooses the GL backend before mujoco's import.
-    args = ["trial", "--duration", "4", "--seed", "3", "--out", str(tmp_path / "a"), "--no-figures", "--quiet",
-            "--record", str(video), "--record-every", "0.5"]
-    env = {k: v for k, v in os.environ.items() if k != "MUJOCO_GL"}
-    recorded = subprocess.run([sys.executable, "-m", "asvsim.cli", *args], capture_output=True, text=True,
-                              env=env, timeout=600, check=False)
-    assert recorded.returncode == 0, recorded.stderr
-    run_trial(TrialConfig(duration_s=4.0, seed=3), tmp_path / "b", progress=False, figures=False)
+    cfg = TrialConfig(duration_s=4.0, seed=3)
+    run_trial(cfg, tmp_path / "a", progress=False, figures=False, record=video, record_every_s=0.5)
+    run_trial(cfg, tmp_path / "b", progress=False, figures=False)
     for name in ("config.toml", "metrics.csv", "samples.csv", "model.npz"):
         assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes(), name
     reader = imageio_ffmpeg.read_frames(str(video))
