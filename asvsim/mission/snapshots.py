@@ -11,7 +11,8 @@ m = 100). Past MAX_SNAPSHOTS the cadence doubles and every other snapshot is dro
 replay.npz never exceeds MAX_SNAPSHOTS + 1 snapshots (about 8.2 MB at m = 100) however long
 the trial. The default lake trial (1171 samples in 1200 s: 59 snapshots on a 62 x 56 grid,
 the evaluation grid at stride 2) writes 1.74 MB. Each snapshot costs one prediction over
-the grid (O(nodes m^2); about 2 s over the default trial).
+the grid (O(nodes m^2); 59 of them took 4.6 s on a loaded 2-core machine, against the
+default trial's 167 s of wall time).
 
 replay.npz arrays: x (nx,), y (ny,) [m, ENU] the grid axes; samples (k,) the sample count of
 each snapshot (1-based); mean, var (k, ny, nx) float32 [m, m^2]; n_bv (k,); bv_inputs
