@@ -21,7 +21,8 @@ from tqdm.contrib.logging import logging_redirect_tqdm
 
 from asvsim._version import __version__
 from asvsim.core.config import from_mapping, load_toml
-from asvsim.errors import ConfigError, ModelError, SimulationDiverged, WorldError
+from asvsim.errors import (ConfigError, ModelError, RenderError, RunFolderError, SimulationDiverged,
+                           WorldError)
 from asvsim.world.catalogue import WORLD_CHOICES
 
 #: Flag -> TrialConfig field, for the options that override the config file.
@@ -30,13 +31,30 @@ OVERRIDES = {"world": "world", "planner": "planner", "platform": "platform", "sa
 
 
 def _add_trial(subparsers) -> None:
-    from asvsim.mission.config import PLANNER_NAMES, PLATFORM_NAMES
-
     p = subparsers.add_parser(
         "trial", help="run one closed-loop mapping trial (the paper's Algorithm 2)",
         description="Run one trial and write config.toml, summary.json, metrics.csv, samples.csv, "
-                    "model.npz and figures/ into --out. Defaults: the paper's lake trial on the "
-                    "MuJoCo boat for 1200 s.")
+                    "model.npz, figures/, report.html and replay.npz into --out. Defaults: the paper's "
+                    "lake trial on the MuJoCo boat for 1200 s.")
+    _trial_options(p)
+    p.add_argument("--record", type=Path, metavar="FILE",
+                   help="render the boat in 3D (MuJoCo, offscreen) into FILE.mp4 or FILE.gif; "
+                        "changes no output of the trial")
+    p.add_argument("--record-every", type=float, default=None, metavar="SECONDS",
+                   help="simulated seconds between recorded frames (default 1; played at 20 fps)")
+    p.set_defaults(func=_trial, view=False)
+    v = subparsers.add_parser(
+        "view", help="run a trial on the MuJoCo boat, watched live in MuJoCo's viewer (needs a display)",
+        description="As 'asvsim trial', with MuJoCo's interactive viewer on the live simulation, "
+                    "paced to real time. Without a display, use 'asvsim trial --record boat.mp4'.")
+    _trial_options(v)
+    v.set_defaults(func=_trial, view=True, record=None, record_every=None)
+
+
+def _trial_options(p) -> None:
+    """The options shared by ``trial`` and ``view``: the configuration and the output."""
+    from asvsim.mission.config import PLANNER_NAMES, PLATFORM_NAMES
+
     p.add_argument("--config", type=Path, help="TrialConfig TOML file; the options below override it")
     p.add_argument("--world", help=f"world: {' | '.join(WORLD_CHOICES)} (default lake)")
     p.add_argument("--planner", choices=PLANNER_NAMES, help="planner (default informative)")
@@ -53,7 +71,6 @@ def _add_trial(subparsers) -> None:
     p.add_argument("--out", type=Path, help="output directory (default runs/<UTC timestamp>)")
     p.add_argument("--no-figures", action="store_true", help="skip figures/")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.set_defaults(func=_trial)
 
 
 def resolve_config(args: argparse.Namespace):
@@ -90,11 +107,22 @@ def format_summary(summary: dict, out: Path) -> str:
 
 
 def _trial(args: argparse.Namespace) -> int:
+    cfg = resolve_config(args)  # builds the config only: no mujoco import yet
+    if args.record is not None or args.view:
+        from asvsim.mission.record import check_watchable
+
+        check_watchable(cfg, "--record" if args.record is not None else "view")
+    if args.record is not None:
+        from asvsim.core.gl import choose_gl_backend
+
+        choose_gl_backend()  # before the first import of mujoco (asvsim.mission.run's)
+    from asvsim.mission.record import RECORD_EVERY_S
     from asvsim.mission.run import run_trial
 
-    cfg = resolve_config(args)
     out = args.out if args.out is not None else default_out_dir()
-    summary = run_trial(cfg, out, progress=not args.quiet, figures=not args.no_figures)
+    every = RECORD_EVERY_S if args.record_every is None else args.record_every
+    summary = run_trial(cfg, out, progress=not args.quiet, figures=not args.no_figures, record=args.record,
+                        record_every_s=every, view=args.view)
     print(format_summary(summary, out))
     return 0
 
@@ -163,6 +191,28 @@ def _plan(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_replay(subparsers) -> None:
+    p = subparsers.add_parser(
+        "replay", help="animate a finished run folder (no re-simulation)",
+        description="Animate the survey of a finished run folder: the track over the predicted map, the "
+                    "current plan's waypoints, BV points, the uncertainty map and the NMSE curve.")
+    p.add_argument("run", type=Path, help="a finished run folder (written with figures)")
+    p.add_argument("--out", type=Path, required=True, help="FILE.mp4 (imageio-ffmpeg) or FILE.gif (Pillow)")
+    p.add_argument("--fps", type=float, default=10.0, help="frames per second of the video (default 10)")
+    p.add_argument("--every", type=int, default=None,
+                   help="samples between frames (default 10; the last sample is always shown)")
+    p.set_defaults(func=_replay)
+
+
+def _replay(args: argparse.Namespace) -> int:
+    from asvsim.mission.replay import REPLAY_EVERY, render_replay
+
+    every = REPLAY_EVERY if args.every is None else args.every
+    frames = render_replay(args.run, args.out, fps=args.fps, every=every)
+    print(f"{frames} frames written to {args.out}")
+    return 0
+
+
 def _register_optional(subparsers) -> None:
     """Subcommands of other modules: asvsim.experiments.commands registers ``sweep`` and ``plot`` when present."""
     try:
@@ -176,7 +226,8 @@ def _register_optional(subparsers) -> None:
 
 #: Errors that mean the user's input is wrong (exit status 2, a one-line message).
 #: Anything else is a bug of ours and keeps its traceback.
-USER_ERRORS = (ConfigError, WorldError, ModelError, FileExistsError, FileNotFoundError)
+USER_ERRORS = (ConfigError, WorldError, ModelError, RunFolderError, RenderError, FileExistsError,
+               FileNotFoundError)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -189,6 +240,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_trial(subparsers)
     _add_export(subparsers)
     _add_plan(subparsers)
+    _add_replay(subparsers)
     _register_optional(subparsers)
     return parser
 

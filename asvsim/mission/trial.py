@@ -10,7 +10,9 @@ Folder layout (``asvsim trial --out DIR``)::
                    0; sample_index: samples absorbed when the plan was made; x_m, y_m ENU [m];
                    lat_deg, lon_deg WGS84) -- the waypoints the planner chose, before any detour
     model.npz      final mean/variance maps on the evaluation grid, truth, BV set, hyperparameters, path
-    figures/       truth.png, prediction.png, variance.png, path.png, mse.png
+    replay.npz     map and BV snapshots for ``asvsim replay`` (asvsim.mission.snapshots; with figures)
+    figures/       truth.png, prediction.png, variance.png, path.png, mse.png (asvsim.mission.figures)
+    report.html    one offline page: the summary's figures and every figure embedded (with figures)
     summary.json   written last: the figures of the run (SUMMARY_VARYING keys depend on the machine),
                    with the world's datum (lat0, lon0, h0) and the start (x_m, y_m, lat_deg, lon_deg)
 
@@ -50,6 +52,7 @@ from asvsim.core.io import (
 from asvsim.core.lock import make_partial, remove_abandoned
 from asvsim.mission.config import UNCERTAINTY_EVERY
 from asvsim.mission.scoring import MapScorer
+from asvsim.mission.snapshots import MapSnapshots
 from asvsim.sensors.sounder import Ping
 from asvsim.world.catalogue import World
 
@@ -129,7 +132,7 @@ SUMMARY_VARYING = ("wall_time_s", "real_time_factor", "replan_wall_s")
 #: Every file of a finished trial folder (figures only when asked for).
 TRIAL_FILES = ("config.toml", "summary.json", "metrics.csv", "samples.csv", "waypoints.csv", "model.npz")
 FIGURE_FILES = ("figures/truth.png", "figures/prediction.png", "figures/variance.png",
-                "figures/path.png", "figures/mse.png")
+                "figures/path.png", "figures/mse.png", "report.html", "replay.npz")
 
 
 class RunFolder:
@@ -171,11 +174,14 @@ class RunFolder:
 class Recorder:
     """Collects pings, per-sample metrics and planning events of one trial on ``world``.
 
-    pings: a PingRecord per ping, dropouts included; metrics: a SampleMetrics per sample.
+    pings: a PingRecord per ping, dropouts included; metrics: a SampleMetrics per sample;
+    snapshots: the replay's map snapshots (None: no replay.npz).
     """
 
-    def __init__(self, world: World, uncertainty_every: int = UNCERTAINTY_EVERY, sounder_noise_var: float = 0.0):
+    def __init__(self, world: World, uncertainty_every: int = UNCERTAINTY_EVERY,
+                 snapshots: MapSnapshots | None = None, sounder_noise_var: float = 0.0):
         self.world = world
+        self.snapshots = snapshots
         self.uncertainty_every = uncertainty_every
         self.sounder_noise_var = sounder_noise_var
         self.sweep_end_sample: int | None = None
@@ -220,6 +226,8 @@ class Recorder:
                                           **dict(zip(UNCERTAINTY_FIELDS, scores))))
         if reestimated:
             self.reestimation_samples.append(n)
+        if self.snapshots is not None:
+            self.snapshots.after_sample(n, model)
 
     def refit(self, info: dict) -> None:
         """A re-estimation attempt (learning.RefitReport.to_dict(): accepted, reason, ...), made
@@ -291,6 +299,18 @@ class Recorder:
         return np.array([(getattr(r.ping, xs), getattr(r.ping, ys)) for r in self.pings],
                         dtype=float).reshape(-1, 2)
 
+    def frame_changes(self) -> tuple[int, ...]:
+        """Samples after which a dynamic world's new frame began (empty for a static world)."""
+        index = [self.world.field.frame_index(i) for i in range(len(self.metrics))]
+        return tuple(i for i in range(1, len(index)) if index[i] != index[i - 1])
+
+    def curves(self):
+        """The curve figure's data (asvsim.mission.figures.Curves): metrics, flat-prior level, frames."""
+        from asvsim.mission.figures import Curves  # matplotlib only when figures are drawn
+
+        return Curves(self.metrics_table(), self.flat_prior_nmse, float(np.var(self.truth(0))),
+                      self.frame_changes())
+
     def metrics_table(self) -> np.ndarray:
         """(samples, len(METRICS_COLUMNS)) array of the metrics rows."""
         return np.array([m.row() for m in self.metrics], dtype=float).reshape(-1, len(METRICS_COLUMNS))
@@ -359,12 +379,20 @@ def write_outputs(folder: Path, cfg, world: World, recorder: Recorder, model, su
                      signal_var=model.kernel.signal_var, lengthscales=model.kernel.lengthscales,
                      noise_var=model.noise_var, prior_mean=model.prior_mean,
                      path_true=path_true, path_est=recorder.path("est"))
+    if recorder.snapshots is not None:
+        if recorder.metrics:
+            recorder.snapshots.take(len(recorder.metrics), model)  # the final map, off the cadence too
+        atomic_write_npz(folder / "replay.npz", **recorder.snapshots.arrays(recorder.replan_samples))
     if figures:
-        from asvsim.mission.figures import (
-            draw_trial_figures,  # matplotlib only when figures are asked for
-        )
+        from asvsim.mission.figures import draw_trial_figures  # matplotlib only when figures are asked for
+        from asvsim.mission.report import write_report
+        from asvsim.mission.runfolder import read_waypoints
 
+        waypoints = read_waypoints(folder)
+        frame = world.truth(max(len(recorder.metrics) - 1, 0))
         draw_trial_figures(folder / "figures", grid.x, grid.y, maps, model.bv_inputs, path_true,
-                           recorder.metrics_table(),
-                           title=f"{cfg.world} / {cfg.planner} / {cfg.platform} / seed {cfg.seed}")
+                           recorder.curves(), title=f"{cfg.world} / {cfg.planner} / {cfg.platform} / seed {cfg.seed}",
+                           truth_grid=(frame.x, frame.y, frame.depth),
+                           waypoints=None if waypoints is None else waypoints.xy)
+        write_report(folder, summary)
     atomic_write_json(folder / "summary.json", summary)
