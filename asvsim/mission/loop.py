@@ -281,12 +281,16 @@ class Mission:
         if len(waypoints) == 0 and self.planner.exhausted:
             self.planner.reset()
             waypoints = self.planner.plan(self.model, here)
-        route = self.fence.route(here, waypoints)
-        if snapped:
-            route = np.vstack([here, route])
+        route = self.route(here, snapped, waypoints)
         self.compute_s += time.perf_counter() - t0
         self._park_for_replanning()
         return route
+
+    def route(self, here: np.ndarray, snapped: bool, waypoints) -> np.ndarray:
+        """``waypoints`` (n, 2) [m] as a route (k, 2) from ``here``, detoured around land; a
+        ``snapped`` start (:func:`planning_start`) is its first node, so the platform goes there first."""
+        route = self.fence.route(here, waypoints)
+        return np.vstack([here, route]) if snapped else route
 
     def _park_for_replanning(self) -> None:
         """Charge the compute since the last plan as simulated time the platform spends parked.
