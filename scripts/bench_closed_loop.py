@@ -24,11 +24,9 @@ import numpy as np
 from asvsim.control.waypoint import WaypointController
 from asvsim.control.config import ControllerConfig
 from asvsim.platforms.control_eval import CommandRecorder, fly, lawnmower_course, track_figures
-from asvsim.platforms.tuning import Scenario, physical_loop_factory
+from asvsim.platforms.tuning import BENCHMARK_SCENARIO as SCENARIO
+from asvsim.platforms.tuning import physical_loop_factory
 from asvsim.physics.vessel import VesselSim
-
-SCENARIO = Scenario(seed=3, current_speed=0.3, current_toward_deg=90.0, wind_speed=5.0,
-                    wind_toward_deg=45.0, gust_std=1.0)
 
 
 def _loop_rtf(duration: float) -> tuple[dict, list, object]:

@@ -24,7 +24,7 @@ def test_import_asvsim_imports_no_layer_until_asked():
     after = json.loads(_python(
         "import sys, json, asvsim; asvsim.TrialConfig; print(json.dumps(sorted(sys.modules)))"))
     assert "asvsim.mission.config" in after and "asvsim.mission.loop" not in after
-    heavy = {"numpy", "mujoco", "scipy", "filterpy", "casadi", "pyproj", "matplotlib"}
+    heavy = {"numpy", "mujoco", "scipy", "filterpy", "casadi", "pyproj", "matplotlib", "gymnasium"}
     assert not heavy & {m.split(".")[0] for m in after}  # a config is built without the simulator
 
 

@@ -2,7 +2,10 @@
 
 One step = one period of the controller (``control_rate_hz``, 10 Hz by default) of
 :class:`asvsim.platforms.loop.PhysicalLoop`: physics, IMU, heading, GNSS and the EKF run as in a
-trial; the agent's action takes the waypoint controller's place.
+trial; the agent's action takes the waypoint controller's place. The observation is the estimate
+the loop hands a controller at a control tick (that instant's sensors included), so a step runs
+from one physics step after a tick to one physics step after the next: the action is in force one
+physics step (10 ms) later than a controller's would be, and an episode starts one physics step in.
 
 Action: ``Box([-1, 1]^2)``, the (left, right) thruster commands, held for the step. An action
 outside the box, NaN or of the wrong shape is a ValueError raised before the boat moves (never
@@ -48,12 +51,16 @@ MAX_SEED = 2 ** 31 - 2
 
 
 class HeldCommand:
-    """The loop's controller during a step: the agent's (left, right), held."""
+    """The loop's controller: holds the agent's (left, right) and keeps the estimate and time [s]
+    the loop showed it at its last control tick (what a controller would have steered by)."""
 
     def __init__(self) -> None:
         self.value = (0.0, 0.0)
+        self.estimate = None
+        self.time = 0.0
 
     def command(self, estimate, t: float) -> tuple[float, float]:
+        self.estimate, self.time = estimate, t
         return self.value
 
 
@@ -84,7 +91,7 @@ class HelmEnv(gym.Env):
             raise ValueError(f"render_mode: {render_mode!r} is not None or one of {self.metadata['render_modes']}")
         self.cfg = helm_config(config, overrides)
         self.render_mode = render_mode
-        self._make_loop = physical_loop_factory(self.cfg.boat)
+        self.make_loop = physical_loop_factory(self.cfg.boat)
         self.observation_space = spaces.Box(-OBS_LIMITS, OBS_LIMITS, dtype=np.float64)
         self.action_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float64)
         self.loop = None
@@ -106,8 +113,12 @@ class HelmEnv(gym.Env):
             raise ValueError(f"reset: options['scenario'] must be an asvsim.platforms.tuning.Scenario, "
                              f"got {type(scenario).__name__}")
         self.scenario = scenario
-        self.loop, self.model = self._make_loop(scenario)
+        self.loop, self.model = self.make_loop(scenario)
         self.dt = 1.0 / self.loop.cfg.control_rate_hz
+        # Steps end one physics step past a control tick, so that the observation is the estimate
+        # the loop hands a controller at the tick (sensors of that instant included).
+        self._held.value = (0.0, 0.0)
+        self.loop.run_for(self.loop.sim.dt, self._held)
         start = np.array(self.loop.truth.position[:2], dtype=float)
         c = self.cfg
         self.course = lawnmower_course(c.course_length_m, c.course_spacing_m, c.course_rows, origin=tuple(start))
@@ -134,13 +145,14 @@ class HelmEnv(gym.Env):
         along_before = leg_coordinates(*self.loop.truth.position[:2], *leg)[0]
         self._over = True  # until the step completes: a step that raised leaves no half episode
         self._held.value = (float(a[0]), float(a[1]))
+        self.loop.command = self._held.value  # in force from now: one physics step after the tick
         self.loop.run_for(self.dt, self._held)
         truth = self.loop.truth
         along, cross, _, _ = leg_coordinates(*truth.position[:2], *leg)
         progress = along - along_before
         effort = 0.5 * float(a[0] ** 2 + a[1] ** 2)
         reward = c.w_progress * progress - (c.w_xte * abs(cross) + c.w_effort * effort) * self.dt
-        self._advance(self.loop.estimate.position)
+        self._advance(self._held.estimate.position)
         self._record(truth, a)
         done = self._index >= len(self.course)
         terminated = bool(done or self._outside(truth.position) or self._capsized(truth.rpy))
@@ -180,8 +192,18 @@ class HelmEnv(gym.Env):
                      np.array(self.course))
 
     # ----------------------------------------------------------------- observation, info, render
+    @property
+    def estimate(self):
+        """The EKF's estimate at the last control tick (the observation's source; a NavEstimate)."""
+        return self._held.estimate
+
+    @property
+    def estimate_time(self) -> float:
+        """The time [s] of :attr:`estimate`."""
+        return self._held.time
+
     def _observation(self) -> np.ndarray:
-        est = self.loop.estimate
+        est = self._held.estimate
         waypoint = self.course[min(self._index, len(self.course) - 1)]
         obs = np.array([*est.nu[:3], *to_body(waypoint, est.position, est.yaw),
                         *to_body(self._leg_start, est.position, est.yaw), est.roll, est.pitch], dtype=np.float64)

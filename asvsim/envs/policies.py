@@ -23,6 +23,7 @@ import numpy as np
 
 from asvsim.control.waypoint import WaypointController
 from asvsim.mission.loop import build_planner, planning_start
+from asvsim.platforms.control_eval import fly, track_figures
 from planning import InformativePlanner
 
 
@@ -99,8 +100,8 @@ class LosPolicy:
         self.controller.set_waypoints(env.course)
 
     def __call__(self, observation, info):
-        loop = self.env.loop
-        return np.array(self.controller.command(loop.estimate, loop.time), dtype=float)
+        env = self.env
+        return np.array(self.controller.command(env.estimate, env.estimate_time), dtype=float)
 
 
 def run_episode(env, policy, seed: int | None = None, options: dict | None = None, max_steps: int | None = None) -> dict:
@@ -109,10 +110,25 @@ def run_episode(env, policy, seed: int | None = None, options: dict | None = Non
     Returns {"return", "steps", "terminated", "truncated", "info" (the last step's)}.
     """
     observation, info = env.reset(seed=seed, options=options)
-    policy.reset(observation, info)
+    if hasattr(policy, "reset"):  # a plain function is a policy too
+        policy.reset(observation, info)
     total, steps, terminated, truncated = 0.0, 0, False, False
     while not (terminated or truncated) and (max_steps is None or steps < max_steps):
         observation, reward, terminated, truncated, info = env.step(policy(observation, info))
         total += reward
         steps += 1
     return {"return": total, "steps": steps, "terminated": terminated, "truncated": truncated, "info": info}
+
+
+def los_against_benchmark(env, scenario) -> tuple[dict, dict]:
+    """Track figures (``track_figures``) of :class:`LosPolicy` in the Helm-v0 ``env`` under
+    ``scenario``, and of the closed-loop benchmark's run (``fly``: the same controller driving the
+    loop itself) on the same course, weather and noise seed: (env's, benchmark's)."""
+    env = env.unwrapped
+    run_episode(env, LosPolicy(env), options={"scenario": scenario})
+    ctl_cfg = env.cfg.controller
+    ours = track_figures(env.trace(), ctl_cfg.speed, ctl_cfg.hit_radius)
+    loop, model = env.make_loop(scenario)
+    course = np.array(env.course) - env.start + np.asarray(loop.truth.position[:2])
+    trace = fly(loop, WaypointController(ctl_cfg, model), course, max_time=env.cfg.time_limit_s)
+    return ours, track_figures(trace, ctl_cfg.speed, ctl_cfg.hit_radius)

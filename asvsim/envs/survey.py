@@ -25,6 +25,10 @@ south, column 0 west; cells off the reachable water read 0; values clipped to th
 world's bounds; ``budget`` (1,), the fraction of the budget left (samples and simulated time,
 whichever is scarcer).
 
+Info: ``samples``, ``sim_time_s``, ``distance_m``, ``nmse`` and ``mean_var`` of the map now
+(before the first sample: 1 and the empty model's), ``reestimated`` (the step ended on an accepted
+re-estimation), ``reached`` (it ended at its waypoint).
+
 Reward (``reward=``): ``"nmse"``, the step's reduction of the map's NMSE over the evaluation
 grid (the trial's metric; before the first sample it counts as 1, the NMSE of a flat map at the
 truth's mean), so an episode's return is 1 - final NMSE; or ``"variance"``, the reduction of
@@ -205,9 +209,8 @@ class SurveyEnv(gym.Env):
         self._over = False
         self._last_target = None
         self._score = 1.0  # NMSE of a flat map at the truth's mean, or V / V0 of the initial model
-        if self.reward_kind == "variance":
-            _, var = initial_model(cfg, self.world).predict(self.world.eval_grid.points)
-            self._v0 = float(np.mean(var))
+        _, var = initial_model(cfg, self.world).predict(self.world.eval_grid.points)
+        self._v0 = float(np.mean(var))
         return self._observation(), self._info(reestimated=False, reached=False)
 
     def step(self, action):
@@ -299,7 +302,8 @@ class SurveyEnv(gym.Env):
         last = self.recorder.metrics[-1] if self.recorder.metrics else None
         return {"samples": m.samples, "sim_time_s": float(m.platform.time),
                 "distance_m": float(m.platform.distance_m),
-                "nmse": last.nmse if last else math.nan, "mean_var": last.mean_var if last else math.nan,
+                # before the first sample: what the rewards start from (flat map, empty model)
+                "nmse": last.nmse if last else 1.0, "mean_var": last.mean_var if last else self._v0,
                 "reestimated": reestimated, "reached": reached}
 
     # ----------------------------------------------------------------- render

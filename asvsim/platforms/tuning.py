@@ -73,6 +73,11 @@ class Scenario:
     gust_std: float
 
 
+#: The closed-loop benchmark's weather (scripts/bench_closed_loop.py; Helm-v0's LOS check).
+BENCHMARK_SCENARIO = Scenario(seed=3, current_speed=0.3, current_toward_deg=90.0, wind_speed=5.0,
+                              wind_toward_deg=45.0, gust_std=1.0)
+
+
 def draw_scenarios(seed: int, count: int, name: str, current_max: float = 0.4,
                    wind_range: tuple[float, float] = (2.0, 7.0)) -> list[Scenario]:
     """``count`` scenarios from the random stream ``tuning.<name>`` of ``seed`` (train and

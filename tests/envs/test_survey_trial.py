@@ -11,8 +11,8 @@ from asvsim.mission.run import run_trial
 from asvsim.mission.trial import METRICS_COLUMNS
 
 pytest.importorskip("gymnasium")
-from asvsim.envs.policies import InformativePolicy, run_episode  # noqa: E402
-from asvsim.envs.survey import SurveyEnv  # noqa: E402
+from asvsim.envs.policies import InformativePolicy, run_episode
+from asvsim.envs.survey import SurveyEnv
 
 # Short, but with plans cut by accepted re-estimations and plans run to their end (measured:
 # 4 accepted re-estimations, 6 plans), so both ways rho restarts are exercised.
