@@ -39,7 +39,7 @@ from gymnasium import spaces
 from asvsim.control.guidance import leg_coordinates
 from asvsim.core.frames import into_axes_xy
 from asvsim.envs.config import HelmConfig
-from asvsim.envs.render import map_frame
+from asvsim.envs.render import frame
 from asvsim.errors import ConfigError
 from asvsim.platforms.control_eval import Trace, lawnmower_course
 from asvsim.platforms.tuning import Scenario, draw_scenarios, physical_loop_factory
@@ -214,11 +214,12 @@ class HelmEnv(gym.Env):
                 "progress_m": float(progress)}
 
     def render(self):
-        """An RGB frame (h, w, 3) uint8: the course, the true track and the boat."""
+        """An RGB frame (h, w, 3) uint8 (:mod:`asvsim.envs.render`) of the fence's box: the course,
+        the true track, the boat and its current waypoint."""
         if self.render_mode != "rgb_array" or self.loop is None:
             return None
+        low, high = self._box
         track = np.vstack([self.start, *self._records["position"]])
         target = self.course[min(self._index, len(self.course) - 1)]
-        return map_frame(None, None, None, track, self.loop.truth.position[:2], target,
-                         title=f"Helm-v0: t = {self.loop.time:.1f} s, waypoint {self._index}/{len(self.course)}",
-                         course=np.vstack([self.start, self.course]))
+        return frame((low[0], high[0], low[1], high[1]), track, self.loop.truth.position[:2], target,
+                     course=np.vstack([self.start, self.course]))

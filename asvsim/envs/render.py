@@ -1,40 +1,94 @@
-"""The environments' ``rgb_array`` frames: a map (or the course) in ENU metres with the track.
+"""The environments' ``rgb_array`` frames, drawn with numpy (milliseconds a frame, no plotting library).
 
-matplotlib's object API (``Figure`` + Agg canvas, no pyplot state), imported when a frame is drawn.
+A frame shows a box of the ENU plane, north up: optionally a map (ny, nx) of cell values (blue:
+light shallow to dark deep, tan where NaN), a course (grey), the track (red), the boat (a red
+square) and the target (a black cross). Pixel (row, col) is the point
+x = xmin + (col + 0.5) / width * (xmax - xmin), y = ymax - (row + 0.5) / height * (ymax - ymin).
 """
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 
-#: Frame size [inches] at FRAME_DPI: 480 x 400 pixels.
-FRAME_SIZE_IN = (4.8, 4.0)
-FRAME_DPI = 100
+#: Frame width [pixels]; the height follows the box's aspect ratio.
+FRAME_WIDTH = 320
+LAND = np.array([216, 201, 163], dtype=np.uint8)
+WATER = np.array([210, 230, 245], dtype=np.uint8)
+SHALLOW, DEEP = np.array([198, 225, 240.0]), np.array([8, 48, 107.0])
+TRACK = np.array([214, 39, 40], dtype=np.uint8)
+COURSE = np.array([90, 90, 90], dtype=np.uint8)
+TARGET = np.array([0, 0, 0], dtype=np.uint8)
 
 
-def map_frame(xs, ys, values, track, boat, target, title: str, course=None) -> np.ndarray:
-    """(h, w, 3) uint8: ``values`` (ny, nx) at cell centres ``xs``, ``ys`` [m] (NaN: not drawn; None:
-    no map), ``track`` (k, 2) [m], the ``boat`` (2,) and ``target`` (2,) or None, ``course`` (n, 2) or None."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
+class Canvas:
+    """An RGB frame over ``bounds`` (xmin, xmax, ymin, ymax) [m], ``width`` pixels wide."""
 
-    fig = Figure(figsize=FRAME_SIZE_IN, dpi=FRAME_DPI)
-    canvas = FigureCanvasAgg(fig)
-    ax = fig.add_subplot()
+    def __init__(self, bounds, width: int = FRAME_WIDTH):
+        self.xmin, self.xmax, self.ymin, self.ymax = (float(v) for v in bounds)
+        self.width = int(width)
+        self.height = max(1, round(width * (self.ymax - self.ymin) / (self.xmax - self.xmin)))
+        self.image = np.empty((self.height, self.width, 3), dtype=np.uint8)
+        self.image[:] = WATER
+
+    def pixel(self, xy) -> tuple[np.ndarray, np.ndarray]:
+        """(rows, cols) of the points ``xy`` (k, 2) [m] (may fall outside the frame)."""
+        p = np.asarray(xy, dtype=float).reshape(-1, 2)
+        cols = np.floor((p[:, 0] - self.xmin) / (self.xmax - self.xmin) * self.width).astype(int)
+        rows = np.floor((self.ymax - p[:, 1]) / (self.ymax - self.ymin) * self.height).astype(int)
+        return rows, cols
+
+    def map(self, values) -> None:
+        """Colour every pixel by the cell of ``values`` (ny, nx; row 0 south) it falls in."""
+        values = np.asarray(values, dtype=float)
+        ny, nx = values.shape
+        cols = (np.arange(self.width) + 0.5) * nx // self.width
+        rows = ny - 1 - ((np.arange(self.height) + 0.5) * ny // self.height)
+        cell = values[rows.astype(int)[:, None], cols.astype(int)[None, :]]
+        finite = np.isfinite(cell)
+        low, high = (np.min(cell[finite]), np.max(cell[finite])) if finite.any() else (0.0, 1.0)
+        t = np.clip(np.nan_to_num((cell - low) / (high - low if high > low else 1.0)), 0.0, 1.0)[..., None]
+        self.image[:] = np.where(finite[..., None], (SHALLOW + t * (DEEP - SHALLOW)).astype(np.uint8), LAND)
+
+    def dots(self, xy, colour, radius: int = 0) -> None:
+        """Squares of side 2 radius + 1 pixels at the points ``xy`` (k, 2) [m]; those outside are left out."""
+        rows, cols = self.pixel(xy)
+        for dr in range(-radius, radius + 1):
+            for dc in range(-radius, radius + 1):
+                r, c = rows + dr, cols + dc
+                inside = (r >= 0) & (r < self.height) & (c >= 0) & (c < self.width)
+                self.image[r[inside], c[inside]] = colour
+
+    def polyline(self, xy, colour) -> None:
+        """The polyline through ``xy`` (k, 2) [m], sampled at about half a pixel."""
+        p = np.asarray(xy, dtype=float).reshape(-1, 2)
+        if len(p) < 2:
+            self.dots(p, colour)
+            return
+        step = 0.5 * (self.xmax - self.xmin) / self.width
+        for a, b in itertools.pairwise(p):
+            n = max(2, int(np.ceil(np.hypot(*(b - a)) / step)) + 1)
+            self.dots(a + np.linspace(0.0, 1.0, n)[:, None] * (b - a), colour)
+
+    def cross(self, xy, colour, radius: int = 4) -> None:
+        rows, cols = self.pixel(xy)
+        for k in range(-radius, radius + 1):
+            for r, c in ((rows + k, cols + k), (rows + k, cols - k)):
+                inside = (r >= 0) & (r < self.height) & (c >= 0) & (c < self.width)
+                self.image[r[inside], c[inside]] = colour
+
+
+def frame(bounds, track, boat, target=None, values=None, course=None) -> np.ndarray:
+    """(h, w, 3) uint8 over ``bounds``: ``values`` (ny, nx) map or None, ``course`` (n, 2) or None,
+    ``track`` (k, 2), ``boat`` (2,) and ``target`` (2,) or None, all ENU [m]."""
+    canvas = Canvas(bounds)
     if values is not None:
-        mesh = ax.pcolormesh(xs, ys, values, shading="nearest", cmap="viridis_r")
-        fig.colorbar(mesh, ax=ax, label="mean depth [m]")
+        canvas.map(values)
     if course is not None:
-        ax.plot(course[:, 0], course[:, 1], "k--", lw=0.8, marker="o", ms=3)
-    track = np.asarray(track, dtype=float).reshape(-1, 2)
-    ax.plot(track[:, 0], track[:, 1], "-", color="tab:red", lw=1.0)
-    ax.plot(*np.asarray(boat, dtype=float), "o", color="tab:red", ms=5)
+        canvas.polyline(course, COURSE)
+    canvas.polyline(track, TRACK)
     if target is not None:
-        ax.plot(*np.asarray(target, dtype=float), "x", color="k", ms=7)
-    ax.set_xlabel("east [m]")
-    ax.set_ylabel("north [m]")
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.set_title(title, fontsize=9)
-    fig.tight_layout()
-    canvas.draw()
-    return np.asarray(canvas.buffer_rgba())[..., :3].copy()
+        canvas.cross(target, TARGET)
+    canvas.dots(boat, TRACK, radius=2)
+    return canvas.image

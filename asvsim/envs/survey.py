@@ -59,7 +59,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from asvsim.envs.render import map_frame
+from asvsim.envs.render import frame
 from asvsim.errors import ConfigError, WorldError
 from asvsim.mission.config import TrialConfig
 from asvsim.mission.loop import (
@@ -308,13 +308,13 @@ class SurveyEnv(gym.Env):
 
     # ----------------------------------------------------------------- render
     def render(self):
-        """An RGB frame (h, w, 3) uint8: the mean map on the planning grid, the track and the target."""
+        """An RGB frame (h, w, 3) uint8 (:mod:`asvsim.envs.render`): the mean map on the planning grid,
+        the true track and the target."""
         if self.render_mode != "rgb_array" or self.mission is None:
             return None
         mean = np.where(self.grid.feasible, self._observation()["mean"], np.nan)
-        return map_frame(self.grid.xs, self.grid.ys, mean, self.recorder.path("true"),
-                         self.mission.platform.position, self._last_target,
-                         title=f"{self.world.name}: {self.mission.samples} samples")
+        return frame(self.world.bathymetry.bounds, self.recorder.path("true"), self.mission.platform.position,
+                     self._last_target, values=mean)
 
     def close(self) -> None:
         if self.mission is not None:

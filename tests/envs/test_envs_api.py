@@ -42,9 +42,10 @@ def test_check_env_survey_kinematic(action, reward):
     checked(small_survey(action=action, reward=reward, render_mode="rgb_array"))
 
 
-@pytest.mark.slow
 def test_check_env_survey_mujoco():
-    checked(small_survey(platform="mujoco", samples=3))
+    """The MuJoCo boat on a static world (3 pings at 10 Hz, no re-planning park: ~4 s)."""
+    checked(small_survey(platform="mujoco", samples=3, ping_hz=10.0,
+                         planning=PlanningConfig(grid_shape=(5, 6), replan_fixed_s=0.0)))
 
 
 def test_check_env_helm():
@@ -137,3 +138,19 @@ def test_step_after_the_budget_is_spent_is_refused():
     assert terminated
     with pytest.raises(RuntimeError, match="reset"):
         env.step(0)
+
+
+def test_frames_put_the_boat_and_the_target_where_they_are():
+    from asvsim.envs.render import TARGET, TRACK, Canvas
+
+    env = small_survey(world="ocean", render_mode="rgb_array").unwrapped
+    env.reset(seed=2)
+    env.step(7)
+    image = env.render()
+    xmin, xmax, ymin, ymax = env.world.bathymetry.bounds
+    canvas = Canvas(env.world.bathymetry.bounds)
+    assert image.shape == (round(320 * (ymax - ymin) / (xmax - xmin)), 320, 3) and image.dtype == np.uint8
+    for xy, colour in ((env.mission.platform.position, TRACK), (env.grid.points[7], TARGET)):
+        col = int((xy[0] - xmin) / (xmax - xmin) * 320)  # the module's pixel rule, written out
+        row = int((ymax - xy[1]) / (ymax - ymin) * canvas.height)
+        assert np.array_equal(image[min(row, canvas.height - 1), min(col, 319)], colour)

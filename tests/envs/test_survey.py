@@ -56,16 +56,22 @@ def test_rho_restarts_every_plan_length_steps():
 
 
 def test_lawnmower_policy_follows_the_trials_sweep():
-    env = SurveyEnv(action="box", random_start=False, kinematic=KinematicConfig(step_m=20.0), **SMALL)
+    """One sweep end point per step, in the trial's order; a step cut short by a re-estimation is
+    asked for again."""
+    env = SurveyEnv(action="box", random_start=False, samples=400, eval_max_nodes=300, capacity=10)
     policy = LawnmowerPolicy(env, "low")
     obs, info = env.reset(seed=0)
     policy.reset(obs, info)
     sweep = build_planner(replace(env.cfg, planner="lawnmower-low"), env.world, env.fence).plan(None, env.start)
-    targets = []
-    for _ in range(4):
+    visited, cut = [], 0
+    while len(visited) < 4:
         action = policy(obs, info)
-        targets.append(env.target_of(action))
+        target = env.target_of(action)
         obs, _, terminated, _, info = env.step(action)
-        if terminated:
-            break
-    assert np.allclose(targets, sweep[:len(targets)], atol=1e-9)
+        assert not terminated
+        cut += info["reestimated"]
+        if info["reached"]:
+            visited.append(target)
+            assert np.allclose(obs["position"], target, rtol=0, atol=1e-9)  # the kinematic platform got there
+    assert np.allclose(visited, sweep[:4], rtol=0, atol=1e-9)
+    assert cut >= 1  # the repeat after a cut step was exercised
