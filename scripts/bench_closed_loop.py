@@ -21,12 +21,17 @@ import time
 
 import numpy as np
 
-from asvsim.control.waypoint import WaypointController
 from asvsim.control.config import ControllerConfig
-from asvsim.platforms.control_eval import CommandRecorder, fly, lawnmower_course, track_figures
+from asvsim.control.waypoint import WaypointController
+from asvsim.physics.vessel import VesselSim
+from asvsim.platforms.control_eval import (
+    CommandRecorder,
+    fly,
+    lawnmower_course,
+    track_figures,
+)
 from asvsim.platforms.tuning import BENCHMARK_SCENARIO as SCENARIO
 from asvsim.platforms.tuning import physical_loop_factory
-from asvsim.physics.vessel import VesselSim
 
 
 def _loop_rtf(duration: float) -> tuple[dict, list, object]:

@@ -1,16 +1,29 @@
 """The Helm environment's configuration (light: no gymnasium, numpy or MuJoCo at import).
 
-The Survey environment is configured by a :class:`~asvsim.mission.config.TrialConfig` (it is
+:func:`with_keys` applies the keyword arguments of ``gymnasium.make`` to either. The Survey
+environment is configured by a :class:`~asvsim.mission.config.TrialConfig` (it is
 the trial's mission), so only ``asvsim/Helm-v0`` has a table of its own.
 """
 
 from __future__ import annotations
 
-from dataclasses import field
+from dataclasses import field, replace
 
 from asvsim.control.config import ControllerConfig
 from asvsim.core.config import bounds, config_class, dotted_key
 from asvsim.errors import ConfigError
+
+
+def with_keys(config, cls: type, overrides: dict):
+    """``config`` (an instance of the config class ``cls``) with the top-level keys ``overrides``
+    replaced, checked as the class checks itself; an unknown key is a ConfigError naming it."""
+    if not isinstance(config, cls):
+        raise TypeError(f"config must be a {cls.__name__}, got {type(config).__name__}")
+    known = set(cls.__dataclass_fields__)
+    unknown = sorted(set(overrides) - known)
+    if unknown:
+        raise ConfigError(f"{unknown[0]}: not a {cls.__name__} key (known: {', '.join(sorted(known))})")
+    return replace(config, **overrides)
 
 
 @config_class(root=True)

@@ -29,7 +29,6 @@ cross-track figures are those of the closed-loop benchmark (``track_figures``).
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 from typing import ClassVar
 
 import gymnasium as gym
@@ -38,9 +37,8 @@ from gymnasium import spaces
 
 from asvsim.control.guidance import leg_coordinates
 from asvsim.core.frames import into_axes_xy
-from asvsim.envs.config import HelmConfig
+from asvsim.envs.config import HelmConfig, with_keys
 from asvsim.envs.render import frame
-from asvsim.errors import ConfigError
 from asvsim.platforms.control_eval import Trace, lawnmower_course
 from asvsim.platforms.tuning import Scenario, draw_scenarios, physical_loop_factory
 
@@ -66,14 +64,7 @@ class HeldCommand:
 
 def helm_config(config: HelmConfig | None, overrides: dict) -> HelmConfig:
     """``config`` (default HelmConfig()) with ``overrides`` (HelmConfig keys)."""
-    config = HelmConfig() if config is None else config
-    if not isinstance(config, HelmConfig):
-        raise TypeError(f"config must be a HelmConfig, got {type(config).__name__}")
-    known = set(HelmConfig.__dataclass_fields__)
-    unknown = sorted(set(overrides) - known)
-    if unknown:
-        raise ConfigError(f"{unknown[0]}: not a HelmConfig key (known: {', '.join(sorted(known))})")
-    return replace(config, **overrides)
+    return with_keys(HelmConfig() if config is None else config, HelmConfig, overrides)
 
 
 def to_body(point, position, yaw: float) -> tuple[float, float]:

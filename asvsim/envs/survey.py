@@ -59,8 +59,9 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from asvsim.envs.config import with_keys
 from asvsim.envs.render import frame
-from asvsim.errors import ConfigError, WorldError
+from asvsim.errors import WorldError
 from asvsim.mission.config import TrialConfig
 from asvsim.mission.loop import (
     Mission,
@@ -103,15 +104,8 @@ class AgentWaypoint:
 
 def trial_config(config: TrialConfig | None, overrides: dict) -> TrialConfig:
     """``config`` (default: kinematic, DEFAULT_SAMPLES samples) with ``overrides`` (TrialConfig keys)."""
-    if config is None:
-        config = TrialConfig(platform="kinematic", samples=DEFAULT_SAMPLES)
-    if not isinstance(config, TrialConfig):
-        raise TypeError(f"config must be a TrialConfig, got {type(config).__name__}")
-    known = set(TrialConfig.__dataclass_fields__)
-    unknown = sorted(set(overrides) - known)
-    if unknown:
-        raise ConfigError(f"{unknown[0]}: not a TrialConfig key (known: {', '.join(sorted(known))})")
-    return replace(config, **overrides)
+    default = TrialConfig(platform="kinematic", samples=DEFAULT_SAMPLES) if config is None else config
+    return with_keys(default, TrialConfig, overrides)
 
 
 class SurveyEnv(gym.Env):
