@@ -23,11 +23,11 @@ def small_survey(**kw):
     return gym.make("asvsim/Survey-v0", **{"planning": PlanningConfig(grid_shape=(5, 6)), **SMALL, **kw})
 
 
-def checked(env) -> None:
+def checked(env, skip_render_check: bool = False) -> None:
     """check_env with its warnings as errors (an observation outside its space is only a warning)."""
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        check_env(env.unwrapped)
+        check_env(env.unwrapped, skip_render_check=skip_render_check)
 
 
 def test_make_with_module_prefix_registers_and_builds_both():
@@ -43,9 +43,11 @@ def test_check_env_survey_kinematic(action, reward):
 
 
 def test_check_env_survey_mujoco():
-    """The MuJoCo boat on a static world (3 pings at 10 Hz, no re-planning park: ~4 s)."""
+    """The MuJoCo boat on a static world (3 pings at 10 Hz, no re-planning park; the frames are
+    the platform's position and the map, checked on the kinematic variants)."""
     checked(small_survey(platform="mujoco", samples=3, ping_hz=10.0,
-                         planning=PlanningConfig(grid_shape=(5, 6), replan_fixed_s=0.0)))
+                         planning=PlanningConfig(grid_shape=(5, 6), replan_fixed_s=0.0)),
+            skip_render_check=True)
 
 
 def test_check_env_helm():
@@ -118,6 +120,13 @@ def test_box_action_on_land_snaps_to_the_nearest_reachable_water_node():
     j, i = np.unravel_index(np.argmin(d2), d2.shape)
     assert np.array_equal(env.target_of(action), [gx[j, i], gy[j, i]])
     assert np.allclose(env.target_of(env.action_for(env.grid.points[4])), env.grid.points[4], rtol=0, atol=1e-12)
+
+
+def test_mujoco_on_a_dynamic_world_is_refused_at_make():
+    from asvsim.errors import WorldError
+
+    with pytest.raises(WorldError, match="dynamic"):
+        gym.make("asvsim/Survey-v0", world="dynamic", platform="mujoco", samples=5)
 
 
 def test_unknown_config_key_is_a_config_error_naming_it():

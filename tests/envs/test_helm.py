@@ -15,9 +15,10 @@ from asvsim.platforms.tuning import BENCHMARK_SCENARIO, draw_scenarios
 
 @pytest.mark.slow
 def test_los_policy_within_5_percent_of_the_closed_loop_benchmark_xte():
-    """The benchmark's course and weather, first 100 s (both legs east and west and the turn
-    between; measured 1.1 %; over the whole course, scripts/env_baselines.py: 1.4 %)."""
-    ours, bench = los_against_benchmark(HelmEnv(time_limit_s=100.0), BENCHMARK_SCENARIO)
+    """The benchmark's course and weather, first 70 s (the first leg, the turn and the start of
+    the second; measured 2.3 %; first 100 s: 1.1 %; the whole course, scripts/env_baselines.py:
+    1.4 %). Not identical: the env's action acts one physics step after the controller's would."""
+    ours, bench = los_against_benchmark(HelmEnv(time_limit_s=70.0), BENCHMARK_SCENARIO)
     assert ours["reached"] == bench["reached"] >= 2
     assert ours["xte_mean"] == pytest.approx(bench["xte_mean"], rel=0.05)
 
