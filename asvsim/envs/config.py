@@ -62,7 +62,7 @@ class HelmConfig:
     w_progress: float = field(default=1.0, metadata=bounds(ge=0))
     w_xte: float = field(default=1.0, metadata=bounds(ge=0))
     w_effort: float = field(default=0.2, metadata=bounds(ge=0))
-    controller: ControllerConfig = field(default_factory=lambda: ControllerConfig(guidance="los"))
+    controller: ControllerConfig = field(default_factory=ControllerConfig)  # ILOS by default
     boat: str = field(default="asv", metadata=bounds(choices=("asv", "otter")))
 
     def __post_init__(self) -> None:

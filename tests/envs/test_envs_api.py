@@ -42,15 +42,18 @@ def test_check_env_survey_kinematic(action, reward):
     checked(small_survey(action=action, reward=reward, render_mode="rgb_array"))
 
 
-def test_check_env_survey_mujoco():
+@pytest.mark.parametrize("action, reward", [("discrete", "nmse"), ("box", "variance")])
+def test_check_env_survey_mujoco(action, reward):
     """The MuJoCo boat on a static world (3 pings at 10 Hz, no re-planning park; the frames are
     the platform's position and the map, checked on the kinematic variants)."""
-    checked(small_survey(platform="mujoco", samples=3, ping_hz=10.0,
+    checked(small_survey(platform="mujoco", samples=3, ping_hz=10.0, action=action, reward=reward,
                          planning=PlanningConfig(grid_shape=(5, 6), replan_fixed_s=0.0)),
             skip_render_check=True)
 
 
 def test_check_env_helm():
+    """The default boat (the otter's loop takes ~0.7 s to build, and check_env resets 8 times;
+    its episode was run by hand: docs/notes/issue-19.md)."""
     checked(gym.make("asvsim/Helm-v0", time_limit_s=1.0, render_mode="rgb_array"))
 
 
