@@ -52,8 +52,8 @@ def test_check_env_survey_mujoco(action, reward):
 
 
 def test_check_env_helm():
-    """The default boat (the otter's loop takes ~0.7 s to build, and check_env resets 8 times;
-    its episode was run by hand: docs/notes/issue-19.md)."""
+    """The default boat (the otter's first loop costs ~4 s of one-time set-up; its episode was
+    run by hand: docs/notes/issue-19.md)."""
     checked(gym.make("asvsim/Helm-v0", time_limit_s=1.0, render_mode="rgb_array"))
 
 
