@@ -6,7 +6,8 @@ import json
 import numpy as np
 import pytest
 
-from learning import (MAX_MEAN_VAR_RATIO, PIN_TOL, ExactGP, RefitReport, SparseOnlineGP, SquaredExponentialARD,
+from learning import (MAX_MEAN_VAR_RATIO, PIN_TOL, ExactGP, RefitReport, SOGPBreakdown, SparseOnlineGP,
+                      SquaredExponentialARD,
                       fit_hyperparameters, loo_log_likelihood)
 from tests.learning.test_loo import _gp_draw
 from tests.learning.test_sogp import _field, _state
@@ -148,6 +149,63 @@ def test_a_noise_that_runs_to_the_floor_of_the_default_box_is_rejected():
         assert np.array_equal(a, b)
 
 
+def test_with_a_stated_noise_floor_a_fit_on_it_is_accepted_and_applied():
+    # Exact samples (no noise): LOO wants sn2 -> 0 and stops on the floor. Stated as a floor, that
+    # says "noise at most the floor": accepted, reported in at_floor, and applied.
+    rng = np.random.default_rng(4)
+    g = np.arange(9) * 15.0
+    X = np.stack(np.meshgrid(g, g), -1).reshape(-1, 2) + rng.uniform(-2, 2, (81, 2))
+    truth = SquaredExponentialARD(2.0, (10.0, 15.0))
+    y = 6.0 + np.linalg.cholesky(truth(X) + 1e-9 * np.eye(81)) @ rng.standard_normal(81)
+    floor = 1e-3
+    box = np.array([[-3.0, 3.0], [1.0, 5.0], [1.0, 5.0], [np.log(floor), 0.0]])
+    for noise_floor, reason in ((False, "pinned"), (True, "accepted")):
+        model = SparseOnlineGP(GRID_START, 0.3, capacity=100)
+        model.update_batch(X, y)
+        report = model.refit_hyperparameters(bounds=box, noise_floor=noise_floor)
+        assert report.reason == reason
+        assert report.hyperparameters_after.noise_var == pytest.approx(floor, rel=PIN_TOL)
+    assert report.at_floor == ("noise_var",) and report.pinned == ()
+    assert report.improvement > 1.0
+    # Independently: at the floor the LOO still rises towards smaller noise (the optimum lies below it).
+    fit = report.hyperparameters_after
+    _, grad = loo_log_likelihood(X, y - fit.prior_mean, fit.kernel, fit.noise_var)
+    assert grad[-1] < 0.0
+    assert model.noise_var == pytest.approx(floor, rel=PIN_TOL) and model.kernel.signal_var == fit.signal_var
+
+
+def test_a_floor_does_not_excuse_a_signal_variance_pressed_on_its_bound():
+    X, y = _gp_draw(3, 80, 150.0)  # true sf2 = 2
+    model = SparseOnlineGP(START, 0.3, capacity=100)
+    model.update_batch(X, y)
+    box = np.array([[-3.0, np.log(0.2)], [1.0, 6.0], [1.0, 6.0], [np.log(1e-3), 1.0]])  # sf2 <= 0.2
+    report = model.refit_hyperparameters(bounds=box, noise_floor=True)
+    assert report.reason == "pinned" and "signal_var" in report.pinned
+
+
+def test_a_tied_mean_variance_lets_sf2_fall_below_the_fixed_terms_floor():
+    # Start sb2 = sf2 = 30 where LOO finds sf2 ~ 4.3 (truth 2): with sb2 held at 30, learning keeps
+    # sf2 >= 30 / 3 and the fit presses on that floor (refused); tied, sb2 follows sf2 down.
+    X, y = _gp_draw(3, 80, 150.0)
+    start = SquaredExponentialARD(30.0, (50.0, 50.0), mean_var=30.0)
+    fixed = SparseOnlineGP(start, 0.3, capacity=100)
+    fixed.update_batch(X, y)
+    refused = fixed.refit_hyperparameters()
+    assert refused.reason == "pinned" and refused.pinned == ("signal_var",)
+    assert refused.hyperparameters_after.signal_var == pytest.approx(30.0 / MAX_MEAN_VAR_RATIO, rel=1e-3)
+    tied = SparseOnlineGP(start, 0.3, capacity=100)
+    tied.update_batch(X, y)
+    fit_set = tied.bv_inputs, tied.bv_targets
+    report = tied.refit_hyperparameters(tie_mean_var=True)
+    assert report.accepted and report.pinned == ()
+    assert tied.kernel.signal_var < 30.0 / MAX_MEAN_VAR_RATIO
+    assert tied.kernel.mean_var == pytest.approx(tied.kernel.signal_var, rel=1e-12)  # the ratio kept
+    # The judged objective is the LOO of the fit set at the fitted kernel (sb2 inside it).
+    fit = report.hyperparameters_after
+    assert report.objective_after == pytest.approx(
+        loo_log_likelihood(fit_set[0], fit_set[1] - fit.prior_mean, fit.kernel, fit.noise_var)[0], rel=1e-10)
+
+
 def test_a_parameter_fixed_by_equal_bounds_is_not_pinned():
     X, y = _gp_draw(3, 80, 150.0)
     model = SparseOnlineGP(START, 0.3, capacity=100)
@@ -219,7 +277,7 @@ def test_the_report_is_deterministic_json_ready_and_holds_no_wall_time():
     assert json.loads(json.dumps(d)) == d
     assert not any("time" in key or "wall" in key for key in d)
     assert set(d) >= {"accepted", "reason", "objective_before", "objective_after", "hyperparameters_before",
-                      "hyperparameters_after", "pinned"}
+                      "hyperparameters_after", "pinned", "at_floor"}
 
 
 def test_bad_refit_arguments_name_the_argument_and_change_nothing():
@@ -254,3 +312,27 @@ def test_with_a_mean_term_no_fit_may_take_sf2_below_the_sogp_range():
     assert plain.signal_var < 0.1
     with pytest.raises(ValueError, match="bounds"):
         model.refit_hyperparameters(bounds=[(-5.0, -1.0), (1.0, 4.0), (1.0, 4.0), (-9.0, 0.0)])
+
+
+def test_a_fit_whose_rebuild_breaks_down_is_refused_as_unstable_and_changes_nothing(monkeypatch):
+    X, y = _gp_draw(3, 80, 150.0)
+    model = SparseOnlineGP(START, 0.3, capacity=100)
+    model.update_batch(X, y)
+    before = _state(model)
+
+    def broken(*args, **kwargs):
+        raise SOGPBreakdown("state is no longer finite after ping 7")
+
+    monkeypatch.setattr(model, "with_hyperparameters", broken)
+    report = model.refit_hyperparameters()
+    assert not report.accepted and report.reason == "unstable" and "ping 7" in report.message
+    assert report.improvement > 1.0  # a fit that would have been accepted
+    for a, b in zip(before, _state(model)):
+        assert np.array_equal(a, b)
+
+
+def test_an_update_that_overflows_the_state_raises_a_breakdown():
+    model = SparseOnlineGP(SquaredExponentialARD(1.0, (1.0,)), 1e-3, capacity=5)
+    model.update([0.0], 1.0)
+    with pytest.raises(SOGPBreakdown, match="no longer finite after ping 1"):
+        model.update([0.01], 1e308)  # a finite target whose innovation overflows alpha
