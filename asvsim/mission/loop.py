@@ -38,17 +38,16 @@ from dataclasses import replace
 
 import numpy as np
 
-from learning import SOGPBreakdown, SparseOnlineGP, SquaredExponentialARD
-from planning import make_planner
-
 from asvsim.core import rng
 from asvsim.core.geo import Datum, LocalFrame
 from asvsim.errors import SimulationDiverged
-from asvsim.world.geofence import Geofence
-from asvsim.platforms.carriers import KinematicPlatform, MujocoPlatform
 from asvsim.mission.config import GPConfig, TrialConfig
+from asvsim.platforms.carriers import KinematicPlatform, MujocoPlatform
 from asvsim.sensors.sounder import Ping
 from asvsim.world.catalogue import World
+from asvsim.world.geofence import Geofence
+from learning import SOGPBreakdown, SparseOnlineGP, SquaredExponentialARD
+from planning import make_planner
 
 log = logging.getLogger(__name__)
 
@@ -136,7 +135,7 @@ def build_planner(cfg: TrialConfig, world: World, fence: Geofence):
     L ping_hz / speed_mps pings on the boat and L / step on the kinematic
     platform (passed as speed = step [m] at 1 Hz: one sample per step).
     """
-    common = dict(bounds=world.bathymetry.bounds, mask=fence.contains)
+    common = {"bounds": world.bathymetry.bounds, "mask": fence.contains}
     if cfg.planner == "informative":
         return make_planner("informative", n_waypoints=cfg.planning.n_waypoints,
                             shape=cfg.planning.grid_shape, **common)
