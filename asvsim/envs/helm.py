@@ -17,6 +17,10 @@ waypoint (wx, wy) and the start of its leg (sx, sy) in the body frame (FLU: x fo
 roll and pitch [rad]; clipped to the Box (OBS_LIMITS). After the last waypoint the current one
 stays the last.
 
+Render (``render_mode="rgb_array"``): ``render_view="map"`` (default) draws the course and the true
+track with numpy; ``"scene"`` is MuJoCo's 3-D view following the boat, where an OpenGL context is
+available (``MUJOCO_GL=egl`` on a headless machine).
+
 Course, weather, ends and reward: :class:`asvsim.envs.config.HelmConfig` (the closed-loop
 benchmark's lawnmower; reward = progress along the leg - cross-track error - effort). Seeding:
 ``reset(seed=s)`` draws the current, the wind and the boat's noise seed from s
@@ -38,12 +42,14 @@ from gymnasium import spaces
 from asvsim.control.guidance import leg_coordinates
 from asvsim.core.frames import into_axes_xy
 from asvsim.envs.config import HelmConfig, with_keys
-from asvsim.envs.render import frame
+from asvsim.envs.render import SceneView, frame
 from asvsim.platforms.control_eval import Trace, lawnmower_course
 from asvsim.platforms.tuning import Scenario, draw_scenarios, physical_loop_factory
 
 #: Observation bounds: surge and sway [m/s], yaw rate [rad/s], body-frame points [m], roll and pitch [rad].
 OBS_LIMITS = np.array([20.0, 20.0, 10.0, 1e4, 1e4, 1e4, 1e4, math.pi, math.pi])
+#: Frames of ``render()``: "map" (the course and the track, numpy) or "scene" (MuJoCo's 3-D view).
+RENDER_VIEWS = ("map", "scene")
 #: Largest noise seed drawn by ``reset()`` without a seed.
 MAX_SEED = 2 ** 31 - 2
 
@@ -77,11 +83,15 @@ class HelmEnv(gym.Env):
 
     metadata: ClassVar[dict] = {"render_modes": ["rgb_array"], "render_fps": 10}
 
-    def __init__(self, config: HelmConfig | None = None, *, render_mode: str | None = None, **overrides):
+    def __init__(self, config: HelmConfig | None = None, *, render_mode: str | None = None,
+                 render_view: str = "map", **overrides):
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(f"render_mode: {render_mode!r} is not None or one of {self.metadata['render_modes']}")
+        if render_view not in RENDER_VIEWS:
+            raise ValueError(f"render_view: {render_view!r} is not one of {list(RENDER_VIEWS)}")
         self.cfg = helm_config(config, overrides)
-        self.render_mode = render_mode
+        self.render_mode, self.render_view = render_mode, render_view
+        self._scene = None
         self.make_loop = physical_loop_factory(self.cfg.boat)
         self.observation_space = spaces.Box(-OBS_LIMITS, OBS_LIMITS, dtype=np.float64)
         self.action_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float64)
@@ -104,6 +114,7 @@ class HelmEnv(gym.Env):
             raise ValueError(f"reset: options['scenario'] must be an asvsim.platforms.tuning.Scenario, "
                              f"got {type(scenario).__name__}")
         self.scenario = scenario
+        self._close_scene()  # its renderer belongs to the old boat's model
         self.loop, self.model = self.make_loop(scenario)
         self.dt = 1.0 / self.loop.cfg.control_rate_hz
         # Steps end one physics step past a control tick, so that the observation is the estimate
@@ -205,12 +216,25 @@ class HelmEnv(gym.Env):
                 "progress_m": float(progress)}
 
     def render(self):
-        """An RGB frame (h, w, 3) uint8 (:mod:`asvsim.envs.render`) of the fence's box: the course,
-        the true track, the boat and its current waypoint."""
+        """An RGB frame (h, w, 3) uint8 (:mod:`asvsim.envs.render`): with ``render_view="map"`` the
+        fence's box with the course, the true track, the boat and its current waypoint; with
+        "scene" MuJoCo's 3-D view following the boat (needs ``MUJOCO_GL=egl`` when headless)."""
         if self.render_mode != "rgb_array" or self.loop is None:
             return None
+        if self.render_view == "scene":
+            if self._scene is None:
+                self._scene = SceneView(self.loop.sim)
+            return self._scene.frame(self.loop.sim)
         low, high = self._box
         track = np.vstack([self.start, *self._records["position"]])
         target = self.course[min(self._index, len(self.course) - 1)]
         return frame((low[0], high[0], low[1], high[1]), track, self.loop.truth.position[:2], target,
                      course=np.vstack([self.start, self.course]))
+
+    def _close_scene(self) -> None:
+        if self._scene is not None:
+            self._scene.close()
+            self._scene = None
+
+    def close(self) -> None:
+        self._close_scene()

@@ -92,3 +92,32 @@ def frame(bounds, track, boat, target=None, values=None, course=None) -> np.ndar
         canvas.cross(target, TARGET)
     canvas.dots(boat, TRACK, radius=2)
     return canvas.image
+
+
+class SceneView:
+    """MuJoCo's 3-D view of a VesselSim's boat, the camera following its hull (``render_view="scene"``).
+
+    Needs an OpenGL context, which MuJoCo picks when it is first imported: set ``MUJOCO_GL=egl``
+    (or ``osmesa``) in the environment on a headless machine. ``height``, ``width`` [pixels].
+    """
+
+    def __init__(self, sim, height: int = 240, width: int = FRAME_WIDTH):
+        import mujoco
+
+        try:
+            self.renderer = mujoco.Renderer(sim.model, height, width)
+        except Exception as exc:  # no display and no MUJOCO_GL: say what to do, not a GL trace
+            raise RuntimeError(f"render_view='scene' needs an OpenGL context (set MUJOCO_GL=egl before "
+                               f"asvsim is imported): {exc}") from exc
+        self.camera = mujoco.MjvCamera()
+        self.camera.type = mujoco.mjtCamera.mjCAMERA_TRACKING
+        self.camera.trackbodyid = mujoco.mj_name2id(sim.model, mujoco.mjtObj.mjOBJ_BODY, "hull")
+        self.camera.distance, self.camera.elevation, self.camera.azimuth = 8.0, -25.0, 200.0
+
+    def frame(self, sim) -> np.ndarray:
+        """(height, width, 3) uint8 of the boat now."""
+        self.renderer.update_scene(sim.data, camera=self.camera)
+        return self.renderer.render().copy()
+
+    def close(self) -> None:
+        self.renderer.close()

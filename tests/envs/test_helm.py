@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 import pytest
@@ -81,3 +82,20 @@ def test_weather_is_drawn_from_the_seed():
     assert env.scenario == BENCHMARK_SCENARIO
     with pytest.raises(ValueError, match="unknown option"):
         env.reset(options={"wind": 3.0})
+
+
+def test_an_unknown_render_view_is_refused():
+    with pytest.raises(ValueError, match="render_view"):
+        HelmEnv(render_view="3d")
+
+
+@pytest.mark.skipif(not os.environ.get("MUJOCO_GL"),
+                    reason="the 3-D view needs MUJOCO_GL (egl, osmesa) set before mujoco is imported")
+def test_scene_view_shows_the_hull_in_the_middle_of_the_frame():
+    env = HelmEnv(render_mode="rgb_array", render_view="scene")
+    env.reset(seed=0)
+    image = env.render()
+    assert image.shape == (240, 320, 3) and image.dtype == np.uint8
+    # the tracking camera keeps the lit hull in the middle; the void around it renders black
+    assert image[80:160, 100:220].max() > 100 and image[:30].max() < 30
+    env.close()
