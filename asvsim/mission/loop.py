@@ -38,17 +38,16 @@ from dataclasses import replace
 
 import numpy as np
 
-from learning import SOGPBreakdown, SparseOnlineGP, SquaredExponentialARD
-from planning import make_planner
-
 from asvsim.core import rng
 from asvsim.core.geo import Datum, LocalFrame
 from asvsim.errors import SimulationDiverged
-from asvsim.world.geofence import Geofence
-from asvsim.platforms.carriers import KinematicPlatform, MujocoPlatform
 from asvsim.mission.config import GPConfig, TrialConfig
+from asvsim.platforms.carriers import KinematicPlatform, MujocoPlatform
 from asvsim.sensors.sounder import Ping
 from asvsim.world.catalogue import World
+from asvsim.world.geofence import Geofence
+from learning import SOGPBreakdown, SparseOnlineGP, SquaredExponentialARD
+from planning import make_planner
 
 log = logging.getLogger(__name__)
 
@@ -136,7 +135,7 @@ def build_planner(cfg: TrialConfig, world: World, fence: Geofence):
     L ping_hz / speed_mps pings on the boat and L / step on the kinematic
     platform (passed as speed = step [m] at 1 Hz: one sample per step).
     """
-    common = dict(bounds=world.bathymetry.bounds, mask=fence.contains)
+    common = {"bounds": world.bathymetry.bounds, "mask": fence.contains}
     if cfg.planner == "informative":
         return make_planner("informative", n_waypoints=cfg.planning.n_waypoints,
                             shape=cfg.planning.grid_shape, **common)
@@ -292,12 +291,16 @@ class Mission:
             self.planner.reset()
             waypoints = self.planner.plan(self.model, here)
         self.recorder.plan(self.samples, waypoints)
-        route = self.fence.route(here, waypoints)
-        if snapped:
-            route = np.vstack([here, route])
+        route = self.route(here, snapped, waypoints)
         self.compute_s += time.perf_counter() - t0
         self._park_for_replanning()
         return route
+
+    def route(self, here: np.ndarray, snapped: bool, waypoints) -> np.ndarray:
+        """``waypoints`` (n, 2) [m] as a route (k, 2) from ``here``, detoured around land; a
+        ``snapped`` start (:func:`planning_start`) is its first node, so the platform goes there first."""
+        route = self.fence.route(here, waypoints)
+        return np.vstack([here, route]) if snapped else route
 
     def _park_for_replanning(self) -> None:
         """Charge the compute since the last plan as simulated time the platform spends parked.

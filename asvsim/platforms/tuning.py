@@ -23,19 +23,19 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Callable, Sequence
 
 import numpy as np
 from scipy.optimize import minimize
 from tqdm import tqdm
 
-from asvsim.core.config import bounds
-from asvsim.control.waypoint import WaypointController
 from asvsim.control.config import ControllerConfig
-from asvsim.platforms.control_eval import fly, track_figures
 from asvsim.control.model import ManeuveringModel
+from asvsim.control.waypoint import WaypointController
+from asvsim.core.config import bounds
 from asvsim.core.rng import stream
+from asvsim.platforms.control_eval import fly, track_figures
 
 
 @dataclass(frozen=True)
@@ -73,6 +73,11 @@ class Scenario:
     gust_std: float
 
 
+#: The closed-loop benchmark's weather (scripts/bench_closed_loop.py; Helm-v0's LOS check).
+BENCHMARK_SCENARIO = Scenario(seed=3, current_speed=0.3, current_toward_deg=90.0, wind_speed=5.0,
+                              wind_toward_deg=45.0, gust_std=1.0)
+
+
 def draw_scenarios(seed: int, count: int, name: str, current_max: float = 0.4,
                    wind_range: tuple[float, float] = (2.0, 7.0)) -> list[Scenario]:
     """``count`` scenarios from the random stream ``tuning.<name>`` of ``seed`` (train and
@@ -93,10 +98,9 @@ def draw_scenarios(seed: int, count: int, name: str, current_max: float = 0.4,
 
 def physical_loop_factory(model: str = "asv", timestep: float = 0.01) -> Callable:
     """make_loop(scenario) -> (PhysicalLoop, ManeuveringModel) for the boat ``model``."""
-    from asvsim.physics.config import CurrentConfig, WindConfig
+    from asvsim.physics.config import CurrentConfig, VesselConfig, WindConfig
     from asvsim.platforms.config import PhysicalLoopConfig
     from asvsim.platforms.loop import PhysicalLoop
-    from asvsim.physics.config import VesselConfig
 
     def make_loop(scenario: Scenario):
         vessel = VesselConfig(model=model, timestep=timestep,
