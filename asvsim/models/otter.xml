@@ -28,7 +28,7 @@
     <numeric name="linear_damping" data="77.554432 162.5 605.403884 62.065416 266.597002 42.65145"/>
     <numeric name="surge_quadratic_damping" data="0.0"/>
     <numeric name="yaw_quadratic_damping" data="426.5145"/>
-    <numeric name="crossflow_cd" data="1.55"/>
+    <numeric name="crossflow_cd" data="1.0042"/>
     <numeric name="crossflow_draft" data="0.19512195"/>
     <numeric name="thruster_max_forward" data="119.6109268"/>
     <numeric name="thruster_max_reverse" data="66.65992605"/>
