@@ -22,6 +22,7 @@ sampled time series is returned with each result (``Track``) for plots and ident
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -150,7 +151,7 @@ def zigzag(plant, cruise: float, difference: float, switch_deg: float = 20.0, sw
     start = int(np.searchsorted(tr.time, t_start - 1e-9))
     dev = np.degrees(np.abs(tr.heading - tr.heading[start]))
     overshoots, peaks = [], []
-    for lo, hi in zip(switch_times[:-1], switch_times[1:]):     # one command held in between
+    for lo, hi in itertools.pairwise(switch_times):     # one command held in between
         inside = (tr.time >= lo - 1e-9) & (tr.time <= hi + 1e-9)
         overshoots.append(float(np.max(dev[inside])) - switch_deg)
         peaks.append(float(np.max(np.abs(tr.r[inside]))))
@@ -177,3 +178,53 @@ def crash_stop(plant, ahead: float, astern: float = -1.0, approach_s: float = 20
     x, y = (prev[i] + w * (rec.last[i] - prev[i]) for i in (5, 6))
     reach = (x - x0) * math.cos(psi0) + (y - y0) * math.sin(psi0)
     return CrashStop(stop_time=t - t0, head_reach=reach), rec.track()
+
+
+@dataclass(frozen=True)
+class Profile:
+    """Commands of the standard manoeuvres (normalised shaft speeds in [-1, 1]).
+
+    speeds: one steady-speed run per command; turn: (left, right) of the turning circle;
+    zigzag: (cruise, difference); crash_ahead: the approach command of the crash stop.
+    """
+
+    speeds: tuple[float, ...]
+    turn: tuple[float, float]
+    zigzag: tuple[float, float]
+    crash_ahead: float
+
+
+def _otter_profile() -> Profile:
+    """Fossen's shaft speeds for the Otter [rad/s] over his forward limit."""
+    from asvsim.physics.otter_reference import N_MAX
+    return Profile(speeds=(60 / N_MAX, 80 / N_MAX, 100 / N_MAX), turn=(90 / N_MAX, 60 / N_MAX),
+                   zigzag=(80 / N_MAX, 20 / N_MAX), crash_ahead=100 / N_MAX)
+
+
+# the default boat: half thrust (c = 0.707) is its 1.5 m/s cruise (docs/physics.md)
+ASV_PROFILE = Profile(speeds=(0.5, 0.707, 1.0), turn=(0.9, 0.6), zigzag=(0.707, 0.2), crash_ahead=0.707)
+
+
+def profile_for(model: str) -> Profile:
+    """The standard commands for a model name; any other boat (an MJCF file) gets the asv's."""
+    return _otter_profile() if model == "otter" else ASV_PROFILE
+
+
+@dataclass(frozen=True)
+class Sheet:
+    """A boat's manoeuvring sheet: steady speeds [m/s] per profile command and the other three."""
+
+    speeds: tuple[float, ...]
+    turn: TurningCircle
+    zigzag: ZigZag
+    crash: CrashStop
+
+
+def sheet(make_plant, profile: Profile, zigzag_switches: int = 3) -> Sheet:
+    """All standard manoeuvres, each on a fresh plant from ``make_plant()`` (from rest)."""
+    # 10 s is 5-10 surge time constants of both boats; 30 s settles a turn to < 0.1 %
+    speeds = tuple(steady_speed(make_plant(), c, 10.0) for c in profile.speeds)
+    turn, _ = turning_circle(make_plant(), *profile.turn, duration=30.0)
+    zz, _ = zigzag(make_plant(), *profile.zigzag, switches=zigzag_switches, approach_s=10.0, sample_dt=0.02)
+    crash, _ = crash_stop(make_plant(), profile.crash_ahead, approach_s=10.0)
+    return Sheet(speeds=speeds, turn=turn, zigzag=zz, crash=crash)

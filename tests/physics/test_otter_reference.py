@@ -7,7 +7,7 @@ import pytest
 from scipy.optimize import fsolve
 
 from asvsim.physics import otter_reference as ref
-from tests.physics.fossen_otter import FossenOtter, FossenPlant, Features
+from tests.physics.fossen_otter import Features, FossenOtter, FossenPlant
 
 
 def dissipation(o: FossenOtter, x: np.ndarray) -> float:
