@@ -9,6 +9,18 @@ centreline; the form is the same in FLU and FRD because y and r both flip sign):
     m22 v' =     - m11 u r - d22 v - d22q |v| v
     m66 r' =  N + (m11 - m22) u v - d66 r - d66q |r| r
 
+An identified model (asvsim.platforms.identification) adds the sway-yaw coupling: a mass
+coupling m26 (= m x_g for a centre of mass x_g ahead of the origin, with its centripetal
+terms m26 r^2 in surge and -m26 u r in yaw), linear cross damping d26 (sway force per yaw
+rate) and d62 (yaw moment per sway speed), and its own yaw moment coefficient n_uv in place
+of the ideal-fluid Munk value m11 - m22:
+
+    m11 u'          =  X  + m22 v r + m26 r^2 - d11 u - d11q |u| u
+    m22 v' + m26 r' =     - m11 u r - d22 v - d26 r - d22q |v| v
+    m26 v' + m66 r' =  N  + n_uv u v - m26 u r - d62 v - d66 r - d66q |r| r
+
+With m26 = d26 = d62 = 0 and n_uv = m11 - m22 (the defaults) this is the model above.
+
 The two stern thrusters sit at y = +l (left) and y = -l (right) and push along x, so
 X = T_left + T_right and N = l (T_right - T_left).
 """
@@ -25,6 +37,8 @@ class ManeuveringModel:
 
     m11, m22, m66: surge/sway mass [kg] and yaw inertia [kg m^2] including added mass.
     d11, d22, d66: linear damping [N s/m, N s/m, N m s]; d11q, d22q, d66q quadratic.
+    m26 [kg m], d26 [N s], d62 [N s], n_uv [kg]: the sway-yaw coupling above; n_uv None means
+    the ideal-fluid Munk coefficient m11 - m22.
     lever: lateral distance of each thruster from the centreline [m].
     max_forward, max_reverse: thrust limits of one thruster [N, both positive].
     Commands follow the vessel's thruster law (``asvsim.physics.thrusters``): a command c in [-1, 1]
@@ -44,6 +58,10 @@ class ManeuveringModel:
     lever: float
     max_forward: float
     max_reverse: float
+    m26: float = 0.0
+    d26: float = 0.0
+    d62: float = 0.0
+    n_uv: float | None = None
 
     def __post_init__(self) -> None:
         for name in ("m11", "m22", "m66", "lever", "max_forward", "max_reverse"):
@@ -54,6 +72,18 @@ class ManeuveringModel:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"ManeuveringModel.{name} must be finite and >= 0, got {value!r}")
+        for name in ("m26", "d26", "d62", "n_uv"):
+            value = getattr(self, name)
+            if value is not None and not math.isfinite(value):
+                raise ValueError(f"ManeuveringModel.{name} must be finite, got {value!r}")
+        if not self.m26 * self.m26 < self.m22 * self.m66:
+            raise ValueError(f"ManeuveringModel: sway-yaw mass matrix [[m22, m26], [m26, m66]] = "
+                             f"[[{self.m22}, {self.m26}], [{self.m26}, {self.m66}]] is not positive definite")
+
+    @property
+    def yaw_uv(self) -> float:
+        """Yaw moment per u v [kg]: n_uv, or the ideal-fluid Munk value m11 - m22 when unset."""
+        return self.m11 - self.m22 if self.n_uv is None else self.n_uv
 
     def command(self, thrust: float) -> float:
         """The command in [-1, 1] whose steady thrust is ``thrust`` [N] (clipped to the limits)."""
@@ -68,7 +98,7 @@ class ManeuveringModel:
         return frac * (self.max_forward if frac >= 0.0 else self.max_reverse)
 
     @classmethod
-    def from_vessel_params(cls, params) -> "ManeuveringModel":
+    def from_vessel_params(cls, params) -> ManeuveringModel:
         """The model of ``asvsim.physics.vessel_params.VesselParams`` (``sim.params``).
 
         Keeps the diagonal of its 3x3 mass matrix: the off-diagonal sway-yaw coupling
@@ -113,11 +143,21 @@ def dynamics(model: ManeuveringModel, state, thrust_left, thrust_right, current=
     c, s = cos(psi), sin(psi)
     x_force = thrust_left + thrust_right
     n_moment = m.lever * (thrust_right - thrust_left)
+    sway = -m.m11 * u * r - m.d22 * v - m.d22q * abs(v) * v
+    yaw = n_moment + m.yaw_uv * u * v - m.d66 * r - m.d66q * abs(r) * r
+    surge = x_force + m.m22 * v * r - m.d11 * u - m.d11q * abs(u) * u
+    if m.m26 == 0.0 and m.d26 == 0.0 and m.d62 == 0.0:     # the diagonal model, as before
+        v_dot, r_dot = sway / m.m22, yaw / m.m66
+    else:
+        surge = surge + m.m26 * r * r
+        sway, yaw = sway - m.d26 * r, yaw - m.d62 * v - m.m26 * u * r
+        det = m.m22 * m.m66 - m.m26 * m.m26
+        v_dot, r_dot = (m.m66 * sway - m.m26 * yaw) / det, (m.m22 * yaw - m.m26 * sway) / det
     return [
         c * u - s * v + current[0],
         s * u + c * v + current[1],
         r,
-        (x_force + m.m22 * v * r - m.d11 * u - m.d11q * abs(u) * u) / m.m11,
-        (-m.m11 * u * r - m.d22 * v - m.d22q * abs(v) * v) / m.m22,
-        (n_moment + (m.m11 - m.m22) * u * v - m.d66 * r - m.d66q * abs(r) * r) / m.m66,
+        surge / m.m11,
+        v_dot,
+        r_dot,
     ]
