@@ -14,14 +14,14 @@ import argparse
 import importlib
 import logging
 import sys
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 from tqdm.contrib.logging import logging_redirect_tqdm
 
 from asvsim._version import __version__
-from asvsim.errors import ConfigError, ModelError, SimulationDiverged, WorldError
 from asvsim.core.config import from_mapping, load_toml
+from asvsim.errors import ConfigError, ModelError, SimulationDiverged, WorldError
 from asvsim.world.catalogue import WORLD_CHOICES
 
 #: Flag -> TrialConfig field, for the options that override the config file.
@@ -69,7 +69,7 @@ def resolve_config(args: argparse.Namespace):
 
 def default_out_dir(root: Path = Path("runs")) -> Path:
     """runs/<UTC timestamp>, with a -N suffix if that exists already."""
-    stamp = datetime.now(timezone.utc).strftime("%Y%m%d-%H%M%SZ")
+    stamp = datetime.now(UTC).strftime("%Y%m%d-%H%M%SZ")
     out, n = root / stamp, 1
     while out.exists():
         out, n = root / f"{stamp}-{n}", n + 1
@@ -82,8 +82,8 @@ def format_summary(summary: dict, out: Path) -> str:
     return "\n".join([
         f"{s['world']} / {s['planner']} / {s['platform']} / seed {s['seed']}",
         f"  samples {s['samples']}  final MSE {s['final_mse']:.4g} m^2  NMSE {s['final_nmse']:.4g}",
-        f"  distance {s['distance_m']:.1f} m  sim time {s['sim_time_s']:.1f} s  wall {s['wall_time_s']:.1f} s "
-        f"({s['real_time_factor']:.0f}x real time)",
+        (f"  distance {s['distance_m']:.1f} m  sim time {s['sim_time_s']:.1f} s  wall {s['wall_time_s']:.1f} s "
+         f"({s['real_time_factor']:.0f}x real time)"),
         f"  re-estimations {s['reestimations']}  re-plans {s['replans']}  BV {s['n_bv']}",
         f"  written to {out}",
     ])
@@ -96,6 +96,23 @@ def _trial(args: argparse.Namespace) -> int:
     out = args.out if args.out is not None else default_out_dir()
     summary = run_trial(cfg, out, progress=not args.quiet, figures=not args.no_figures)
     print(format_summary(summary, out))
+    return 0
+
+
+def _add_identify(subparsers) -> None:
+    p = subparsers.add_parser(
+        "identify", help="fit the controllers' 3-DOF model to manoeuvres of the 6-DOF boat",
+        description="Run the training manoeuvres on the boat, fit the 3-DOF manoeuvring model with "
+                    "sway-yaw coupling by least squares, check it on a held-out zig-zag, and print "
+                    "(or write) a controller TOML with its [model] table.")
+    p.add_argument("--model", default="asv", help="asv, otter or an MJCF file (default asv)")
+    p.add_argument("--out", default=None, help="write the TOML here (atomically) as well as printing it")
+    p.set_defaults(func=_identify)
+
+
+def _identify(args: argparse.Namespace) -> int:
+    from asvsim.platforms.identification import run_command
+    print(run_command(args.model, args.out), end="")
     return 0
 
 
@@ -123,6 +140,7 @@ def build_parser() -> argparse.ArgumentParser:
                         help="also log routine events (e.g. EKF outlier gating) at INFO level")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     _add_trial(subparsers)
+    _add_identify(subparsers)
     _register_optional(subparsers)
     return parser
 

@@ -13,8 +13,8 @@ import math
 from dataclasses import field
 from typing import Literal
 
-from asvsim.errors import ConfigError
 from asvsim.core.config import bounds, config_class, dotted_key
+from asvsim.errors import ConfigError
 
 
 @config_class
@@ -130,6 +130,44 @@ class NmpcGains:
 
 
 @config_class
+class ModelConfig:
+    """The controllers' 3-DOF manoeuvring model (``asvsim.control.model``; TOML table ``[model]``).
+
+    source "physics": derived from the boat's parameters (``ManeuveringModel.from_vessel_params``:
+    diagonal, with the ideal-fluid yaw Munk moment); "identified": the values below, as
+    ``asvsim identify`` writes them (asvsim.platforms.identification). The thrusters' lever and
+    limits always come from the boat. Units: m11, m22 [kg], m66 [kg m^2], m26 [kg m], d11, d22
+    [N s/m], d66 [N m s], d26, d62 [N s], d11q, d22q [N s^2/m^2], d66q [N m s^2], n_uv [kg].
+    """
+
+    source: Literal["physics", "identified"] = "physics"
+    m11: float = field(default=0.0, metadata=bounds(ge=0))
+    m22: float = field(default=0.0, metadata=bounds(ge=0))
+    m66: float = field(default=0.0, metadata=bounds(ge=0))
+    d11: float = field(default=0.0, metadata=bounds(ge=0))
+    d22: float = field(default=0.0, metadata=bounds(ge=0))
+    d66: float = field(default=0.0, metadata=bounds(ge=0))
+    d11q: float = field(default=0.0, metadata=bounds(ge=0))
+    d22q: float = field(default=0.0, metadata=bounds(ge=0))
+    d66q: float = field(default=0.0, metadata=bounds(ge=0))
+    m26: float = 0.0
+    d26: float = 0.0
+    d62: float = 0.0
+    n_uv: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.source != "identified":
+            return
+        for name in ("m11", "m22", "m66"):
+            if not getattr(self, name) > 0:
+                raise ConfigError(f"{dotted_key(self, name)}: {getattr(self, name)!r} must be > 0 "
+                                  f"when {dotted_key(self, 'source')} = 'identified'")
+        if not self.m26 ** 2 < self.m22 * self.m66:
+            raise ConfigError(f"{dotted_key(self, 'm26')}: {self.m26!r} makes the sway-yaw mass matrix "
+                              f"singular (needs m26^2 < m22 m66 = {self.m22 * self.m66:.6g})")
+
+
+@config_class
 class ControllerConfig:
     """Everything the waypoint controller needs; the gains TOML file trials accept.
 
@@ -137,7 +175,7 @@ class ControllerConfig:
     "los" (integral line-of-sight along the leg from the previous waypoint), or
     "nmpc" (casadi NMPC tracking the same legs).
     speed [m/s]: commanded surge speed on the legs. hit_radius [m]: a waypoint counts as
-    reached inside it (figures.md).
+    reached inside it (figures.md). model: the 3-DOF model the controllers use (ModelConfig).
     """
 
     guidance: Literal["pursuit", "los", "nmpc"] = "los"
@@ -148,3 +186,4 @@ class ControllerConfig:
     los: LosGains = LosGains()
     park: ParkGains = ParkGains()
     nmpc: NmpcGains = NmpcGains()
+    model: ModelConfig = ModelConfig()

@@ -27,6 +27,7 @@ X = T_left + T_right and N = l (T_right - T_left).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -115,6 +116,17 @@ class ManeuveringModel:
                    d11q=float(q[0]), d22q=float(q[1]), d66q=float(q[2]),
                    lever=0.5 * (y_left - y_right), max_forward=float(params.max_forward_thrust),
                    max_reverse=float(params.max_reverse_thrust))
+
+    @classmethod
+    def from_config(cls, config, params) -> ManeuveringModel:
+        """The model a ``ControllerConfig.model`` (``asvsim.control.config.ModelConfig``) selects for
+        the boat of ``params`` (``sim.params``): its physical model, or the identified values
+        with the boat's thruster lever and limits."""
+        physical = cls.from_vessel_params(params)
+        if config.source == "physics":
+            return physical
+        keys = ("m11", "m22", "m66", "d11", "d22", "d66", "d11q", "d22q", "d66q", "m26", "d26", "d62", "n_uv")
+        return dataclasses.replace(physical, **{k: float(getattr(config, k)) for k in keys})
 
     def surge_drag(self, u: float) -> float:
         """Surge damping force [N] at surge speed u [m/s] (what the thrusters must supply)."""

@@ -178,3 +178,69 @@ def validate(model: ManeuveringModel, track: mv.Track, hull) -> tuple[np.ndarray
         truth.append(np.max(np.abs(track.r[inside])))
         pred.append(np.max(np.abs(r_model[inside])))
     return np.array(truth), np.array(pred)
+
+
+MODEL_KEYS = ("m11", "m22", "m66", "d11", "d22", "d66", "d11q", "d22q", "d66q", "m26", "d26", "d62", "n_uv")
+
+
+@dataclass(frozen=True)
+class IdentifyReport:
+    """What ``asvsim identify`` measures: the fit, and the held-out zig-zag's yaw-rate peaks [rad/s]
+    of the 6-DOF boat, the identified model and the boat's physical 3-DOF model."""
+
+    result: Identification
+    peaks_truth: tuple[float, ...]
+    peaks_identified: tuple[float, ...]
+    peaks_physical: tuple[float, ...]
+
+    @property
+    def worst_peak_error(self) -> float:
+        """Largest relative yaw-rate peak error of the identified model on the held-out zig-zag."""
+        return max(abs(p / t - 1.0) for p, t in zip(self.peaks_identified, self.peaks_truth))
+
+
+def identify(model: str) -> IdentifyReport:
+    """Identify the 3-DOF model of the boat ``model`` ("asv", "otter" or an MJCF path) and check it
+    on the held-out zig-zag of its profile (``manoeuvres.profile_for``)."""
+    from asvsim.physics.config import VesselConfig
+    from asvsim.physics.vessel import VesselSim
+
+    def make():
+        return VesselSim(VesselConfig(model=model))
+    sim = make()
+    profile = mv.profile_for(model)
+    physical = ManeuveringModel.from_vessel_params(sim.params)
+    result = fit(training_runs(make, profile), physical, sim.hull)
+    _, held_out = mv.zigzag(make(), *profile.zigzag, switches=4, approach_s=10.0, sample_dt=SAMPLE_DT)
+    truth, ident_peaks = validate(result.model, held_out, sim.hull)
+    _, phys_peaks = validate(physical, held_out, sim.hull)
+    return IdentifyReport(result=result, peaks_truth=tuple(map(float, truth)),
+                          peaks_identified=tuple(map(float, ident_peaks)), peaks_physical=tuple(map(float, phys_peaks)))
+
+
+def to_toml(report: IdentifyReport, model: str) -> str:
+    """A controller TOML (``ControllerConfig``) with the identified ``[model]`` table; the fit's
+    parameters, 95 % intervals, residuals and the held-out check as comments."""
+    from asvsim.core.config import dumps_toml
+    m = report.result.model
+    lines = [f"# 3-DOF manoeuvring model of {model!r} identified by `asvsim identify`",
+             "# (asvsim.platforms.identification; FLU, SI). Fit rows: value +- 95 % interval"]
+    for name, row in (("surge", report.result.surge), ("sway", report.result.sway), ("yaw", report.result.yaw)):
+        terms = ", ".join(f"{n} = {v:.5g} +- {c:.2g}" for n, v, c in zip(row.names, row.values, row.ci95))
+        lines.append(f"#   {name}: {terms}; residual RMS {row.rms:.3g} of {row.target_rms:.3g}")
+    lines.append("# held-out zig-zag yaw-rate peaks [rad/s]: 6-DOF "
+                 + ", ".join(f"{p:.4f}" for p in report.peaks_truth) + "; identified "
+                 + ", ".join(f"{p:.4f}" for p in report.peaks_identified)
+                 + f" (worst {100 * report.worst_peak_error:.1f} %); physical 3-DOF "
+                 + ", ".join(f"{p:.4f}" for p in report.peaks_physical))
+    table = {"source": "identified", **{k: float(getattr(m, k)) for k in MODEL_KEYS}}
+    return "\n".join(lines) + "\n" + dumps_toml({"model": table})
+
+
+def run_command(model: str, out: str | None) -> str:
+    """``asvsim identify``: identify, write the TOML to ``out`` atomically (when given), return it."""
+    from asvsim.core.io import atomic_write_text
+    text = to_toml(identify(model), model)
+    if out is not None:
+        atomic_write_text(out, text)
+    return text

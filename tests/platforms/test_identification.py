@@ -7,7 +7,11 @@ import functools
 import numpy as np
 import pytest
 
+from asvsim.cli import main
+from asvsim.control.config import ControllerConfig, ModelConfig
 from asvsim.control.model import ManeuveringModel
+from asvsim.core.config import load_toml
+from asvsim.errors import ConfigError
 from asvsim.physics.config import VesselConfig
 from asvsim.physics.vessel import VesselSim
 from asvsim.physics.vessel_params import system_mass_matrix
@@ -59,3 +63,33 @@ def test_identified_otter_recovers_the_parameters_it_was_built_from():
     assert m.d66 == pytest.approx(sim.hull.linear_damping[5], rel=0.1)
     assert abs(m.n_uv) < 0.15 * abs(M[0, 0] - M[1, 1])
     assert all(c > 0 for c in result.surge.ci95 + result.sway.ci95 + result.yaw.ci95)
+
+
+@pytest.mark.slow
+def test_identify_command_writes_a_controller_toml_that_loads(tmp_path, capsys):
+    out = tmp_path / "otter.toml"
+    assert main(["identify", "--model", "otter", "--out", str(out)]) == 0
+    assert capsys.readouterr().out == out.read_text()
+    cfg = load_toml(ControllerConfig, out)
+    sim, _, result, _ = identify("otter")
+    model = ManeuveringModel.from_config(cfg.model, sim.params)
+    for key in ident.MODEL_KEYS:
+        assert getattr(model, key) == pytest.approx(getattr(result.model, key), rel=1e-12)
+    assert model.lever == result.model.lever and model.max_forward == result.model.max_forward
+    # the physical model is still the default
+    assert ManeuveringModel.from_config(ControllerConfig().model, sim.params) == \
+        ManeuveringModel.from_vessel_params(sim.params)
+
+
+def test_identify_command_names_a_missing_model(capsys):
+    assert main(["identify", "--model", "nosuch.xml"]) == 2
+    err = capsys.readouterr().err
+    assert "nosuch.xml" in err and len(err.strip().splitlines()) == 1
+
+
+def test_identified_model_config_needs_positive_masses():
+    with pytest.raises(ConfigError, match=r"m22"):
+        ModelConfig(source="identified", m11=80.0, m66=40.0)
+    with pytest.raises(ConfigError, match=r"m26"):
+        ModelConfig(source="identified", m11=80.0, m22=100.0, m66=40.0, m26=70.0)
+    assert ModelConfig(m11=0.0).source == "physics"      # physics ignores the values
