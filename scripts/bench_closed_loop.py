@@ -1,4 +1,4 @@
-"""Closed-loop benchmark: ``python scripts/bench.py closed-loop [--duration 600] [--skip-figures]``.
+"""Closed-loop benchmark: ``python scripts/bench.py closed-loop [--duration 600] [--skip-figures] [--model-toml F]``.
 
 Measures, in one run on one core:
 - the real-time factor of the physical loop (physics, sensors, EKF, controller at 10 Hz)
@@ -11,6 +11,9 @@ Measures, in one run on one core:
 - the NMPC's solve times at 10 Hz (median, 99th percentile, max; wall clock and CPU time,
   which differ on a shared machine) and the tracking figures
   of pursuit, LOS and NMPC on the issue's course (lawnmower, 80 m legs, 20 m apart).
+
+``--model-toml F`` gives the controllers the ``[model]`` of a controller TOML (e.g. the one
+``asvsim identify`` writes) instead of the boat's physical 3-DOF model.
 """
 
 from __future__ import annotations
@@ -21,19 +24,25 @@ import time
 
 import numpy as np
 
-from asvsim.control.waypoint import WaypointController
 from asvsim.control.config import ControllerConfig
-from asvsim.platforms.control_eval import CommandRecorder, fly, lawnmower_course, track_figures
-from asvsim.platforms.tuning import Scenario, physical_loop_factory
+from asvsim.control.waypoint import WaypointController
+from asvsim.core.config import load_toml
 from asvsim.physics.vessel import VesselSim
+from asvsim.platforms.control_eval import (
+    CommandRecorder,
+    fly,
+    lawnmower_course,
+    track_figures,
+)
+from asvsim.platforms.tuning import Scenario, physical_loop_factory
 
 SCENARIO = Scenario(seed=3, current_speed=0.3, current_toward_deg=90.0, wind_speed=5.0,
                     wind_toward_deg=45.0, gust_std=1.0)
 
 
-def _loop_rtf(duration: float) -> tuple[dict, list, object]:
+def _loop_rtf(duration: float, make_loop) -> tuple[dict, list, object]:
     """Time the closed loop, then physics alone replaying the same run's commands on a fresh boat."""
-    loop, model = physical_loop_factory()(SCENARIO)
+    loop, model = make_loop(SCENARIO)
     ctl = WaypointController(ControllerConfig(guidance="los"), model)
     ctl.set_waypoints(lawnmower_course(100.0, 20.0, 10))
     rec = CommandRecorder(ctl, keep_estimates=True)
@@ -74,11 +83,11 @@ def _command_cost(seen: list, model) -> dict:
     return out
 
 
-def _figures() -> dict:
+def _figures(make_loop) -> dict:
     course = lawnmower_course(80.0, 20.0, 3)
     out = {}
     for guidance in ("pursuit", "los", "nmpc"):
-        loop, model = physical_loop_factory()(SCENARIO)
+        loop, model = make_loop(SCENARIO)
         config = ControllerConfig(guidance=guidance)
         ctl = WaypointController(config, model)
         fig = track_figures(fly(loop, ctl, course, max_time=400.0), config.speed, config.hit_radius)
@@ -98,10 +107,13 @@ def run(argv: list[str]) -> dict:
     ap = argparse.ArgumentParser(prog="bench.py closed-loop")
     ap.add_argument("--duration", type=float, default=600.0, help="simulated seconds of the RTF run")
     ap.add_argument("--skip-figures", action="store_true", help="only the real-time factors and command cost")
+    ap.add_argument("--model-toml", default=None, help="controller TOML whose [model] the controllers use")
     args = ap.parse_args(argv)
-    result, seen, model = _loop_rtf(args.duration)
+    controller_model = None if args.model_toml is None else load_toml(ControllerConfig, args.model_toml).model
+    make_loop = physical_loop_factory(controller_model=controller_model)
+    result, seen, model = _loop_rtf(args.duration, make_loop)
     result["load_average_1min"] = os.getloadavg()[0]
     result.update(_command_cost(seen, model))
     if not args.skip_figures:
-        result["figures"] = _figures()
+        result["figures"] = _figures(make_loop)
     return result

@@ -23,19 +23,19 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Callable, Sequence
 
 import numpy as np
 from scipy.optimize import minimize
 from tqdm import tqdm
 
-from asvsim.core.config import bounds
-from asvsim.control.waypoint import WaypointController
 from asvsim.control.config import ControllerConfig
-from asvsim.platforms.control_eval import fly, track_figures
 from asvsim.control.model import ManeuveringModel
+from asvsim.control.waypoint import WaypointController
+from asvsim.core.config import bounds
 from asvsim.core.rng import stream
+from asvsim.platforms.control_eval import fly, track_figures
 
 
 @dataclass(frozen=True)
@@ -91,12 +91,12 @@ def draw_scenarios(seed: int, count: int, name: str, current_max: float = 0.4,
     return out
 
 
-def physical_loop_factory(model: str = "asv", timestep: float = 0.01) -> Callable:
-    """make_loop(scenario) -> (PhysicalLoop, ManeuveringModel) for the boat ``model``."""
-    from asvsim.physics.config import CurrentConfig, WindConfig
+def physical_loop_factory(model: str = "asv", timestep: float = 0.01, controller_model=None) -> Callable:
+    """make_loop(scenario) -> (PhysicalLoop, ManeuveringModel) for the boat ``model``; the
+    controllers' model is ``controller_model`` (a ``ModelConfig``), default the physical one."""
+    from asvsim.physics.config import CurrentConfig, VesselConfig, WindConfig
     from asvsim.platforms.config import PhysicalLoopConfig
     from asvsim.platforms.loop import PhysicalLoop
-    from asvsim.physics.config import VesselConfig
 
     def make_loop(scenario: Scenario):
         vessel = VesselConfig(model=model, timestep=timestep,
@@ -105,7 +105,9 @@ def physical_loop_factory(model: str = "asv", timestep: float = 0.01) -> Callabl
                               current=CurrentConfig(speed=scenario.current_speed,
                                                     toward_deg=scenario.current_toward_deg))
         loop = PhysicalLoop(PhysicalLoopConfig(vessel=vessel), seed=scenario.seed)
-        return loop, ManeuveringModel.from_vessel_params(loop.sim.params)
+        if controller_model is None:
+            return loop, ManeuveringModel.from_vessel_params(loop.sim.params)
+        return loop, ManeuveringModel.from_config(controller_model, loop.sim.params)
 
     return make_loop
 
