@@ -89,8 +89,8 @@ def test_controller_model_predicts_the_simulators_steady_motion():
     """Calm water. Straight ahead at 0.7 / 0.7: the model's thrust-drag balance gives the
     simulator's surge speed. Slow turns (0 / 0.5 and -0.5 / 0.5): the boat turns left
     (counter-clockwise) at the model's yaw rate to within 20%. (At cruise speed the model
-    over-predicts the turn rate about twofold: the simulator's strip-theory cross-flow drag
-    couples sway and yaw, which the diagonal quadratic terms miss; see docs/control.md.)"""
+    over-predicts the turn rate about twofold: its ideal-fluid yaw Munk moment, which the
+    simulator leaves out; the identified model does not; see docs/control.md.)"""
     sim = VesselSim(VesselConfig())
     model = ManeuveringModel.from_vessel_params(sim.params)
     sim.advance(0.7, 0.7, 60.0)
