@@ -1,13 +1,14 @@
 <!--
   Fossen's Otter USV (Fossen 2021; MSS toolbox), converted once from his
-  NED/FRD body frame to our FLU frame by asvsim.otter_reference.flu_model_values
-  (tested in tests/test_vessel_otter.py). Origin (CO) midships on the waterline.
+  NED/FRD body frame to our FLU frame by asvsim.physics.otter_reference.flu_model_values
+  (tested in tests/physics/test_vessel_otter.py). Origin (CO) midships on the waterline.
   Hull 55 kg + payload 25 kg. Inertia: Fossen's Ig (about the combined CG, FLU);
   added mass and damping: his "best practice" values. The planform is a
   quadratic fitted to his waterplane area and longitudinal inertia, with the
   centre of flotation under the CG (he puts it 0.2 m aft, which a hull
   integrated from its geometry could not balance); see docs/physics.md.
-  Windage: our estimate (the reference model has none).
+  Cross-flow C_d: Hoerner's curve at B_pont/2T = 0.641. Windage: our estimate (the
+  reference model has none). Manoeuvres against Fossen's model: docs/physics.md.
 -->
 <mujoco model="otter">
   <compiler angle="radian" inertiafromgeom="false"/>
