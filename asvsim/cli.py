@@ -100,7 +100,7 @@ def format_summary(summary: dict, out: Path) -> str:
         f"{s['world']} / {s['planner']} / {s['platform']} / seed {s['seed']}",
         f"  samples {s['samples']}  final MSE {s['final_mse']:.4g} m^2  NMSE {s['final_nmse']:.4g}",
         (f"  distance {s['distance_m']:.1f} m  sim time {s['sim_time_s']:.1f} s  wall {s['wall_time_s']:.1f} s "
-        f"({s['real_time_factor']:.0f}x real time)"),
+         f"({s['real_time_factor']:.0f}x real time)"),
         f"  re-estimations {s['reestimations']}  re-plans {s['replans']}  BV {s['n_bv']}",
         f"  written to {out}",
     ])
@@ -213,6 +213,23 @@ def _replay(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_identify(subparsers) -> None:
+    p = subparsers.add_parser(
+        "identify", help="fit the controllers' 3-DOF model to manoeuvres of the 6-DOF boat",
+        description="Run the training manoeuvres on the boat, fit the 3-DOF manoeuvring model with "
+                    "sway-yaw coupling by least squares, check it on a held-out zig-zag, and print "
+                    "(or write) a controller TOML with its [model] table.")
+    p.add_argument("--model", default="asv", help="asv, otter or an MJCF file (default asv)")
+    p.add_argument("--out", default=None, help="write the TOML here (atomically) as well as printing it")
+    p.set_defaults(func=_identify)
+
+
+def _identify(args: argparse.Namespace) -> int:
+    from asvsim.platforms.identification import run_command
+    print(run_command(args.model, args.out), end="")
+    return 0
+
+
 def _register_optional(subparsers) -> None:
     """Subcommands of other modules: asvsim.experiments.commands registers ``sweep`` and ``plot`` when present."""
     try:
@@ -241,6 +258,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_export(subparsers)
     _add_plan(subparsers)
     _add_replay(subparsers)
+    _add_identify(subparsers)
     _register_optional(subparsers)
     return parser
 

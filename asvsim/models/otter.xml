@@ -1,13 +1,14 @@
 <!--
   Fossen's Otter USV (Fossen 2021; MSS toolbox), converted once from his
-  NED/FRD body frame to our FLU frame by asvsim.otter_reference.flu_model_values
-  (tested in tests/test_vessel_otter.py). Origin (CO) midships on the waterline.
+  NED/FRD body frame to our FLU frame by asvsim.physics.otter_reference.flu_model_values
+  (tested in tests/physics/test_vessel_otter.py). Origin (CO) midships on the waterline.
   Hull 55 kg + payload 25 kg. Inertia: Fossen's Ig (about the combined CG, FLU);
   added mass and damping: his "best practice" values. The planform is a
   quadratic fitted to his waterplane area and longitudinal inertia, with the
   centre of flotation under the CG (he puts it 0.2 m aft, which a hull
   integrated from its geometry could not balance); see docs/physics.md.
-  Windage: our estimate (the reference model has none).
+  Cross-flow C_d: Hoerner's curve at B_pont/2T = 0.641. Windage: our estimate (the
+  reference model has none). Manoeuvres against Fossen's model: docs/physics.md.
 -->
 <mujoco model="otter">
   <compiler angle="radian" inertiafromgeom="false"/>
@@ -28,7 +29,7 @@
     <numeric name="linear_damping" data="77.554432 162.5 605.403884 62.065416 266.597002 42.65145"/>
     <numeric name="surge_quadratic_damping" data="0.0"/>
     <numeric name="yaw_quadratic_damping" data="426.5145"/>
-    <numeric name="crossflow_cd" data="1.55"/>
+    <numeric name="crossflow_cd" data="1.0042"/>
     <numeric name="crossflow_draft" data="0.19512195"/>
     <numeric name="thruster_max_forward" data="119.6109268"/>
     <numeric name="thruster_max_reverse" data="66.65992605"/>

@@ -96,8 +96,9 @@ def draw_scenarios(seed: int, count: int, name: str, current_max: float = 0.4,
     return out
 
 
-def physical_loop_factory(model: str = "asv", timestep: float = 0.01) -> Callable:
-    """make_loop(scenario) -> (PhysicalLoop, ManeuveringModel) for the boat ``model``."""
+def physical_loop_factory(model: str = "asv", timestep: float = 0.01, controller_model=None) -> Callable:
+    """make_loop(scenario) -> (PhysicalLoop, ManeuveringModel) for the boat ``model``; the
+    controllers' model is ``controller_model`` (a ``ModelConfig``), default the physical one."""
     from asvsim.physics.config import CurrentConfig, VesselConfig, WindConfig
     from asvsim.platforms.config import PhysicalLoopConfig
     from asvsim.platforms.loop import PhysicalLoop
@@ -109,7 +110,9 @@ def physical_loop_factory(model: str = "asv", timestep: float = 0.01) -> Callabl
                               current=CurrentConfig(speed=scenario.current_speed,
                                                     toward_deg=scenario.current_toward_deg))
         loop = PhysicalLoop(PhysicalLoopConfig(vessel=vessel), seed=scenario.seed)
-        return loop, ManeuveringModel.from_vessel_params(loop.sim.params)
+        if controller_model is None:
+            return loop, ManeuveringModel.from_vessel_params(loop.sim.params)
+        return loop, ManeuveringModel.from_config(controller_model, loop.sim.params)
 
     return make_loop
 
