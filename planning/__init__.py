@@ -9,15 +9,39 @@ from .area import Area
 from .dp import DPResult, informative_dp
 from .grid import CandidateGrid
 from .informative import InformativePlanner
+from .informative_path import InformativePathPlanner
 from .lawnmower import PRESET_SAMPLES, LawnmowerPlanner
+from .legs import LegBuilder, Legs
 from .mi import measurement_cov, mutual_information
 from .monte_carlo import RandomPlanner
 from .protocol import CovarianceModel, Planner
 from .registry import PLANNERS, make_planner
+from .route_dp import RouteResult, route_dp, route_information
 from .tsp import EXACT_LIMIT, open_tsp, path_length, polyline_length
 
 __all__ = [
-    "Area", "CandidateGrid", "CovarianceModel", "DPResult", "EXACT_LIMIT", "InformativePlanner",
-    "LawnmowerPlanner", "PLANNERS", "PRESET_SAMPLES", "Planner", "RandomPlanner", "informative_dp",
-    "make_planner", "measurement_cov", "mutual_information", "open_tsp", "path_length", "polyline_length",
+    "EXACT_LIMIT",
+    "PLANNERS",
+    "PRESET_SAMPLES",
+    "Area",
+    "CandidateGrid",
+    "CovarianceModel",
+    "DPResult",
+    "InformativePathPlanner",
+    "InformativePlanner",
+    "LawnmowerPlanner",
+    "LegBuilder",
+    "Legs",
+    "Planner",
+    "RandomPlanner",
+    "RouteResult",
+    "informative_dp",
+    "make_planner",
+    "measurement_cov",
+    "mutual_information",
+    "open_tsp",
+    "path_length",
+    "polyline_length",
+    "route_dp",
+    "route_information",
 ]

@@ -6,10 +6,10 @@ from dataclasses import replace
 
 import numpy as np
 
-from ._checks import finite, positive_int
+from ._checks import finite, model_covariance, noise_variance, positive_int
 from .area import check_point
 from .dp import DPResult, informative_dp
-from .grid import CandidateGrid
+from .grid import CandidateGrid, check_grid
 from .mi import measurement_cov
 from .ties import first_min
 from .tsp import open_tsp, path_length
@@ -39,8 +39,7 @@ class InformativePlanner:
 
     def __init__(self, n_waypoints: int, grid: CandidateGrid, noise_var: float | None = None,
                  default_noise_ratio: float = 1e-3):
-        if not isinstance(grid, CandidateGrid):
-            raise ValueError(f"grid must be a CandidateGrid, got {type(grid).__name__}")
+        check_grid(grid)
         n_waypoints = positive_int(n_waypoints, "n_waypoints")
         if n_waypoints > grid.size:
             raise ValueError(f"n_waypoints={n_waypoints} exceeds the {grid.size} free cells of the grid")
@@ -58,25 +57,13 @@ class InformativePlanner:
     def reset(self) -> None:
         """Nothing to re-arm: the informative planner keeps no route between plans."""
 
-    def _noise(self, model, latent_cov: np.ndarray) -> float:
-        if self.noise_var is not None:
-            return self.noise_var
-        noise = getattr(model, "noise_var", None)
-        if noise is None:
-            return self.default_noise_ratio * float(np.mean(np.diag(latent_cov)))
-        return finite(noise, "model.noise_var", ge=0)
-
     def plan(self, model, start_xy) -> np.ndarray:
         """(n, 2) waypoints [m] from ``start_xy`` (which must lie inside the grid's bounds)."""
         start = check_point("start_xy", start_xy, self.grid.area)
-        if not callable(getattr(model, "predict_cov", None)):
-            raise ValueError(f"model must have predict_cov(X), got {type(model).__name__}")
-        latent = np.asarray(model.predict_cov(np.array(self.grid.points)), dtype=float)
-        if latent.shape != (self.grid.size, self.grid.size):
-            raise ValueError(f"model.predict_cov returned shape {latent.shape}, "
-                             f"expected {(self.grid.size, self.grid.size)}")
+        latent = model_covariance(model, self.grid.points)
         # measurement_cov rejects NaN/inf in the covariance before it looks at the noise.
-        cov_z = measurement_cov(latent, self._noise(model, latent))
+        cov_z = measurement_cov(latent, noise_variance(model, latent, self.noise_var,
+                                                       self.default_noise_ratio))
         result = informative_dp(cov_z, self.n_waypoints)
         routes = [open_tsp(start, self.grid.points[plan]) for plan in result.ties]
         lengths = np.array([path_length(start, self.grid.points[plan], route)
