@@ -40,7 +40,7 @@ class SweepConfig:
     """The axes of a sweep and the overrides every trial shares.
 
     worlds: world names as ``asvsim trial --world`` takes them ("lake", "lake:3", a file, ...).
-    planners: planner names ("informative", "lawnmower-high", "lawnmower-low", "random").
+    planners: planner names ("informative", "informative-path", "lawnmower-high", "lawnmower-low", "random").
     platforms: "kinematic" and/or "mujoco".
     rho0: re-estimation thresholds (fraction of BV entries replaced, 0 < rho0 <= 1).
     seeds: trial seeds (non-negative integers).

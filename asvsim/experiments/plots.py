@@ -26,7 +26,7 @@ from asvsim.experiments.analysis import (curve_stats, group_rows, load_curve, lo
 from asvsim.experiments.config import slug  # noqa: E402
 
 #: Fixed colours so a planner looks the same in every figure.
-PLANNER_COLOURS = {"informative": "tab:blue", "lawnmower-high": "tab:green",
+PLANNER_COLOURS = {"informative": "tab:blue", "informative-path": "tab:purple", "lawnmower-high": "tab:green",
                    "lawnmower-low": "tab:olive", "random": "tab:red"}
 METRIC_LABELS = {"mse": "MSE of the depth map [m$^2$]",
                  "nmse": "NMSE (MSE / variance of the true depth)"}

@@ -14,7 +14,10 @@ from asvsim.core.config import bounds, config_class, dotted_key, load_toml
 from asvsim.errors import ConfigError
 from asvsim.platforms.config import MujocoConfig
 
-PLANNER_NAMES = ("informative", "lawnmower-high", "lawnmower-low", "random")
+PLANNER_NAMES = ("informative", "informative-path", "lawnmower-high", "lawnmower-low", "random")
+#: Candidate layouts of the informative planners (planning.grid: the paper's cell centres, or
+#: nodes that reach the shore to within the lawnmower's margin).
+LAYOUT_NAMES = ("centres", "edge")
 PLATFORM_NAMES = ("kinematic", "mujoco")
 
 
@@ -90,7 +93,13 @@ class PlanningConfig:
     """Planner options.
 
     n_waypoints: sampling locations per plan (informative, random);
-    grid_shape: (ny, nx) candidate grid of the informative planner (the paper's 12 x 12);
+    grid_shape: (ny, nx) candidate grid of the informative planners (the paper's 12 x 12);
+    informative_layout / path_layout: the candidates of "informative" (default the paper's
+    cell centres) and of "informative-path" (default "edge": nodes reaching the shore and
+    the world's edge to within lawnmower_margin_m, see docs/planning.md);
+    path_legs: legs per route of "informative-path"; path_max_leg: its longest leg between
+    two candidates, in candidate spacings (its pings are spaced as the platform pings:
+    speed_mps / ping_hz on the boat, the step on the kinematic platform);
     replan_charge: how long the boat parks per re-plan (MuJoCo platform), charged
     as simulated time. "fixed" (default) charges ``replan_fixed_s`` per re-plan,
     which keeps the run independent of the machine (same seed and config,
@@ -107,6 +116,10 @@ class PlanningConfig:
     replan_charge: str = field(default="fixed", metadata=bounds(choices=("wall", "fixed")))
     replan_fixed_s: float = field(default=1.0, metadata=bounds(ge=0))
     lawnmower_margin_m: float = field(default=5.0, metadata=bounds(ge=0))
+    informative_layout: str = field(default="centres", metadata=bounds(choices=LAYOUT_NAMES))
+    path_layout: str = field(default="edge", metadata=bounds(choices=LAYOUT_NAMES))
+    path_legs: int = field(default=4, metadata=bounds(ge=1))
+    path_max_leg: float = field(default=2.0, metadata=bounds(gt=0))
 
 
 @config_class

@@ -132,24 +132,31 @@ def kinematic_step(cfg: TrialConfig, world: World) -> float:
 def build_planner(cfg: TrialConfig, world: World, fence: Geofence):
     """The named planner over the world's bounds, restricted to water reachable from the start.
 
-    The lawnmower's lines end planning.lawnmower_margin_m [m] short of the shore.
-    Its presets are sized in samples: a sweep of length L [m] takes
-    L ping_hz / speed_mps pings on the boat and L / step on the kinematic
-    platform (passed as speed = step [m] at 1 Hz: one sample per step).
+    The lawnmower's lines end planning.lawnmower_margin_m [m] short of the shore, and the
+    "edge" candidates of the informative planners come as near it. The lawnmower's presets
+    are sized in samples and informative-path prices every ping: on the boat one ping per
+    speed_mps / ping_hz metres, on the kinematic platform one per step (passed to the
+    lawnmower as speed = step [m] at 1 Hz).
     """
     common = dict(bounds=world.bathymetry.bounds, mask=fence.contains)
+    planning = cfg.planning
     if cfg.planner == "informative":
-        return make_planner("informative", n_waypoints=cfg.planning.n_waypoints,
-                            shape=cfg.planning.grid_shape, **common)
+        return make_planner("informative", n_waypoints=planning.n_waypoints, shape=planning.grid_shape,
+                            layout=planning.informative_layout, margin=planning.lawnmower_margin_m,
+                            **common)
     if cfg.planner == "random":
-        return make_planner("random", n_waypoints=cfg.planning.n_waypoints,
+        return make_planner("random", n_waypoints=planning.n_waypoints,
                             rng=rng.stream(cfg.seed, "planning.random"), **common)
     if cfg.platform == "kinematic":
         speed, ping_rate = kinematic_step(cfg, world), 1.0
     else:
         speed, ping_rate = cfg.speed_mps, cfg.ping_hz
+    if cfg.planner == "informative-path":
+        return make_planner("informative-path", ping_spacing=speed / ping_rate, shape=planning.grid_shape,
+                            layout=planning.path_layout, margin=planning.lawnmower_margin_m,
+                            n_legs=planning.path_legs, max_leg=planning.path_max_leg, **common)
     return make_planner(cfg.planner, speed=speed, ping_rate=ping_rate,
-                        margin=cfg.planning.lawnmower_margin_m, **common)
+                        margin=planning.lawnmower_margin_m, **common)
 
 
 def make_platform(cfg: TrialConfig, world: World, start: np.ndarray):
