@@ -41,7 +41,7 @@ class InformativePathPlanner:
     pings of the whole route, transit included); never exhausted.
     """
 
-    def __init__(self, grid: CandidateGrid, ping_spacing: float, n_legs: int = 4, max_leg: float = 2.0,
+    def __init__(self, grid: CandidateGrid, ping_spacing: float, n_legs: int = 8, max_leg: float = 2.0,
                  noise_var: float | None = None, default_noise_ratio: float = 1e-3,
                  resolution: float | None = None):
         check_grid(grid)

@@ -64,7 +64,7 @@ def make_planner(name: str, **kw) -> Planner:
       paper's; "edge" reaches the shore) and ``margin`` [m], or a ready ``grid``;
       ``noise_var``, ``default_noise_ratio``;
     * "informative-path": ``ping_spacing`` [m] (required), ``shape``, ``layout`` ("edge"),
-      ``margin`` [m] or a ready ``grid``; ``n_legs`` (4), ``max_leg`` [grid spacings] (2),
+      ``margin`` [m] or a ready ``grid``; ``n_legs`` (8), ``max_leg`` [grid spacings] (2),
       ``noise_var``, ``default_noise_ratio``, ``resolution`` [m];
     * "lawnmower-high" / "lawnmower-low": ``heading`` [rad], ``speed`` [m/s],
       ``ping_rate`` [Hz], ``resolution``, ``margin`` [m];

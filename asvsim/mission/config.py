@@ -118,7 +118,7 @@ class PlanningConfig:
     lawnmower_margin_m: float = field(default=5.0, metadata=bounds(ge=0))
     informative_layout: str = field(default="centres", metadata=bounds(choices=LAYOUT_NAMES))
     path_layout: str = field(default="edge", metadata=bounds(choices=LAYOUT_NAMES))
-    path_legs: int = field(default=4, metadata=bounds(ge=1))
+    path_legs: int = field(default=8, metadata=bounds(ge=1))
     path_max_leg: float = field(default=2.0, metadata=bounds(gt=0))
 
 

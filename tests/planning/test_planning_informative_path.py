@@ -142,7 +142,7 @@ def test_no_leg_crosses_land():
             assert (s, d) in offered
     route = planner.plan(Posterior(np.empty((0, 2)), 6.0), (10.0, 10.0))
     legs = np.vstack([[10.0, 10.0], route])
-    for a, b in itertools.pairwise(legs):      # the first leg may be a transit (the mission routes it)
+    for a, b in itertools.pairwise(legs[1:]):  # the first leg may be a transit (the mission routes it)
         assert not through_the_wall(a, b)
 
 
