@@ -10,6 +10,12 @@ with lengthscale 2 cells, noise 0.05):
   On 12 x 12 it runs whole and its V tables are compared with the fast ones;
   on 30 x 30 it is timed on a sample of terms and extrapolated, unless
   ``--full-naive`` (minutes);
+* the informative-path plan (issue 13) on the default lake's box (184.5 m x 165 m,
+  pings every 1.5 m, an exact GP with the lake's lengthscales 31 m / 37 m on 40
+  soundings): 12 x 12 with about 60 pings per route (4 legs of <= 1.5 cells; goal
+  < 0.5 s), 30 x 30 likewise (6 legs of <= 2.5 cells; goal < 10 s), and 12 x 12 with
+  the mission's default 8 legs of <= 2 cells; beside the paper planner's figures of
+  the same run. The route's pings are reported (a transit can make them more).
 * open_tsp on 12 points (exact Held-Karp) beside a pure-Python Held-Karp.
 """
 
@@ -25,7 +31,15 @@ import time
 import numpy as np
 
 from learning import ExactGP, SquaredExponentialARD
-from planning import CandidateGrid, InformativePlanner, informative_dp, measurement_cov, open_tsp, path_length
+from planning import (
+    CandidateGrid,
+    InformativePathPlanner,
+    InformativePlanner,
+    informative_dp,
+    measurement_cov,
+    open_tsp,
+    path_length,
+)
 
 
 def _timed(fn, repeats: int):
@@ -155,6 +169,27 @@ def _plan_case(side: int, n: int, repeats: int, full_naive: bool, rng: np.random
     return out
 
 
+LAKE_BOX = (0.0, 184.5, 0.0, 165.0)     # the default lake's extent [m]
+LAKE_PING_M = 1.5                       # its kinematic step (one grid cell) [m]
+
+
+def _path_case(side: int, n_legs: int, max_leg: float, repeats: int, rng: np.random.Generator) -> dict:
+    """informative-path on a side x side "edge" grid over the lake's box (plan time without
+    the model's covariance, which is reported apart)."""
+    grid = CandidateGrid(LAKE_BOX, shape=(side, side), layout="edge", margin=5.0)
+    X = rng.uniform(LAKE_BOX[::2], LAKE_BOX[1::2], (40, 2))
+    gp = ExactGP(SquaredExponentialARD(54.6, [31.0, 37.0]), 0.135).fit(X, rng.normal(size=40))
+    cov_time, cov = _timed(lambda: gp.predict_cov(grid.points), repeats)
+    t0 = time.perf_counter()
+    planner = InformativePathPlanner(grid, LAKE_PING_M, n_legs=n_legs, max_leg=max_leg)
+    build_time = time.perf_counter() - t0
+    start = np.array([92.0, 82.0])
+    plan_time, _ = _timed(lambda: planner.plan(_FixedCov(cov, gp.noise_var), start), repeats)
+    return {"cells": grid.size, "n_legs": n_legs, "max_leg_cells": max_leg, "legs": len(planner.node_legs),
+            "route_pings": planner.last_route.pings, "route_nats": planner.last_route.value,
+            "plan_s": plan_time, "build_s": build_time, "model_predict_cov_s": cov_time}
+
+
 def run(argv: list[str]) -> dict:
     parser = argparse.ArgumentParser(prog="bench.py planning", description=__doc__.split("\n")[0])
     parser.add_argument("--repeats", type=int, default=5, help="timed calls per figure (median)")
@@ -168,6 +203,9 @@ def run(argv: list[str]) -> dict:
         "plan_12x12_n10": {**_plan_case(12, 10, args.repeats, args.full_naive, rng), "goal_s": 0.2},
         "plan_30x30_n10": {**_plan_case(30, 10, args.repeats, args.full_naive, rng), "goal_s": 5.0},
     }
+    result["path_12x12_60pings"] = {**_path_case(12, 4, 1.5, args.repeats, rng), "goal_s": 0.5}
+    result["path_30x30_60pings"] = {**_path_case(30, 6, 2.5, args.repeats, rng), "goal_s": 10.0}
+    result["path_12x12_default"] = _path_case(12, 8, 2.0, args.repeats, rng)
     start, pts = rng.uniform(0, 100, 2), rng.uniform(0, 100, (12, 2))
     tsp_time, order = _timed(lambda: open_tsp(start, pts), args.repeats)
     t0 = time.perf_counter()

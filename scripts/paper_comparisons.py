@@ -4,7 +4,8 @@
 
 runs (or resumes: finished trials are kept) the sweeps of experiments/ the table reads
 (issue 12's lakes and oceans: informative and the lawnmowers, random's seeds, fixed
-hyperparameters; the boat and its decomposition; rho0; the dynamic field) into
+hyperparameters; issue 13's informative-path on the same worlds and on the boat; the boat
+and its decomposition; rho0; the dynamic field) into
 ``runs/paper/<name>/`` (``--only NAME`` for some), then writes ``table.md`` (the README
 section, verbatim), ``per_world.csv`` and ``per_world.json`` into ``--out`` (default: the
 ``--runs`` folder) and prints the table; ``--readme README.md`` also puts it into the README
@@ -24,8 +25,8 @@ from asvsim.core.config import load_toml
 from asvsim.errors import SweepError
 from asvsim.experiments.compare import (BEGIN_MARK, CLAIM1_AT, END_MARK, LAKES, OCEANS, Section,
                                         boat_rows, dynamic_rows, family_report, group_family,
-                                        load_trials, platform_cost, rho0_rows, splice_into,
-                                        write_report)
+                                        load_trials, path_boat_rows, platform_cost, rho0_rows,
+                                        splice_into, write_report)
 from asvsim.experiments.config import SweepConfig
 from asvsim.experiments.executors import LocalExecutor, default_workers
 from asvsim.experiments.sweep import run_sweep
@@ -34,7 +35,11 @@ EXPERIMENTS = Path(__file__).resolve().parent.parent / "experiments"
 #: family -> (its sweeps, the sweep of its informative trials with fixed hyperparameters)
 FAMILIES = {LAKES: (("paper_lakes", "paper_lakes_random"), "paper_lakes_fixed"),
             OCEANS: (("paper_oceans", "paper_oceans_random"), "paper_oceans_fixed")}
+#: family -> issue 13's informative-path sweep of its worlds (optional: rows when present)
+PATH_SWEEPS = {LAKES: "paper_lakes_path", OCEANS: "paper_oceans_path"}
 MUJOCO = "paper_mujoco"
+#: informative-path on the boat, paired by seed with MUJOCO's informative trials
+MUJOCO_PATH = "paper_mujoco_path"
 #: the boat's decomposition: (label, sweep), and the kinematic twin of the boat's sweeps
 BOAT_VARIANTS = (("full boat", MUJOCO), ("ideal sounder", "paper_mujoco_ideal_sounder"),
                  ("ideal position", "paper_mujoco_ideal_position"))
@@ -42,7 +47,8 @@ BOAT_KINEMATIC = "paper_mujoco_kinematic"
 RHO0, DYNAMIC = "paper_rho0", "paper_dynamic"
 #: every sweep the table reads, in the order --run runs them (issue 12's first)
 ALL_EXPERIMENTS = tuple(n for sweeps, fixed in FAMILIES.values() for n in (*sweeps, fixed)) \
-    + tuple(n for _, n in BOAT_VARIANTS) + (BOAT_KINEMATIC, RHO0, DYNAMIC)
+    + tuple(n for _, n in BOAT_VARIANTS) + (BOAT_KINEMATIC, RHO0, DYNAMIC) \
+    + tuple(PATH_SWEEPS.values()) + (MUJOCO_PATH,)
 
 
 def run_experiments(runs: Path, workers: int, names: list[str]) -> None:
@@ -55,9 +61,9 @@ def run_experiments(runs: Path, workers: int, names: list[str]) -> None:
             raise SystemExit(f"{name}: {outcome.failed} trial(s) failed; see {runs / name}")
 
 
-def read_family(runs: Path, names: tuple[str, ...]):
-    """The family grouped from the sweeps ``names`` under ``runs``; None if none exists,
-    SweepError if only some do."""
+def read_family(runs: Path, names: tuple[str, ...], optional: tuple[str, ...] = ()):
+    """The family grouped from the sweeps ``names`` under ``runs`` and those of ``optional``
+    that exist; None if none of ``names`` exists, SweepError if only some do."""
     found = [runs / n for n in names if (runs / n / "results.csv").is_file()]
     if not found:
         return None
@@ -65,6 +71,7 @@ def read_family(runs: Path, names: tuple[str, ...]):
         missing = sorted(set(names) - {p.name for p in found})
         raise SweepError(f"{runs}: sweep(s) {', '.join(missing)} missing beside "
                          f"{', '.join(p.name for p in found)}; run them (--run)")
+    found += [runs / n for n in optional if (runs / n / "results.csv").is_file()]
     return group_family(t for folder in found for t in load_trials(folder))
 
 
@@ -77,13 +84,15 @@ def other_sections(runs: Path) -> list[Section]:
     sections = []
     if have(MUJOCO):
         rows = boat_rows(load_trials(runs / MUJOCO))
+        if have(MUJOCO_PATH):
+            rows += path_boat_rows(load_trials(runs / MUJOCO) + load_trials(runs / MUJOCO_PATH))
         if have(BOAT_KINEMATIC):
             kinematic = load_trials(runs / BOAT_KINEMATIC)
             for label, name in BOAT_VARIANTS:
                 if have(name):
                     rows += platform_cost(load_trials(runs / name), kinematic, label)
         sections.append(Section("mujoco", "MuJoCo boat on `lake`, 1200 s per trial, informative "
-                                "and random paired by seed", tuple(rows)))
+                                "paired by seed with random (and informative-path)", tuple(rows)))
     if have(RHO0):
         sections.append(Section("rho0", "Re-estimation threshold rho0, kinematic, 2000 samples, "
                                 "one figure per world", tuple(rho0_rows(load_trials(runs / RHO0)))))
@@ -123,7 +132,7 @@ def main(argv: list[str]) -> int:
         command += ["--at", str(args.at)]
     reports = []
     for spec, (sweeps, fixed_name) in FAMILIES.items():
-        family = read_family(args.runs, sweeps)
+        family = read_family(args.runs, sweeps, (PATH_SWEEPS[spec],))
         if family is None:
             print(f"{spec.name}: no sweeps ({', '.join(sweeps)}) under {args.runs}; left out",
                   file=sys.stderr)

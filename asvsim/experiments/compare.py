@@ -36,6 +36,8 @@ from asvsim.experiments.analysis import (UNKNOWN, Bounded, Spread, load_curve, l
 
 INFORMATIVE, LAWNMOWER_HIGH, LAWNMOWER_LOW, RANDOM = (
     "informative", "lawnmower-high", "lawnmower-low", "random")
+#: issue 13's planner, compared when a family has its trials
+INFORMATIVE_PATH = "informative-path"
 #: The paper's claim 1 fixes the target at informative's NMSE after this many samples.
 CLAIM1_AT = 1000
 
@@ -230,42 +232,49 @@ def claim1_paper(family: Family, at: int = CLAIM1_AT) -> Row:
                 family, per_world)
 
 
-def claim1_strict(family: Family) -> Row:
-    """Claim 1 strict: informative's samples to first reach lawnmower-high's NMSE at its sweep
+def _suffix(planner: str) -> str:
+    """Row-key suffix of a planner other than informative ("" for informative)."""
+    return "" if planner == INFORMATIVE else "_" + planner.replace("-", "_")
+
+
+def claim1_strict(family: Family, planner: str = INFORMATIVE) -> Row:
+    """Claim 1 strict: ``planner``'s samples to first reach lawnmower-high's NMSE at its sweep
     end, over the sweep's samples. Not reached within the budget B: >= (B + 1) / sweep;
     unknown if lawnmower-high's sweep did not end within B."""
     budget = budget_of(family)
+    name = planner.replace("-", "_")
 
     def per_world(world: str) -> tuple[Bounded, dict]:
         end = sweep_end_of(runs_of(family, world, LAWNMOWER_HIGH))
         if end is None:
             return UNKNOWN, {"sweep_end_sample": None}
         target = _nmse_at(family, world, LAWNMOWER_HIGH, end)
-        n = first_reaching(*median_curve(runs_of(family, world, INFORMATIVE), "nmse"),
+        n = first_reaching(*median_curve(runs_of(family, world, planner), "nmse"),
                            target, budget)
         value = Bounded.exact(n / end) if n else Bounded((budget + 1) / end, math.inf)
-        return value, {"sweep_end_sample": end, "target_nmse": target, "informative_samples": n}
+        return value, {"sweep_end_sample": end, "target_nmse": target, f"{name}_samples": n}
 
-    return _row("claim1_strict", "claim 1, strict: samples informative needs to reach "
-                f"lawnmower-high's NMSE at its sweep end (within {budget}) / the sweep's samples",
-                "≈ 0.59", family, per_world)
+    return _row("claim1_strict" + _suffix(planner), f"claim 1, strict: samples {planner} needs to "
+                f"reach lawnmower-high's NMSE at its sweep end (within {budget}) / the sweep's samples",
+                "≈ 0.59" if planner == INFORMATIVE else "≤ 0.6 (issue 13)", family, per_world)
 
 
-def claim2(family: Family) -> Row:
-    """Claim 2: informative's NMSE over lawnmower-low's, both at the sample where
+def claim2(family: Family, planner: str = INFORMATIVE) -> Row:
+    """Claim 2: ``planner``'s NMSE over lawnmower-low's, both at the sample where
     lawnmower-low's first pass ends; unknown where it did not end within the budget."""
+    name = planner.replace("-", "_")
 
     def per_world(world: str) -> tuple[Bounded, dict]:
         end = sweep_end_of(runs_of(family, world, LAWNMOWER_LOW))
         if end is None:
             return UNKNOWN, {"sweep_end_sample": None}
-        ours = _nmse_at(family, world, INFORMATIVE, end)
+        ours = _nmse_at(family, world, planner, end)
         theirs = _nmse_at(family, world, LAWNMOWER_LOW, end)
-        return Bounded.exact(ours / theirs), {"sweep_end_sample": end, "informative_nmse": ours,
+        return Bounded.exact(ours / theirs), {"sweep_end_sample": end, f"{name}_nmse": ours,
                                               "lawnmower_low_nmse": theirs}
 
-    return _row("claim2", "claim 2: informative's NMSE / lawnmower-low's, at lawnmower-low's "
-                "sweep end", "≈ 0.5 (lawnmower-low ≈ 2x)", family, per_world)
+    return _row("claim2" + _suffix(planner), f"claim 2: {planner}'s NMSE / lawnmower-low's, at "
+                "lawnmower-low's sweep end", "≈ 0.5 (lawnmower-low ≈ 2x)", family, per_world)
 
 
 def own_sweep_end_nmse(family: Family, sweeper: str) -> Row:
@@ -362,24 +371,49 @@ def check_below_one(family: Family, start: int = 100) -> Check:
                        lambda t: 1.0, start)
 
 
+def median_over_worlds(family: Family, planner: str) -> tuple[np.ndarray, np.ndarray]:
+    """(samples, the per-sample median over worlds of ``planner``'s NMSE curve, each world's
+    the median over its seeds); SweepError if a world recorded other sample counts."""
+    curves, samples = [], None
+    for world in family:
+        s, v = median_curve(runs_of(family, world, planner), "nmse")
+        samples = s if samples is None else samples
+        if not np.array_equal(s, samples):
+            raise SweepError(f"{world} / {planner}: other sample counts than the family's")
+        curves.append(v)
+    return samples, np.median(curves, axis=0)
+
+
 def check_below_random_median(family: Family, start: int = 100) -> Check:
     """The median over worlds of informative's NMSE below the median over worlds of random's
     (each world's random curve the median over its seeds) at every sample >= ``start``."""
-    ours, theirs, samples = [], [], None
-    for world in family:
-        for curves, planner in ((ours, INFORMATIVE), (theirs, RANDOM)):
-            s, v = median_curve(runs_of(family, world, planner), "nmse")
-            samples = s if samples is None else samples
-            if not np.array_equal(s, samples):
-                raise SweepError(f"{world} / {planner}: other sample counts than the family's")
-            curves.append(v)
+    samples, ours = median_over_worlds(family, INFORMATIVE)
+    theirs = median_over_worlds(family, RANDOM)[1]
     window = samples >= start
-    bad = window & ~(np.median(ours, axis=0) < np.median(theirs, axis=0))
+    bad = window & ~(ours < theirs)
     n_window, n_bad = int(np.count_nonzero(window)), int(np.count_nonzero(bad))
     measured = (f"at all {n_window} samples" if n_bad == 0 else
                 f"not at {n_bad} of {n_window} samples (first: {int(samples[bad][0])})")
     return Check("below_random_median", "informative below random (medians over worlds)",
                  f"from sample {start} on", n_bad == 0 if n_window else None, measured)
+
+
+def check_path_versus_informative(family: Family, after: int = 200, tolerance: float = 1.1) -> Check:
+    """Issue 13: the median over worlds of informative-path's NMSE at most ``tolerance`` x
+    informative's median at every sample > ``after``; measured: the largest ratio and where."""
+    samples, ours = median_over_worlds(family, INFORMATIVE_PATH)
+    theirs = median_over_worlds(family, INFORMATIVE)[1]
+    window = samples > after
+    if not window.any():
+        return Check("path_vs_informative", "informative-path's median NMSE / informative's",
+                     f"≤ {tolerance:g} after sample {after}", None, "no samples in the window")
+    ratio = ours[window] / theirs[window]
+    worst = int(np.nanargmax(np.where(np.isfinite(ratio), ratio, np.inf)))
+    measured = (f"max {ratio[worst]:.3g} at sample {int(samples[window][worst])}; "
+                f"{int(np.count_nonzero(~(ratio <= tolerance)))} of {ratio.size} samples above")
+    return Check("path_vs_informative", "informative-path's median NMSE / informative's (medians "
+                 "over worlds)", f"≤ {tolerance:g} at every sample after {after}",
+                 bool(np.all(ratio <= tolerance)), measured)
 
 
 def coverage_fraction(t: Trial, after: int, band: tuple[float, float]) -> float:
@@ -483,6 +517,36 @@ def check_claim1_strict(row: Row, reached_min: int | None) -> Check:
                  f"reached on {s.reached}/{s.n}")
 
 
+def _all_of(*decisions: bool | None) -> bool | None:
+    """False if any decision is False, True if all are True, else None (undecided)."""
+    if any(d is False for d in decisions):
+        return False
+    return True if all(d is True for d in decisions) else None
+
+
+def check_path_claim2(row: Row, below_min: int) -> Check:
+    """Issue 13's goal: informative-path below lawnmower-low at its sweep end (ratio < 1) on at
+    least ``below_min`` worlds, and its median there below lawnmower-low's (median ratio < 1).
+    A world without a sweep end (unknown ratio) may count either way."""
+    below = sum(v.hi < 1 for v in row.values.values())
+    undecided = sum(v.lo < 1 <= v.hi for v in row.values.values())
+    enough = True if below >= below_min else False if below + undecided < below_min else None
+    med = row.spread.median
+    median_below = True if med.hi < 1 else False if med.lo >= 1 else None
+    return Check("path_claim2", "informative-path below lawnmower-low at its sweep end",
+                 f"on ≥ {below_min} worlds, median ratio < 1", _all_of(enough, median_below),
+                 f"below on {below} of {len(row.values)}; median {med.text()}", row.details)
+
+
+def check_path_claim1(row: Row, median_max: float = 0.6) -> Check:
+    """Issue 13: informative-path reaches lawnmower-high's NMSE at its sweep end in at most
+    ``median_max`` x the sweep's samples (median over worlds)."""
+    med = row.spread.median
+    return Check("path_claim1", "informative-path reaches lawnmower-high's NMSE at its sweep end",
+                 f"in ≤ {median_max:g} x its samples (median)", med.at_most(median_max),
+                 f"median {med.text()}; {row.spread.reached}/{row.spread.n} reached", row.details)
+
+
 def check_reestimation_earns_its_place(row: Row) -> Check:
     """Re-estimation beats fixed initial hyperparameters: over the worlds of ``row``
     (:func:`versus_fixed`), the median final NMSE with re-estimation below the one without."""
@@ -503,6 +567,7 @@ class FamilySpec:
     claim1_median_max: float
     claim1_unreached_max: int = 2
     strict_reached_min: int | None = None
+    path_below_low_min: int = 8
 
 
 LAKES = FamilySpec("lakes", claim1_median_max=0.55, strict_reached_min=8)
@@ -539,6 +604,10 @@ def family_report(spec: FamilySpec, family: Family, fixed: Family | None = None,
     if fixed is not None:
         rows.append(versus_fixed(family, fixed))
         checks.append(check_reestimation_earns_its_place(rows[-1]))
+    if any(INFORMATIVE_PATH in planners for planners in family.values()):
+        rows += [claim2(family, INFORMATIVE_PATH), claim1_strict(family, INFORMATIVE_PATH)]
+        checks += [check_path_claim2(rows[-2], spec.path_below_low_min), check_path_claim1(rows[-1]),
+                   check_path_versus_informative(family)]
     return FamilyReport(spec, tuple(family), budget, {r.key: r for r in rows},
                         {c.key: c for c in checks})
 
@@ -588,6 +657,13 @@ def boat_rows(trials: Iterable[Trial]) -> list[Row]:
         _exact_row(f"{p}_samples", f"{p}: samples", "≈ 1128" if p == INFORMATIVE else "—",
                    {u: v[p].key("samples") for u, v in pairs.items()})
         for p in (INFORMATIVE, RANDOM)]
+
+
+def path_boat_rows(trials: Iterable[Trial]) -> list[Row]:
+    """Issue 13 on the boat: informative-path against informative, final MSE paired by seed."""
+    return paired(trials, "final_mse", "final MSE [m²]", ("—", "1.40 m² (real lake)",
+                  "informative-path lower on ≥ 4 of 5 seeds (issue 13)"), a=INFORMATIVE_PATH,
+                  b=INFORMATIVE)
 
 
 def platform_cost(boat: Iterable[Trial], kinematic: Iterable[Trial], label: str) -> list[Row]:
@@ -716,7 +792,7 @@ def _family_tables(families: Sequence[FamilyReport]) -> list[str]:
         row = next(f.rows[key] for f in families if key in f.rows)
         cells = [_cell(f.rows[key].spread) if key in f.rows else "not run" for f in families]
         lines.append(f"| {row.what} | {row.paper} | " + " | ".join(cells) + " |")
-    lines += ["", "Acceptance checks (issue 12):", "",
+    lines += ["", "Acceptance checks (issues 12 and 13):", "",
               "| check | target | " + " | ".join(names) + " |",
               "|---|---|" + "---|" * len(families)]
     for key in dict.fromkeys(k for f in families for k in f.checks):
