@@ -16,11 +16,12 @@ from .mi import measurement_cov, mutual_information
 from .monte_carlo import RandomPlanner
 from .protocol import CovarianceModel, Planner
 from .registry import PLANNERS, make_planner
-from .route_dp import RouteResult, route_dp, route_information
+from .route_dp import OBJECTIVES, RouteResult, route_dp, route_objective
 from .tsp import EXACT_LIMIT, open_tsp, path_length, polyline_length
 
 __all__ = [
     "EXACT_LIMIT",
+    "OBJECTIVES",
     "PLANNERS",
     "PRESET_SAMPLES",
     "Area",
@@ -43,5 +44,5 @@ __all__ = [
     "path_length",
     "polyline_length",
     "route_dp",
-    "route_information",
+    "route_objective",
 ]

@@ -1,4 +1,4 @@
-"""The informative-path planner: the route whose pings, all of them, tell the model most.
+"""The informative-path planner: the route whose pings, all of them, teach the model most.
 
 See planning.route_dp for the objective and the DP, planning.legs for the pings, and
 docs/planning.md ("Informative paths") for the derivation and the choice between the
@@ -14,13 +14,13 @@ from .area import check_point
 from .grid import CandidateGrid, check_grid
 from .legs import LegBuilder, Legs
 from .mi import measurement_cov
-from .route_dp import RouteResult, route_dp, route_information
+from .route_dp import RouteResult, check_objective, route_dp, route_objective
 from .ties import TIE_RTOL
 
 
 class InformativePathPlanner:
-    """Plans routes of ``n_legs`` straight legs between candidates, maximising the joint
-    information of every ping along them.
+    """Plans routes of ``n_legs`` straight legs between candidates, maximising what every
+    ping along them teaches the model (``objective``).
 
     grid: the :class:`CandidateGrid` whose points are the waypoints and the support nodes
         pings are attributed to (its "edge" layout reaches the shore).
@@ -32,8 +32,10 @@ class InformativePathPlanner:
     noise_var: measurement noise variance [m^2] (> 0); None: ``model.noise_var``, else
         ``default_noise_ratio`` x the mean latent variance over the grid.
     resolution: step [m] of the legs' feasibility test (default min(ping_spacing, spacing / 4)).
+    objective: "variance" (the posterior variance removed over the candidates, default) or
+        "information" (the pings' joint mutual information with the field); planning.route_dp.
 
-    Each plan compares two routes by information per ping and takes the better (the
+    Each plan compares two routes by gain per ping and takes the better (the
     route from the boat on a tie): the DP's best route of ``n_legs`` legs from the start,
     and the best route of ``n_legs - 1`` legs starting anywhere, reached by a straight
     transit whose pings count too. So the boat leaves water it already knows only when
@@ -43,13 +45,14 @@ class InformativePathPlanner:
 
     def __init__(self, grid: CandidateGrid, ping_spacing: float, n_legs: int = 8, max_leg: float = 2.0,
                  noise_var: float | None = None, default_noise_ratio: float = 1e-3,
-                 resolution: float | None = None):
+                 resolution: float | None = None, objective: str = "variance"):
         check_grid(grid)
         self.grid = grid
         self.n_legs = positive_int(n_legs, "n_legs")
         self.max_leg_m = finite(max_leg, "max_leg", gt=0, unit="grid spacings") * grid.spacing
         self.noise_var = None if noise_var is None else finite(noise_var, "noise_var", gt=0)
         self.default_noise_ratio = finite(default_noise_ratio, "default_noise_ratio", gt=0)
+        self.objective = check_objective(objective)
         ping_spacing = finite(ping_spacing, "ping_spacing", gt=0, unit="m")
         res = min(ping_spacing, grid.spacing / 4) if resolution is None else resolution
         self.legs = LegBuilder(grid.points, grid.area, ping_spacing, res)
@@ -80,7 +83,8 @@ class InformativePathPlanner:
         q, c = legs.nodes.ravel(), legs.counts.ravel()
         totals = np.bincount(q, weights=c, minlength=self.grid.size)
         pinged = np.nonzero(totals)[0]
-        value = route_information(cov, noise_var, pinged, totals[pinged]) if len(pinged) else 0.0
+        value = (route_objective(cov, noise_var, pinged, totals[pinged], self.objective)
+                 if len(pinged) else 0.0)
         return RouteResult(nodes=nodes, value=value, pings=float(totals.sum()))
 
     def plan(self, model, start_xy) -> np.ndarray:
@@ -90,13 +94,15 @@ class InformativePathPlanner:
         options = []
         first = self.legs.from_point(start, self.max_leg_m)
         if len(first):
-            options.append(route_dp(cov, noise, [first] + [self.node_legs] * (self.n_legs - 1)))
+            options.append(route_dp(cov, noise, [first] + [self.node_legs] * (self.n_legs - 1),
+                                    objective=self.objective))
         if self.n_legs > 1 and len(self.node_legs):
             free = route_dp(cov, noise, [self.node_legs] * (self.n_legs - 1),
-                            roots=np.ones(self.grid.size, dtype=bool))
+                            roots=np.ones(self.grid.size, dtype=bool), objective=self.objective)
             options.append(self.route_value(cov, noise, start, free.nodes))
         else:             # one leg to anywhere, a transit the mission's geofence routes if it must
-            options.append(route_dp(cov, noise, [self.legs.from_point(start, check=False)]))
+            options.append(route_dp(cov, noise, [self.legs.from_point(start, check=False)],
+                                    objective=self.objective))
         chosen = options[0]
         for other in options[1:]:
             if other.rate > chosen.rate * (1 + TIE_RTOL):             # a tie keeps the route from the boat

@@ -1,25 +1,35 @@
-"""The joint information of a route's pings, and the DP over route-valued stages that maximises it.
+"""What a route's pings, all of them, teach the model, and the DP over route-valued stages
+that maximises it.
 
-Objective (docs/planning.md, "Informative paths"): a route pings c_q times at support
+Objectives (docs/planning.md, "Informative paths"): a route pings c_q times at support
 node q (planning.legs attributes each ping to its nearest node); with Sigma the
-model's latent posterior covariance over the nodes and s2 the noise variance,
+model's latent posterior covariance over the k nodes, s2 the noise variance and
+W = diag(sqrt(c_q)) over the pinged nodes L,
 
-    J(route) = I(f; Y_route) = 1/2 log det(I + W Sigma_QQ W / s2),   W = diag(sqrt(c_q)),
+* "variance" (default): the posterior variance the pings remove, summed over all k
+  nodes (the map's integrated variance, a stand-in for its expected squared error),
+      J = tr(Sigma) - tr(Sigma | Y) = tr(Sigma_:L W (W Sigma_LL W + s2 I)^-1 W Sigma_L:)   [depth units^2];
+* "information": the joint mutual information of the pings and the field,
+      J = I(f; Y) = 1/2 log det(I + W Sigma_LL W / s2)   [nats],
+  which equals 1/2 log det(I + Sigma_pp / s2) over the individual pings (Sylvester:
+  Sigma_pp = E Sigma_LL E^T with E the ping-to-node incidence, E^T E = W^2). It depends
+  on the pinged nodes only, so it does not prefer a line that informs many nodes (in the
+  middle of the lake) to one that informs few (along the shore): measured worse.
 
-which equals 1/2 log det(I + Sigma_pp / s2) over the individual pings (Sylvester's
-determinant identity: Sigma_pp = E Sigma_QQ E^T with E the ping-to-node incidence,
-E^T E = W^2). J is monotone and submodular in the pings, and a node pinged again gains
-only what averaging the noise gains, so a route over its own pings scores less than
-one over new water.
+Both are exact for c pings at q itself (c pings = one with noise s2 / c), monotone in
+the pings, and a node pinged again gains only what averaging the noise gains, so a
+route over its own pings scores less than one over new water.
 
 Search: the paper's DP (Algorithm 1) with legs for stages. A state is the node a
 route of i legs ends at; V_i(x) = max over legs x' -> x of V_{i-1}(x') + g(leg | path(x')),
-g being the leg's information given the pings of the best stage-(i-1) route to x'
+g being the leg's gain given the pings of the best stage-(i-1) route to x'
 (path(x') from the back pointers), which is exact by the chain rule
-J(A u B) = J(A) + J(B | A). V_i(x) is therefore the exact J of a real route; the DP is
+J(A u B) = J(A) + J(B | A) (both objectives are differences of a function of the
+posterior before and after). V_i(x) is therefore the exact J of a real route; the DP is
 exhaustive for two legs and a lower bound of the best route beyond (one route kept
 per end node, as in the paper). Each state keeps the factor G (r, k) of what its route
-taught the model, posterior = Sigma - G^T G, so a stage is one batched (E, m, m)
+taught the model, posterior = Sigma - G^T G; a stage conditions, per state, the rows of
+the nodes its legs ping (one small product each), then is one batched (E, m, m)
 Cholesky over its E legs of at most m nodes.
 """
 
@@ -33,6 +43,8 @@ from ._checks import finite
 from .legs import Legs
 from .ties import first_max
 
+#: The objectives a route can be valued by.
+OBJECTIVES = ("variance", "information")
 #: Jitter tried in turn, in units of the noise variance, if a leg's matrix is not PD by round-off.
 _JITTERS = (0.0, 1e-10, 1e-8, 1e-6)
 
@@ -42,7 +54,7 @@ class RouteResult:
     """A route found by :func:`route_dp`.
 
     nodes: (L,) its waypoints as support-node indices, in visiting order.
-    value: J [nats], the joint information of its pings.
+    value: J of its pings (see the module docstring for the units).
     pings: the pings it takes.
     """
 
@@ -52,7 +64,7 @@ class RouteResult:
 
     @property
     def rate(self) -> float:
-        """Information per ping [nats] (0 for a route without pings)."""
+        """J per ping (0 for a route without pings)."""
         return self.value / self.pings if self.pings > 0 else 0.0
 
 
@@ -67,29 +79,68 @@ def _cholesky(mat: np.ndarray, noise_var: float, name: str) -> np.ndarray:
     raise ValueError(f"{name} is not positive definite even with jitter {_JITTERS[-1]} x noise_var")
 
 
-def _leg_matrices(cov: np.ndarray, noise_var: float, blocks: list[np.ndarray], src: np.ndarray,
-                  legs: Legs) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
-    """For each leg: its start state's factor blocks at the leg's nodes ((E, m, m_j) each),
-    sqrt(counts) (E, m), and the Cholesky factor (E, m, m) of W Sigma_LL|path W + s2 I, the
-    measurement covariance of its pings given the route to its first node."""
-    nodes = legs.nodes
-    g_leg = [b[src[:, None], :, nodes] for b in blocks]                 # (E, m, m_j): G_j[:, L]^T
-    cond = cov[nodes[:, :, None], nodes[:, None, :]] - _factor_product(g_leg, [g.transpose(0, 2, 1) for g in g_leg])
+@dataclass(frozen=True)
+class _StageLegs:
+    """One stage's legs, each given the route to its first node (the posterior there).
+
+    chol: (E, m, m) Cholesky factors M of B = W Sigma_LL|path W + s2 I, the covariance of a
+        leg's pings; minv: their inverses.
+    gram: (E, m, m) W (Sigma_L:|path Sigma_:L|path) W, for the variance objective.
+    rows_near: (k + 1, n, k) per state, the posterior rows of the nodes its legs ping;
+    src, local: (E,), (E, m) which state and which of its rows each leg slot reads;
+    w: (E, m) sqrt(counts).
+    """
+
+    chol: np.ndarray
+    minv: np.ndarray
+    gram: np.ndarray
+    rows_near: np.ndarray
+    src: np.ndarray
+    local: np.ndarray
+    w: np.ndarray
+
+    def gains(self, noise_var: float, objective: str) -> np.ndarray:
+        """Each leg's gain: 1/2 log det(B / s2) [nats], or tr(B^-1 W Sigma_L: Sigma_:L W), the
+        posterior variance it removes summed over the nodes [depth units^2]."""
+        if objective == "information":
+            diag = np.diagonal(self.chol, axis1=1, axis2=2)
+            return np.sum(np.log(diag), axis=1) - 0.5 * diag.shape[1] * np.log(noise_var)
+        return np.einsum("eij,ejl,eil->e", self.minv, self.gram, self.minv, optimize=True)
+
+    def rows(self, e: np.ndarray) -> np.ndarray:
+        """(n, m, k) the rows legs ``e`` add to their state's factor: M^-1 W Sigma_L:|path."""
+        cross = self.rows_near[self.src[e][:, None], self.local[e]]      # Sigma_L:|path (n, m, k)
+        return self.minv[e] @ (self.w[e][:, :, None] * cross)
+
+
+def _stage_legs(cov: np.ndarray, noise_var: float, factor: np.ndarray, src: np.ndarray,
+                legs: Legs) -> _StageLegs:
+    """The legs of a stage given their start states' factors ``factor`` (r, k + 1, k).
+
+    Per state, the posterior rows of the nodes its legs ping are formed once, in one
+    batched product over the states (``near``: each state's nodes, padded with node 0).
+    """
+    k = len(cov)
+    pairs, slot_pair = np.unique(src[:, None] * k + legs.nodes, return_inverse=True)
+    slot_pair = slot_pair.reshape(legs.nodes.shape)
+    state, node = np.divmod(pairs, k)
+    first = np.searchsorted(state, np.arange(k + 1))
+    rank = np.arange(len(pairs)) - first[state]                          # position in its state's list
+    near = np.zeros((k + 1, int(rank.max()) + 1), dtype=int)
+    near[state, rank] = node
+    rows_near = cov[near]                                               # (k + 1, n, k)
+    if len(factor):
+        g_near = np.take_along_axis(factor, near[None], axis=2)         # (r, k + 1, n)
+        rows_near -= g_near.transpose(1, 2, 0) @ factor.transpose(1, 0, 2)
+    local = rank[slot_pair]                                             # (E, m)
+    gram_near = rows_near @ rows_near.transpose(0, 2, 1)                # (k + 1, n, n)
     w = np.sqrt(legs.counts)
-    chol = _cholesky(w[:, :, None] * cond * w[:, None, :] + noise_var * np.eye(nodes.shape[1]),
+    cond = rows_near[src[:, None, None], local[:, :, None], legs.nodes[:, None, :]]   # Sigma_LL|path
+    chol = _cholesky(w[:, :, None] * cond * w[:, None, :] + noise_var * np.eye(legs.nodes.shape[1]),
                      noise_var, "the model's covariance over a leg")
-    return g_leg, w, chol
-
-
-def _factor_product(left: list[np.ndarray], right: list[np.ndarray]) -> np.ndarray | float:
-    """sum_j left_j @ right_j over the factor blocks (batched matrix products; 0 with no blocks)."""
-    return sum((a @ b for a, b in zip(left, right)), 0.0)
-
-
-def leg_gains(chol: np.ndarray, noise_var: float) -> np.ndarray:
-    """g = 1/2 log det(I + W A W / s2) [nats] per leg from its Cholesky factor (padding adds 0)."""
-    diag = np.diagonal(chol, axis1=1, axis2=2)
-    return np.sum(np.log(diag), axis=1) - 0.5 * diag.shape[1] * np.log(noise_var)
+    gram = gram_near[src[:, None, None], local[:, :, None], local[:, None, :]]
+    return _StageLegs(chol=chol, minv=np.linalg.inv(chol), gram=w[:, :, None] * gram * w[:, None, :],
+                      rows_near=rows_near, src=src, local=local, w=w)
 
 
 def _incoming(legs: Legs, k: int) -> np.ndarray:
@@ -102,17 +153,30 @@ def _incoming(legs: Legs, k: int) -> np.ndarray:
     return table
 
 
-def route_information(cov, noise_var: float, nodes, counts) -> float:
-    """J [nats] of c pings at each support node (``counts`` (p,)) of ``nodes`` (p,), with
-    ``cov`` (k, k) the latent covariance over the nodes and ``noise_var`` > 0."""
+def route_objective(cov, noise_var: float, nodes, counts, objective: str = "variance") -> float:
+    """J of c pings at each support node (``counts`` (p,)) of ``nodes`` (p,), with ``cov`` (k, k)
+    the latent covariance over the nodes and ``noise_var`` > 0: the summed posterior variance
+    removed over all k nodes [depth units^2] ("variance") or I(f; Y) [nats] ("information")."""
+    check_objective(objective)
     nodes = np.asarray(nodes, dtype=int)
     w = np.sqrt(np.asarray(counts, dtype=float))
-    sub = np.asarray(cov)[np.ix_(nodes, nodes)]
-    mat = np.eye(len(nodes)) + w[:, None] * sub * w[None, :] / noise_var
-    return 0.5 * float(np.linalg.slogdet(mat)[1])
+    cov = np.asarray(cov)
+    sub = w[:, None] * cov[np.ix_(nodes, nodes)] * w[None, :]
+    if objective == "information":
+        return 0.5 * float(np.linalg.slogdet(np.eye(len(nodes)) + sub / noise_var)[1])
+    cross = w[:, None] * cov[nodes]
+    return float(np.sum(cross * np.linalg.solve(sub + noise_var * np.eye(len(nodes)), cross)))
 
 
-def route_dp(cov, noise_var: float, stages: list[Legs], roots: np.ndarray | None = None) -> RouteResult:
+def check_objective(objective: str) -> str:
+    """``objective`` if it is one of OBJECTIVES, else ValueError naming it."""
+    if objective not in OBJECTIVES:
+        raise ValueError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
+    return objective
+
+
+def route_dp(cov, noise_var: float, stages: list[Legs], roots: np.ndarray | None = None,
+             objective: str = "variance") -> RouteResult:
     """The best route the DP finds over ``stages`` (one :class:`Legs` per leg of the route).
 
     cov: (k, k) latent posterior covariance over the support nodes [depth units^2].
@@ -120,6 +184,8 @@ def route_dp(cov, noise_var: float, stages: list[Legs], roots: np.ndarray | None
     stages: the legs offered at each stage; legs with ``src`` -1 start at the route's start.
     roots: None for a route from the start (the first stage's legs have ``src`` -1);
         else the (k,) bool nodes a free route may begin at (value 0, no pings yet).
+    objective: "variance" (posterior variance removed, summed over the nodes) or
+        "information" (I(f; Y)); see the module docstring.
 
     The route ends at the best state of the last stage with a reachable state; ties
     (within TIE_RTOL) go to the lowest node index, and each state's best predecessor to
@@ -127,6 +193,7 @@ def route_dp(cov, noise_var: float, stages: list[Legs], roots: np.ndarray | None
     """
     cov = np.asarray(cov, dtype=float)
     noise_var = finite(noise_var, "noise_var", gt=0)
+    check_objective(objective)
     k = len(cov)
     # States: the k nodes plus, at index k (= -1), the start of a rooted route.
     value = np.full(k + 1, -np.inf)
@@ -135,25 +202,28 @@ def route_dp(cov, noise_var: float, stages: list[Legs], roots: np.ndarray | None
     else:
         value[:k][np.asarray(roots, dtype=bool)] = 0.0
     pings = np.zeros(k + 1)
-    # The states' factors, one (k + 1, m, k) block of rows per stage so far (row k: the start's,
-    # which stays zero); a stage gathers each block once for the states it keeps.
-    blocks: list[np.ndarray] = []
+    # factor[:r, s] (r, k): what state s's route taught the model, posterior = Sigma - G^T G;
+    # state k is the start's (empty route), kept zero. Two buffers, rows first and swapped
+    # per stage, so extending the routes copies each surviving row once.
+    total_rows = sum(legs.nodes.shape[1] for legs in stages)
+    factor, spare = np.zeros((total_rows, k + 1, k)), np.zeros((total_rows, k + 1, k))
+    r = 0
     backs, values, all_pings = [], [], []
     for legs in stages:
         src = np.where(legs.src < 0, k, legs.src)
-        g_leg, w, chol = _leg_matrices(cov, noise_var, blocks, src, legs)
-        total = np.append(value[src] + leg_gains(chol, noise_var), -np.inf)   # [-1]: padding
+        stage = _stage_legs(cov, noise_var, factor[:r], src, legs)
+        total = np.append(value[src] + stage.gains(noise_var, objective), -np.inf)  # [-1]: padding
         table = _incoming(legs, k)
         best = table[np.arange(k), first_max(total[table], axis=1)]     # leg into each node, or -1
         reached = (best >= 0) & np.isfinite(total[best])
         e = np.where(reached, best, 0)
-        kept = [np.concatenate([b[src[e]], b[-1:]]) for b in blocks]   # (k + 1, m_j, k) each
-        # The chosen legs' new rows: M^-1 W (Sigma_L: - G_L^T G) for each node (M is m x m).
-        cross = cov[legs.nodes[e]] - _factor_product([g[e] for g in g_leg], [b[:k] for b in kept])
-        rows = np.einsum("eij,ejq->eiq", np.linalg.inv(chol[e]), w[e][:, :, None] * cross)
-        blocks = kept + [np.concatenate([rows, np.zeros((1,) + rows.shape[1:])])]
-        for b in blocks:
-            b[:k][~reached] = 0.0
+        m = legs.nodes.shape[1]
+        for j in range(r):
+            np.take(factor[j], src[e], axis=0, out=spare[j, :k])
+        spare[r:r + m, :k] = stage.rows(e).transpose(1, 0, 2)
+        spare[:r + m, :k][:, ~reached] = 0.0
+        factor, spare = spare, factor
+        r += m
         value = np.append(np.where(reached, total[best], -np.inf), -np.inf)
         pings = np.append(np.where(reached, pings[src[e]] + legs.pings[e], 0.0), 0.0)
         backs.append(np.where(reached, legs.src[e], -2))                # -2: unreachable

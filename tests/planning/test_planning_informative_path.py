@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from planning import CandidateGrid, InformativePathPlanner, make_planner, route_dp
+from planning import OBJECTIVES, CandidateGrid, InformativePathPlanner, make_planner, route_dp
 from tests.planning.test_planning_informative import Posterior
 
 BOUNDS = (0.0, 30.0, 0.0, 30.0)
@@ -24,23 +24,28 @@ def pings_of(start, waypoints, spacing):
     return np.array(out)
 
 
-def joint_mi(model, nodes_xy, pings):
-    """I(f; Y) [nats] of the pings, each moved to its nearest node: H(Y) - H(Y | f) from the
-    definition, with Sigma over the repeated ping positions (no counts, no chain rule)."""
+def objective_of(model, nodes_xy, pings, objective):
+    """J of the pings, each moved to its nearest node, straight from the definitions (no
+    counts, no chain rule): "information", I(f; Y) = H(Y) - H(Y | f) with Sigma over the
+    repeated ping positions; "variance", the trace of the nodes' posterior covariance before
+    minus after a GP conditioned on the model's soundings and the pings is formed anew."""
     nearest = np.argmin(((pings[:, None, :] - nodes_xy[None]) ** 2).sum(-1), axis=1)
     at = nodes_xy[nearest]
     s2 = model.noise_var
+    if objective == "variance":
+        after = Posterior(np.vstack([model.X, at]), model.lengthscale, s2)
+        return float(np.trace(model.predict_cov(nodes_xy)) - np.trace(after.predict_cov(nodes_xy)))
     cov_y = model.predict_cov(at) + s2 * np.eye(len(at))
     h_y = 0.5 * (len(at) * math.log(2 * math.pi * math.e) + np.linalg.slogdet(cov_y)[1])
     h_noise = 0.5 * len(at) * math.log(2 * math.pi * math.e * s2)
     return h_y - h_noise
 
 
-def model_and_planner(rng, n_legs, max_leg=1.5, shape=(4, 4), n_obs=3, **kw):
-    grid = CandidateGrid(BOUNDS, shape=shape, layout="edge", margin=1.0, **kw)
+def model_and_planner(rng, n_legs, objective, max_leg=1.5, shape=(4, 4), n_obs=3):
+    grid = CandidateGrid(BOUNDS, shape=shape, layout="edge", margin=1.0)
     obs = rng.uniform(0, 30, (n_obs, 2))
     model = Posterior(obs, lengthscale=9.0, noise_var=0.05)
-    return model, InformativePathPlanner(grid, SPACING, n_legs=n_legs, max_leg=max_leg)
+    return model, InformativePathPlanner(grid, SPACING, n_legs=n_legs, max_leg=max_leg, objective=objective)
 
 
 def enumerate_routes(planner, start, n_legs):
@@ -55,9 +60,10 @@ def enumerate_routes(planner, start, n_legs):
     return routes
 
 
-def test_route_value_is_the_joint_mi_of_every_ping():
+@pytest.mark.parametrize("objective", OBJECTIVES)
+def test_route_value_is_the_objective_of_every_ping(objective):
     rng = np.random.default_rng(1)
-    model, planner = model_and_planner(rng, n_legs=3)
+    model, planner = model_and_planner(rng, 3, objective)
     pts = planner.grid.points
     start = np.array([14.0, 13.0])
     cov = model.predict_cov(pts)
@@ -65,48 +71,51 @@ def test_route_value_is_the_joint_mi_of_every_ping():
         got = planner.route_value(cov, model.noise_var, start, route)
         pings = pings_of(start, pts[route], SPACING)
         assert got.pings == len(pings)
-        assert got.value == pytest.approx(joint_mi(model, pts, pings), rel=1e-10)
+        assert got.value == pytest.approx(objective_of(model, pts, pings, objective), rel=1e-9)
 
 
-def test_two_leg_routes_equal_exhaustive_enumeration():
+@pytest.mark.parametrize("objective", OBJECTIVES)
+def test_two_leg_routes_equal_exhaustive_enumeration(objective):
     for seed in range(3):
         rng = np.random.default_rng(seed)
-        model, planner = model_and_planner(rng, n_legs=2)
+        model, planner = model_and_planner(rng, 2, objective)
         start = rng.uniform(8, 22, 2)
         pts = planner.grid.points
         cov = model.predict_cov(pts)
-        values = {r: joint_mi(model, pts, pings_of(start, pts[list(r)], SPACING))
+        values = {r: objective_of(model, pts, pings_of(start, pts[list(r)], SPACING), objective)
                   for r in enumerate_routes(planner, start, 2)}
         best = max(values, key=values.get)
         got = route_dp(cov, model.noise_var, [planner.legs.from_point(start, planner.max_leg_m),
-                                              planner.node_legs])
+                                              planner.node_legs], objective=objective)
         assert tuple(got.nodes) == best
-        assert got.value == pytest.approx(values[best], rel=1e-10)
+        assert got.value == pytest.approx(values[best], rel=1e-9)
 
 
-def test_longer_routes_are_real_routes_near_the_enumerated_optimum():
+@pytest.mark.parametrize("objective", OBJECTIVES)
+def test_longer_routes_are_real_routes_near_the_enumerated_optimum(objective):
     # Beyond two legs the DP keeps one route per end node: its value is the exact J of the
     # route it returns, at most the optimum, and (measured on these instances) within 10 % of
     # it; (1 - 1/e) would be the greedy bound, which the DP is not bound by but clears.
     for seed in range(3):
         rng = np.random.default_rng(seed)
-        model, planner = model_and_planner(rng, n_legs=3)
+        model, planner = model_and_planner(rng, 3, objective)
         start = rng.uniform(8, 22, 2)
         pts = planner.grid.points
         cov = model.predict_cov(pts)
-        best = max(joint_mi(model, pts, pings_of(start, pts[list(r)], SPACING))
+        best = max(objective_of(model, pts, pings_of(start, pts[list(r)], SPACING), objective)
                    for r in enumerate_routes(planner, start, 3))
         got = route_dp(cov, model.noise_var, [planner.legs.from_point(start, planner.max_leg_m)]
-                       + [planner.node_legs] * 2)
-        assert got.value == pytest.approx(joint_mi(model, pts, pings_of(start, pts[got.nodes], SPACING)),
-                                          rel=1e-10)
-        assert got.value <= best * (1 + 1e-10)
+                       + [planner.node_legs] * 2, objective=objective)
+        own = objective_of(model, pts, pings_of(start, pts[got.nodes], SPACING), objective)
+        assert got.value == pytest.approx(own, rel=1e-9)
+        assert got.value <= best * (1 + 1e-9)
         assert got.value >= 0.9 * best
 
 
-def test_a_route_over_its_own_pings_scores_less_than_one_over_new_water():
+@pytest.mark.parametrize("objective, margin", [("information", 0.5), ("variance", 1.0)])
+def test_a_route_over_its_own_pings_scores_less_than_one_over_new_water(objective, margin):
     grid = CandidateGrid(BOUNDS, shape=(7, 7), layout="edge", margin=0.0)   # nodes every 5 m
-    planner = InformativePathPlanner(grid, SPACING, n_legs=2)
+    planner = InformativePathPlanner(grid, SPACING, n_legs=2, objective=objective)
     model = Posterior(np.empty((0, 2)), lengthscale=6.0, noise_var=0.05)
     cov = model.predict_cov(grid.points)
     node = {tuple(p): i for i, p in enumerate(grid.points)}
@@ -115,8 +124,9 @@ def test_a_route_over_its_own_pings_scores_less_than_one_over_new_water():
     ahead = planner.route_value(cov, 0.05, start, [node[15.0, 15.0], node[20.0, 15.0]])
     assert back.pings == ahead.pings
     # Going back only averages the noise at nodes already pinged (+0.5 log 2 nats at most per
-    # node pinged once before); going on pings a node of unknown water (measured: 3.26 vs 4.20).
-    assert back.value < ahead.value - 0.5
+    # node pinged once before); going on pings a node of unknown water (measured: 3.26 vs 4.20
+    # nats; 6.99 vs 9.09 units^2 of variance removed over the 49 nodes, prior variance 1 each).
+    assert back.value < ahead.value - margin
 
 
 def test_no_leg_crosses_land():
