@@ -7,7 +7,13 @@ import math
 import numpy as np
 import pytest
 
-from planning import OBJECTIVES, CandidateGrid, InformativePathPlanner, make_planner, route_dp
+from planning import (
+    OBJECTIVES,
+    CandidateGrid,
+    InformativePathPlanner,
+    make_planner,
+    route_dp,
+)
 from tests.planning.test_planning_informative import Posterior
 
 BOUNDS = (0.0, 30.0, 0.0, 30.0)
