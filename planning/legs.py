@@ -48,6 +48,11 @@ class Legs:
     def __len__(self) -> int:
         return len(self.dst)
 
+    def subset(self, keep: np.ndarray) -> Legs:
+        """The legs where the (E,) bool ``keep`` is True, in the same order."""
+        return Legs(src=self.src[keep], dst=self.dst[keep], nodes=self.nodes[keep], counts=self.counts[keep],
+                    pings=self.pings[keep], length=self.length[keep])
+
 
 class LegBuilder:
     """Builds :class:`Legs` over the support nodes ``points`` (k, 2) [m] inside ``area``.

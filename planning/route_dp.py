@@ -86,8 +86,8 @@ class _StageLegs:
     chol: (E, m, m) Cholesky factors M of B = W Sigma_LL|path W + s2 I, the covariance of a
         leg's pings; minv: their inverses.
     gram: (E, m, m) W (Sigma_L:|path Sigma_:L|path) W, for the variance objective.
-    rows_near: (k + 1, n, k) per state, the posterior rows of the nodes its legs ping;
-    src, local: (E,), (E, m) which state and which of its rows each leg slot reads;
+    rows_near: (S, n, k) per state with legs, the posterior rows of the nodes its legs ping;
+    src, local: (E,), (E, m) which of those states and which of its rows each leg slot reads;
     w: (E, m) sqrt(counts).
     """
 
@@ -117,23 +117,25 @@ def _stage_legs(cov: np.ndarray, noise_var: float, factor: np.ndarray, src: np.n
                 legs: Legs) -> _StageLegs:
     """The legs of a stage given their start states' factors ``factor`` (r, k + 1, k).
 
-    Per state, the posterior rows of the nodes its legs ping are formed once, in one
-    batched product over the states (``near``: each state's nodes, padded with node 0).
+    Per state with legs, the posterior rows of the nodes its legs ping are formed once, in
+    one batched product over those states (``near``: each one's nodes, padded with node 0).
     """
     k = len(cov)
     pairs, slot_pair = np.unique(src[:, None] * k + legs.nodes, return_inverse=True)
     slot_pair = slot_pair.reshape(legs.nodes.shape)
     state, node = np.divmod(pairs, k)
-    first = np.searchsorted(state, np.arange(k + 1))
-    rank = np.arange(len(pairs)) - first[state]                          # position in its state's list
-    near = np.zeros((k + 1, int(rank.max()) + 1), dtype=int)
-    near[state, rank] = node
-    rows_near = cov[near]                                               # (k + 1, n, k)
+    used, compact = np.unique(state, return_inverse=True)              # the states with legs
+    rank = np.arange(len(pairs)) - np.searchsorted(state, state)        # position in its state's list
+    near = np.zeros((len(used), int(rank.max()) + 1), dtype=int)
+    near[compact, rank] = node
+    rows_near = cov[near]                                               # (S, n, k)
     if len(factor):
-        g_near = np.take_along_axis(factor, near[None], axis=2)         # (r, k + 1, n)
-        rows_near -= g_near.transpose(1, 2, 0) @ factor.transpose(1, 0, 2)
+        f_used = factor[:, used]                                        # (r, S, k)
+        g_near = np.take_along_axis(f_used, near[None], axis=2)         # (r, S, n)
+        rows_near -= g_near.transpose(1, 2, 0) @ f_used.transpose(1, 0, 2)
+    src = np.searchsorted(used, src)                                    # legs' states, compacted
     local = rank[slot_pair]                                             # (E, m)
-    gram_near = rows_near @ rows_near.transpose(0, 2, 1)                # (k + 1, n, n)
+    gram_near = rows_near @ rows_near.transpose(0, 2, 1)                # (S, n, n)
     w = np.sqrt(legs.counts)
     cond = rows_near[src[:, None, None], local[:, :, None], legs.nodes[:, None, :]]   # Sigma_LL|path
     chol = _cholesky(w[:, :, None] * cond * w[:, None, :] + noise_var * np.eye(legs.nodes.shape[1]),
@@ -210,6 +212,10 @@ def route_dp(cov, noise_var: float, stages: list[Legs], roots: np.ndarray | None
     r = 0
     backs, values, all_pings = [], [], []
     for legs in stages:
+        # Legs from states no route reaches yet cannot extend one: dropped before any work.
+        legs = legs.subset(np.isfinite(value[np.where(legs.src < 0, k, legs.src)]))
+        if not len(legs):
+            break
         src = np.where(legs.src < 0, k, legs.src)
         stage = _stage_legs(cov, noise_var, factor[:r], src, legs)
         total = np.append(value[src] + stage.gains(noise_var, objective), -np.inf)  # [-1]: padding

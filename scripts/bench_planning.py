@@ -186,7 +186,7 @@ def _path_case(side: int, n_legs: int, max_leg: float, repeats: int, rng: np.ran
     start = np.array([92.0, 82.0])
     plan_time, _ = _timed(lambda: planner.plan(_FixedCov(cov, gp.noise_var), start), repeats)
     return {"cells": grid.size, "n_legs": n_legs, "max_leg_cells": max_leg, "legs": len(planner.node_legs),
-            "route_pings": planner.last_route.pings, "route_nats": planner.last_route.value,
+            "route_pings": planner.last_route.pings, "route_value": planner.last_route.value,
             "plan_s": plan_time, "build_s": build_time, "model_predict_cov_s": cov_time}
 
 
