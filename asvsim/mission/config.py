@@ -99,7 +99,9 @@ class PlanningConfig:
     the world's edge to within lawnmower_margin_m, see docs/planning.md);
     path_legs: legs per route of "informative-path"; path_max_leg: its longest leg between
     two candidates, in candidate spacings (its pings are spaced as the platform pings:
-    speed_mps / ping_hz on the boat, the step on the kinematic platform);
+    speed_mps / ping_hz on the boat, the step on the kinematic platform); path_objective:
+    what a route's pings are worth, "variance" (posterior variance removed over the
+    candidates) or "information" (their joint mutual information with the field);
     replan_charge: how long the boat parks per re-plan (MuJoCo platform), charged
     as simulated time. "fixed" (default) charges ``replan_fixed_s`` per re-plan,
     which keeps the run independent of the machine (same seed and config,
@@ -120,6 +122,7 @@ class PlanningConfig:
     path_layout: str = field(default="edge", metadata=bounds(choices=LAYOUT_NAMES))
     path_legs: int = field(default=8, metadata=bounds(ge=1))
     path_max_leg: float = field(default=2.0, metadata=bounds(gt=0))
+    path_objective: str = field(default="variance", metadata=bounds(choices=("variance", "information")))
 
 
 @config_class

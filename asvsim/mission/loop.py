@@ -154,7 +154,8 @@ def build_planner(cfg: TrialConfig, world: World, fence: Geofence):
     if cfg.planner == "informative-path":
         return make_planner("informative-path", ping_spacing=speed / ping_rate, shape=planning.grid_shape,
                             layout=planning.path_layout, margin=planning.lawnmower_margin_m,
-                            n_legs=planning.path_legs, max_leg=planning.path_max_leg, **common)
+                            n_legs=planning.path_legs, max_leg=planning.path_max_leg,
+                            objective=planning.path_objective, **common)
     return make_planner(cfg.planner, speed=speed, ping_rate=ping_rate,
                         margin=planning.lawnmower_margin_m, **common)
 

@@ -46,7 +46,10 @@ def test_pings_are_priced_at_the_platforms_spacing(lake):
 def test_candidate_layouts_follow_the_config(lake):
     margin = PlanningConfig().lawnmower_margin_m
     path = _planner(TrialConfig(planner="informative-path", platform="kinematic", samples=10), lake)
-    assert path.grid.layout == "edge" and path.grid.margin == margin
+    assert path.grid.layout == "edge" and path.grid.margin == margin and path.objective == "variance"
+    mi = _planner(TrialConfig(planner="informative-path", platform="kinematic", samples=10,
+                              planning=PlanningConfig(path_objective="information")), lake)
+    assert mi.objective == "information"
     xmin = lake.bathymetry.bounds[0]
     assert path.grid.points[:, 0].min() == pytest.approx(xmin + margin)
     paper = _planner(TrialConfig(planner="informative", platform="kinematic", samples=10), lake)
@@ -56,6 +59,8 @@ def test_candidate_layouts_follow_the_config(lake):
     assert edge.grid.layout == "edge"
     with pytest.raises(ConfigError, match="planning.path_layout"):
         TrialConfig(planning=PlanningConfig(path_layout="ring"))
+    with pytest.raises(ConfigError, match="planning.path_objective"):
+        TrialConfig(planning=PlanningConfig(path_objective="entropy"))
     with pytest.raises(ConfigError, match="planning.path_legs"):
         TrialConfig(planning=PlanningConfig(path_legs=0))
 
