@@ -20,7 +20,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from ._checks import finite
 from .area import Area
@@ -67,6 +66,8 @@ class LegBuilder:
         self.area = area
         self.ping_spacing = finite(ping_spacing, "ping_spacing", gt=0, unit="m")
         self.resolution = finite(resolution, "resolution", gt=0, unit="m")
+        from scipy.spatial import cKDTree   # here, so that importing planning stays light
+
         self._tree = cKDTree(self.points)
 
     def ping_counts(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
