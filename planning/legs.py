@@ -66,8 +66,8 @@ class LegBuilder:
         self.area = area
         self.ping_spacing = finite(ping_spacing, "ping_spacing", gt=0, unit="m")
         self.resolution = finite(resolution, "resolution", gt=0, unit="m")
-        from scipy.spatial import cKDTree   # here, so that importing planning stays light
-
+        # Imported here, so that importing planning stays light.
+        from scipy.spatial import cKDTree
         self._tree = cKDTree(self.points)
 
     def ping_counts(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
