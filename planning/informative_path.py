@@ -35,10 +35,11 @@ class InformativePathPlanner:
     objective: "variance" (the posterior variance removed over the candidates, default) or
         "information" (the pings' joint mutual information with the field); planning.route_dp.
 
-    Each plan compares two routes by gain per ping and takes the better (the
-    route from the boat on a tie): the DP's best route of ``n_legs`` legs from the start,
-    and the best route of ``n_legs - 1`` legs starting anywhere, reached by a straight
-    transit whose pings count too. So the boat leaves water it already knows only when
+    Every choice is by gain per ping (the NMSE curves' axis is samples): among the DP's
+    routes (one per end node) the one with the most gain per ping, and then, of two such
+    routes, the better (the route from the boat on a tie): ``n_legs`` legs from the start,
+    or ``n_legs - 1`` legs starting anywhere, reached by a straight transit whose pings
+    count too. So the boat leaves water it already knows only when
     that pays per sample. ``last_route`` holds the chosen :class:`RouteResult` (value and
     pings of the whole route, transit included); never exhausted.
     """
@@ -95,14 +96,15 @@ class InformativePathPlanner:
         first = self.legs.from_point(start, self.max_leg_m)
         if len(first):
             options.append(route_dp(cov, noise, [first] + [self.node_legs] * (self.n_legs - 1),
-                                    objective=self.objective))
+                                    objective=self.objective, choose="rate"))
         if self.n_legs > 1 and len(self.node_legs):
             free = route_dp(cov, noise, [self.node_legs] * (self.n_legs - 1),
-                            roots=np.ones(self.grid.size, dtype=bool), objective=self.objective)
+                            roots=np.ones(self.grid.size, dtype=bool), objective=self.objective,
+                            choose="rate")
             options.append(self.route_value(cov, noise, start, free.nodes))
         else:             # one leg to anywhere, a transit the mission's geofence routes if it must
             options.append(route_dp(cov, noise, [self.legs.from_point(start, check=False)],
-                                    objective=self.objective))
+                                    objective=self.objective, choose="rate"))
         chosen = options[0]
         for other in options[1:]:
             if other.rate > chosen.rate * (1 + TIE_RTOL):             # a tie keeps the route from the boat

@@ -178,7 +178,7 @@ def check_objective(objective: str) -> str:
 
 
 def route_dp(cov, noise_var: float, stages: list[Legs], roots: np.ndarray | None = None,
-             objective: str = "variance") -> RouteResult:
+             objective: str = "variance", choose: str = "value") -> RouteResult:
     """The best route the DP finds over ``stages`` (one :class:`Legs` per leg of the route).
 
     cov: (k, k) latent posterior covariance over the support nodes [depth units^2].
@@ -188,6 +188,9 @@ def route_dp(cov, noise_var: float, stages: list[Legs], roots: np.ndarray | None
         else the (k,) bool nodes a free route may begin at (value 0, no pings yet).
     objective: "variance" (posterior variance removed, summed over the nodes) or
         "information" (I(f; Y)); see the module docstring.
+    choose: which of the last stage's routes (one per end node, each the best J to that
+        node) is returned: the largest J ("value": for two legs the best route of all) or
+        the largest J per ping ("rate").
 
     The route ends at the best state of the last stage with a reachable state; ties
     (within TIE_RTOL) go to the lowest node index, and each state's best predecessor to
@@ -196,6 +199,8 @@ def route_dp(cov, noise_var: float, stages: list[Legs], roots: np.ndarray | None
     cov = np.asarray(cov, dtype=float)
     noise_var = finite(noise_var, "noise_var", gt=0)
     check_objective(objective)
+    if choose not in ("value", "rate"):
+        raise ValueError(f"choose must be 'value' or 'rate', got {choose!r}")
     k = len(cov)
     # States: the k nodes plus, at index k (= -1), the start of a rooted route.
     value = np.full(k + 1, -np.inf)
@@ -235,14 +240,18 @@ def route_dp(cov, noise_var: float, stages: list[Legs], roots: np.ndarray | None
         backs.append(np.where(reached, legs.src[e], -2))                # -2: unreachable
         values.append(value[:k])
         all_pings.append(pings[:k])
-    return _best(values, all_pings, backs)
+    return _best(values, all_pings, backs, choose)
 
 
-def _best(values: list[np.ndarray], pings: list[np.ndarray], backs: list[np.ndarray]) -> RouteResult:
-    """The route ending at the best state of the last stage that reached any."""
+def _best(values: list[np.ndarray], pings: list[np.ndarray], backs: list[np.ndarray],
+          choose: str) -> RouteResult:
+    """The route ending at the best state (by J, or by J per ping) of the last stage that
+    reached any."""
     for stage in range(len(values) - 1, -1, -1):
         if np.isfinite(values[stage]).any():
-            end = int(first_max(values[stage]))
+            score = values[stage] if choose == "value" else \
+                np.where(np.isfinite(values[stage]), values[stage] / np.maximum(pings[stage], 1.0), -np.inf)
+            end = int(first_max(score))
             break
     else:
         raise ValueError("no feasible route: every leg from the start crosses land or leaves the area")

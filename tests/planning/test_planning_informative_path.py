@@ -98,6 +98,31 @@ def test_two_leg_routes_equal_exhaustive_enumeration(objective):
 
 
 @pytest.mark.parametrize("objective", OBJECTIVES)
+def test_the_rate_choice_takes_the_best_gain_per_ping_of_the_best_route_to_each_node(objective):
+    # For two legs the DP's route to each end node is the best of all routes ending there
+    # (enumerated independently); "rate" takes, of those, the most gain per ping.
+    for seed in range(3):
+        rng = np.random.default_rng(seed)
+        model, planner = model_and_planner(rng, 2, objective)
+        start = rng.uniform(8, 22, 2)
+        pts = planner.grid.points
+        best_to = {}
+        for r in enumerate_routes(planner, start, 2):
+            pings = pings_of(start, pts[list(r)], SPACING)
+            j = objective_of(model, pts, pings, objective)
+            if r[-1] not in best_to or j > best_to[r[-1]][0]:
+                best_to[r[-1]] = (j, len(pings), r)
+        expected = max(best_to.values(), key=lambda v: v[0] / v[1])
+        got = route_dp(model.predict_cov(pts), model.noise_var,
+                       [planner.legs.from_point(start, planner.max_leg_m), planner.node_legs],
+                       objective=objective, choose="rate")
+        assert tuple(got.nodes) == expected[2] and got.pings == expected[1]
+        assert got.rate == pytest.approx(expected[0] / expected[1], rel=1e-9)
+    with pytest.raises(ValueError, match="choose"):
+        route_dp(model.predict_cov(pts), model.noise_var, [planner.node_legs], choose="best")
+
+
+@pytest.mark.parametrize("objective", OBJECTIVES)
 def test_longer_routes_are_real_routes_near_the_enumerated_optimum(objective):
     # Beyond two legs the DP keeps one route per end node: its value is the exact J of the
     # route it returns, at most the optimum, and (measured on these instances) within 10 % of
