@@ -30,7 +30,7 @@ from asvsim.mission.figures import save as save_figure  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 #: Fixed colours so a planner looks the same in every figure.
-PLANNER_COLOURS = {"informative": "tab:blue", "lawnmower-high": "tab:green",
+PLANNER_COLOURS = {"informative": "tab:blue", "informative-path": "tab:purple", "lawnmower-high": "tab:green",
                    "lawnmower-low": "tab:olive", "random": "tab:red"}
 METRIC_LABELS = {"mse": "MSE of the depth map [m$^2$]",
                  "nmse": "NMSE (MSE / variance of the true depth)"}
