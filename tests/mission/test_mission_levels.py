@@ -18,7 +18,6 @@ from asvsim.mission.run import load_trial_world
 from asvsim.mission.loop import build_planner, initial_model, make_platform, planning_start, run_mission
 from asvsim.errors import ConfigError
 from asvsim.mission.trial import Recorder
-from learning import MAX_MEAN_VAR_RATIO
 from asvsim.world.catalogue import load_world
 from planning.lawnmower import PRESET_SAMPLES
 
@@ -89,8 +88,7 @@ def test_reestimates_stay_inside_the_physical_box(runs, planner):
         v = max(np.var(depths[:n]), gp.refit_min_var)     # no dropouts on the kinematic platform
         lo, hi = gp.refit_signal_var_factors
         rtol = 1e-9
-        floor = gp.mean_var_factor * gp.signal_var / MAX_MEAN_VAR_RATIO  # learning's mean-term limit
-        assert max(lo * v, floor) * (1 - rtol) <= sf2 <= max(hi * v, floor) * (1 + rtol)
+        assert lo * v * (1 - rtol) <= sf2 <= hi * v * (1 + rtol)  # the mean term moves with sf2 (tied)
         for ell in (l_e, l_n):
             assert gp.refit_min_lengthscale_m * (1 - rtol) <= ell <= extent * (1 + rtol)
         sn2_low = max(gp.refit_min_noise_var, gp.refit_min_noise_ratio * v)
