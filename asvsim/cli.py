@@ -5,7 +5,10 @@ boat for 1200 s and writes runs/<UTC timestamp>/. Options override the
 ``--config`` file's values, which override TrialConfig's defaults; the
 resolved configuration is validated as a whole, so a typo names its key.
 Exit status: 0 on success, 2 on bad input (nothing that looks complete is written),
-1 when the simulation diverges (the message says when and what).
+1 when the run fails (the simulation diverges: the message says when and what; a file
+cannot be written; a bug of ours), 130 when interrupted (Ctrl-C or SIGTERM; the trial's
+partial folder is removed). Every failure is one line on stderr; ``--verbose`` adds the
+traceback.
 """
 
 from __future__ import annotations
@@ -14,6 +17,7 @@ import argparse
 import importlib
 import logging
 import sys
+import traceback
 from datetime import UTC, datetime
 from pathlib import Path
 
@@ -21,8 +25,9 @@ from tqdm.contrib.logging import logging_redirect_tqdm
 
 from asvsim._version import __version__
 from asvsim.core.config import from_mapping, load_toml
-from asvsim.errors import (ConfigError, ModelError, RenderError, RunFolderError, SimulationDiverged,
-                           WorldError)
+from asvsim.core.interrupts import sigterm_interrupts
+from asvsim.errors import (ConfigError, ModelError, OutputError, RenderError, RunFolderError,
+                           SimulationDiverged, WorldError)
 from asvsim.world.catalogue import WORLD_CHOICES
 
 #: Flag -> TrialConfig field, for the options that override the config file.
@@ -93,12 +98,18 @@ def default_out_dir(root: Path = Path("runs")) -> Path:
     return out
 
 
+def _number(value) -> str:
+    """``value`` to 4 significant digits; "undefined" for None (summary.json's null)."""
+    return "undefined" if value is None else f"{value:.4g}"
+
+
 def format_summary(summary: dict, out: Path) -> str:
     """The short printed summary of a trial."""
     s = summary
     return "\n".join([
         f"{s['world']} / {s['planner']} / {s['platform']} / seed {s['seed']}",
-        f"  samples {s['samples']}  final MSE {s['final_mse']:.4g} m^2  NMSE {s['final_nmse']:.4g}",
+        f"  samples {s['samples']}  final MSE {_number(s['final_mse'])} m^2  "
+        f"NMSE {_number(s['final_nmse'])}",
         (f"  distance {s['distance_m']:.1f} m  sim time {s['sim_time_s']:.1f} s  wall {s['wall_time_s']:.1f} s "
          f"({s['real_time_factor']:.0f}x real time)"),
         f"  re-estimations {s['reestimations']}  re-plans {s['replans']}  BV {s['n_bv']}",
@@ -121,8 +132,13 @@ def _trial(args: argparse.Namespace) -> int:
 
     out = args.out if args.out is not None else default_out_dir()
     every = RECORD_EVERY_S if args.record_every is None else args.record_every
-    summary = run_trial(cfg, out, progress=not args.quiet, figures=not args.no_figures, record=args.record,
-                        record_every_s=every, view=args.view)
+    try:
+        with sigterm_interrupts():
+            summary = run_trial(cfg, out, progress=not args.quiet, figures=not args.no_figures,
+                                record=args.record, record_every_s=every, view=args.view)
+    except KeyboardInterrupt:
+        print(f"asvsim trial: interrupted; nothing was written to {out}", file=sys.stderr)
+        return 130
     print(format_summary(summary, out))
     return 0
 
@@ -242,9 +258,8 @@ def _register_optional(subparsers) -> None:
 
 
 #: Errors that mean the user's input is wrong (exit status 2, a one-line message).
-#: Anything else is a bug of ours and keeps its traceback.
-USER_ERRORS = (ConfigError, WorldError, ModelError, RunFolderError, RenderError, FileExistsError,
-               FileNotFoundError)
+USER_ERRORS = (ConfigError, WorldError, ModelError, OutputError, RunFolderError, RenderError,
+               FileExistsError, FileNotFoundError)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -252,7 +267,8 @@ def build_parser() -> argparse.ArgumentParser:
         prog="asvsim", description="Closed-loop bathymetry mapping with a simulated twin-thruster ASV.")
     parser.add_argument("--version", action="version", version=f"asvsim {__version__}")
     parser.add_argument("-v", "--verbose", action="store_true",
-                        help="also log routine events (e.g. EKF outlier gating) at INFO level")
+                        help="also log routine events (e.g. EKF outlier gating) at INFO level, "
+                             "and print the traceback of a failure")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     _add_trial(subparsers)
     _add_export(subparsers)
@@ -275,12 +291,33 @@ def main(argv: list[str] | None = None) -> int:
         # Log lines go above the progress bar instead of breaking it.
         with logging_redirect_tqdm():
             return int(args.func(args))
-    except USER_ERRORS as exc:
-        print(f"asvsim {args.command}: error: {exc}", file=sys.stderr)
-        return 2
-    except SimulationDiverged as exc:
-        print(f"asvsim {args.command}: the simulation diverged: {exc}", file=sys.stderr)
-        return 1
+    except BaseException as exc:
+        status, line = failure(args.command, exc)
+        if status is None:
+            raise  # SystemExit and the like: not a failure of ours to describe
+        if args.verbose:
+            traceback.print_exc()
+        print(line, file=sys.stderr)
+        return status
+
+
+def failure(command: str, exc: BaseException) -> tuple[int | None, str]:
+    """(exit status, the one line on stderr) for an exception that ended ``command``;
+    status None for SystemExit / GeneratorExit, which pass through."""
+    prefix = f"asvsim {command}"
+    if isinstance(exc, USER_ERRORS):
+        return 2, f"{prefix}: error: {exc}"
+    if isinstance(exc, KeyboardInterrupt):
+        return 130, f"{prefix}: interrupted"
+    if isinstance(exc, SimulationDiverged):
+        return 1, f"{prefix}: the simulation diverged: {exc}"
+    if isinstance(exc, OSError):  # e.g. the disk filled up while writing results
+        return 1, f"{prefix}: error: {exc}"
+    if isinstance(exc, Exception):
+        message = str(exc).splitlines()[0] if str(exc) else ""
+        return 1, (f"{prefix}: internal error: {type(exc).__name__}: {message} "
+                   "(rerun with --verbose for the traceback, and please report it)")
+    return None, ""
 
 
 if __name__ == "__main__":

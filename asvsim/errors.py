@@ -22,6 +22,11 @@ class ModelError(AsvsimError, ValueError):
     """A boat model file is missing, malformed or incomplete; the message names the file and item."""
 
 
+class OutputError(AsvsimError, OSError):
+    """An output folder or file cannot be made where asked (``--out`` is a file, unwritable,
+    ...); the message names the path and why."""
+
+
 class SimulationDiverged(AsvsimError, RuntimeError):
     """The simulation left the physical range (NaN/Inf state, capsize, pitch-pole, MuJoCo's own
     bad-qpos/qvel/qacc flags); the message says when [s, simulated] and what."""

@@ -6,11 +6,11 @@ protocol). See docs/planning.md for the derivations.
 """
 
 from .area import Area
-from .dp import DPResult, informative_dp
+from .dp import DPCost, DPResult, dp_cost, informative_dp
 from .grid import CandidateGrid
 from .informative import InformativePlanner
 from .informative_path import InformativePathPlanner
-from .lawnmower import PRESET_SAMPLES, LawnmowerPlanner
+from .lawnmower import PRESET_SAMPLES, LawnmowerPlanner, NoSweepError
 from .legs import LegBuilder, Legs
 from .mi import measurement_cov, mutual_information
 from .monte_carlo import RandomPlanner
@@ -27,15 +27,18 @@ __all__ = [
     "Area",
     "CandidateGrid",
     "CovarianceModel",
+    "DPCost",
     "DPResult",
     "InformativePathPlanner",
     "InformativePlanner",
     "LawnmowerPlanner",
     "LegBuilder",
     "Legs",
+    "NoSweepError",
     "Planner",
     "RandomPlanner",
     "RouteResult",
+    "dp_cost",
     "informative_dp",
     "make_planner",
     "measurement_cov",

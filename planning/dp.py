@@ -67,6 +67,24 @@ class DPResult:
     ties: tuple[np.ndarray, ...]
 
 
+@dataclass(frozen=True)
+class DPCost:
+    """What :func:`informative_dp` costs over k candidates and n stages.
+
+    gains: stage-gain evaluations, n k^2 (each stage scores every (state, cell) pair);
+    memory_bytes: the two (n, k, k) float64 factor buffers (n = 1 needs none), which dominate.
+    """
+
+    gains: int
+    memory_bytes: int
+
+
+def dp_cost(k: int, n: int) -> DPCost:
+    """The cost of the DP over ``k`` candidate cells and ``n`` waypoints, before running it."""
+    k, n = positive_int(k, "k"), positive_int(n, "n_waypoints")
+    return DPCost(gains=n * k * k, memory_bytes=0 if n == 1 else 2 * n * k * k * 8)
+
+
 def informative_dp(cov_z, n: int) -> DPResult:
     """Run the DP over the (k, k) positive-definite measurement covariance ``cov_z``.
 

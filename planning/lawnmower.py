@@ -80,6 +80,12 @@ class LawnmowerPlanner:
         The sweep length L(N) is measured for N = 1, 2, ... lines (spacing = C/N)
         on the actual area; the N whose L(N) ping_rate / speed is closest to the
         target is chosen. The 1812 : 1000 ratio is the paper's.
+
+        When a sweep misses the water, the densest one (``max_lines`` lines) is
+        tried once, so an area no sweep crosses (water runs no longer than twice
+        the margin) is refused at once with NoSweepError instead of after trying
+        every count: its lines lie closer together than the rows of any grid of
+        up to ``max_lines`` rows, so a run that they all miss, no sparser sweep finds.
         """
         if level not in PRESET_SAMPLES:
             raise ValueError(f"level must be one of {sorted(PRESET_SAMPLES)}, got {level!r}")
@@ -89,20 +95,30 @@ class LawnmowerPlanner:
         max_lines = positive_int(max_lines, "max_lines")
         target = PRESET_SAMPLES[level]
         extent = _across_extent(Area(bounds, mask).bounds, heading)
-        best, best_err = None, math.inf
+        best, best_err, densest_tried = None, math.inf, False
         for lines in range(1, max_lines + 1):
             try:
                 planner = cls(extent / lines, heading, bounds=bounds, mask=mask, **kwargs)
             except NoSweepError:
-                continue              # too few lines to hit any water yet
+                if not densest_tried:  # too few lines to hit any water yet, or no sweep ever will
+                    cls._densest(extent, max_lines, heading, bounds, mask, kwargs)
+                    densest_tried = True
+                continue
             samples = planner.sweep_samples(speed, ping_rate)
             if abs(samples - target) < best_err:
                 best, best_err = planner, abs(samples - target)
             elif samples > target:
                 break                 # past the target: more lines only lengthen the sweep
-        if best is None:
-            raise ValueError(f"no sweep of up to {max_lines} lines crosses the feasible area")
         return best
+
+    @classmethod
+    def _densest(cls, extent: float, max_lines: int, heading: float, bounds, mask, kwargs) -> None:
+        """NoSweepError unless the sweep of ``max_lines`` lines across ``extent`` [m] hits water."""
+        try:
+            cls(extent / max_lines, heading, bounds=bounds, mask=mask, **kwargs)
+        except NoSweepError:
+            raise NoSweepError(f"no sweep of up to {max_lines} lines crosses the feasible area "
+                               f"(margin {kwargs.get('margin', 0.0)} m)") from None
 
     @property
     def exhausted(self) -> bool:

@@ -9,20 +9,17 @@ could not go on, 130 when interrupted (Ctrl-C or SIGTERM).
 from __future__ import annotations
 
 import argparse
-import signal
 import sys
-import threading
-from contextlib import contextmanager
 from datetime import datetime, timezone
 from pathlib import Path
-from typing import Iterator
 
 from asvsim.errors import ConfigError, ExecutorError, SweepError
 from asvsim.core.config import load_toml
+from asvsim.core.interrupts import sigterm_interrupts
 from asvsim.experiments.executors import default_workers, make_executor
 from asvsim.experiments.sweep import (DEFAULT_CONFIG_CLS, DEFAULT_RUNNER, replace_axes,
                                       resolve, run_sweep, sweep_from_dir)
-from asvsim.experiments.config import SweepConfig, check_worlds, expand
+from asvsim.experiments.config import SweepConfig, check_trials, expand
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -125,55 +122,37 @@ def build_sweep(args: argparse.Namespace) -> tuple[SweepConfig, Path]:
     return sweep, out
 
 
-def _interrupt(signum, frame) -> None:
-    raise KeyboardInterrupt
-
-
-@contextmanager
-def _sigterm_interrupts() -> Iterator[None]:
-    """SIGTERM raises KeyboardInterrupt while the block runs, so a `kill` stops the sweep the
-    way Ctrl-C does (workers stopped, results.csv brought up to date, lock released). Only
-    the main thread may set handlers; elsewhere SIGTERM keeps its own."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    previous = signal.signal(signal.SIGTERM, _interrupt)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-
-
 def cmd_sweep(args: argparse.Namespace, *, runner: str = DEFAULT_RUNNER,
-              config_cls: type | str = DEFAULT_CONFIG_CLS, world_check=check_worlds) -> int:
+              config_cls: type | str = DEFAULT_CONFIG_CLS, trial_check=check_trials) -> int:
     """``asvsim sweep``: validate everything, connect the executor, then run the trials
-    (``runner`` on ``config_cls``, worlds checked by ``world_check``: see
+    (``runner`` on ``config_cls``, trials checked by ``trial_check``: see
     :func:`~asvsim.experiments.sweep.run_sweep`)."""
     try:
-        with _sigterm_interrupts():
-            return _sweep(args, runner, config_cls, world_check)
+        with sigterm_interrupts():
+            return _sweep(args, runner, config_cls, trial_check)
     except KeyboardInterrupt:
         print("asvsim sweep: interrupted; results.csv is up to date, rerun with the same "
               "--out to resume", file=sys.stderr)
         return 130
 
 
-def _sweep(args: argparse.Namespace, runner: str, config_cls, world_check) -> int:
+def _sweep(args: argparse.Namespace, runner: str, config_cls, trial_check) -> int:
     try:
         sweep, out = build_sweep(args)
         if isinstance(config_cls, str):
             config_cls = resolve(config_cls)
-        n = len(expand(sweep, config_cls))
-        if world_check is not None:
-            world_check(sweep.worlds)
+        specs = expand(sweep, config_cls)
+        n = len(specs)
+        for warning in (trial_check(specs) if trial_check is not None else ()) or ():
+            print(f"asvsim sweep: warning: {warning}", file=sys.stderr)
         executor = make_executor(args.workers, args.scheduler, args.connect_timeout)
     except (ConfigError, ExecutorError, SweepError) as exc:
         return _error("sweep", exc)
     print(f"sweep: {n} trials into {out} on {executor.description}", flush=True)
     try:
-        # The worlds are checked already (above).
+        # The trials are checked already (above).
         outcome = run_sweep(sweep, out, executor, runner=runner, config_cls=config_cls,
-                            progress=not args.no_progress, force=args.force, world_check=None)
+                            progress=not args.no_progress, force=args.force, trial_check=None)
     except (ConfigError, SweepError) as exc:
         return _error("sweep", exc)
     except OSError as exc:  # e.g. the disk filled up while writing results.csv

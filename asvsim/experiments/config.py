@@ -15,8 +15,8 @@ A :class:`SweepConfig` is a frozen dataclass loadable from TOML::
 :func:`expand` turns it into one :class:`TrialSpec` per trial, each with a
 stable folder name and a fully validated trial configuration, so that a typo
 in ``[trial]``, a duplicate entry or an empty list is an error naming the key
-before any trial starts; :func:`check_worlds` does the same for world names (``run_sweep``
-and ``asvsim sweep`` call it before making any folder).
+before any trial starts; :func:`check_trials` does the same for worlds and the trials' own
+checks (``run_sweep`` and ``asvsim sweep`` call it before making any folder).
 """
 
 from __future__ import annotations
@@ -106,17 +106,37 @@ def trial_id(world: str, planner: str, platform: str, rho0: float, seed: int) ->
     return f"{slug(world)}__{planner}__{platform}__rho{rho0:g}__seed{seed}"
 
 
-def check_worlds(worlds) -> None:
-    """Raise ConfigError naming the first world that does not load (unknown name, bad seed
-    as in ``lake:x``, missing or malformed file); each distinct name is loaded once."""
+def check_trials(specs: list[TrialSpec]) -> tuple[str, ...]:
+    """Check every trial of a sweep as ``asvsim trial`` would before it starts
+    (asvsim.mission.run.prepare_trial: the world loads, the water can be sounded, the planner's
+    settings give a route); returns the distinct warnings. ConfigError names the first world
+    that does not load (``worlds: ...``) or the first trial that cannot work (``trial ID:
+    ...``, naming the setting). Each world is loaded once, and trials differing only in seed
+    and rho0 are checked once (neither changes what the checks see)."""
+    from asvsim.core.config import dumps_toml, to_mapping
     from asvsim.errors import WorldError
-    from asvsim.world.catalogue import load_world
+    from asvsim.mission.run import load_trial_world, prepare_trial
 
-    for world in dict.fromkeys(worlds):
+    worlds, seen, warnings = {}, set(), {}
+    for spec in specs:
+        cfg = spec.config
+        where = (cfg.world, cfg.eval_max_nodes, cfg.dynamic_period_samples)
+        if where not in worlds:
+            try:
+                worlds[where] = load_trial_world(cfg)
+            except (WorldError, OSError, ValueError) as exc:
+                raise ConfigError(f"worlds: {exc}") from None
+        settings = {k: v for k, v in to_mapping(cfg).items() if k not in ("seed", "rho0")}
+        key = dumps_toml(settings)
+        if key in seen:
+            continue
+        seen.add(key)
         try:
-            load_world(world)
-        except (WorldError, OSError, ValueError) as exc:
-            raise ConfigError(f"worlds: {exc}") from None
+            _, _, checked = prepare_trial(cfg, worlds[where])
+        except (ConfigError, WorldError) as exc:
+            raise ConfigError(f"trial {spec.trial_id}: {exc}") from None
+        warnings.update(dict.fromkeys(checked.warnings))
+    return tuple(warnings)
 
 
 def expand(sweep: SweepConfig, config_cls: type) -> list[TrialSpec]:

@@ -49,7 +49,7 @@ from asvsim.core.config import dumps_toml, load_toml, to_mapping
 from asvsim.core.fingerprint import code_fingerprint
 from asvsim.core.io import atomic_write_csv, atomic_write_text
 from asvsim.core.lock import FolderLock, remove_abandoned
-from asvsim.experiments.config import SWEPT_KEYS, SweepConfig, TrialSpec, check_worlds, expand
+from asvsim.experiments.config import SWEPT_KEYS, SweepConfig, TrialSpec, check_trials, expand
 
 log = logging.getLogger(__name__)
 
@@ -304,12 +304,13 @@ class SweepOutcome:
 def run_sweep(sweep: SweepConfig, out_dir: str | Path, executor, *,
               runner: str = DEFAULT_RUNNER, config_cls: type | str = DEFAULT_CONFIG_CLS,
               progress: bool = True, force: bool = False,
-              world_check: Callable[[tuple[str, ...]], None] | None = check_worlds
+              trial_check: Callable[[list[TrialSpec]], Any] | None = check_trials
               ) -> SweepOutcome:
     """Run every unfinished trial of ``sweep`` under ``out_dir`` on ``executor``.
 
-    Configuration errors (unloadable worlds included: ``world_check``, by default
-    :func:`~asvsim.experiments.config.check_worlds`, None for a runner that loads no world)
+    Configuration errors (unloadable worlds and trials that cannot work included:
+    ``trial_check`` of the trials, by default :func:`~asvsim.experiments.config.check_trials`,
+    whose warnings are logged; None for a runner that loads no world)
     raise before any folder is made; a folder another sweep holds, settings other than the
     folder's sweep.toml (unless ``force``), and finished trials of a different configuration
     or code version raise SweepError before any trial starts. On an interrupt
@@ -320,8 +321,9 @@ def run_sweep(sweep: SweepConfig, out_dir: str | Path, executor, *,
     if isinstance(config_cls, str):
         config_cls = resolve(config_cls)
     specs = expand(sweep, config_cls)
-    if world_check is not None:
-        world_check(sweep.worlds)
+    if trial_check is not None:
+        for warning in trial_check(specs) or ():
+            log.warning("%s", warning)
     with sweep_dir(Path(out_dir)) as out:
         check_same_sweep(out, sweep, force)
         rows, tasks = [], []

@@ -2,19 +2,24 @@
 
 from __future__ import annotations
 
+import logging
 import time
 from contextlib import ExitStack
 from pathlib import Path
 
 from tqdm import tqdm
 
+from asvsim.core.io import json_safe
 from asvsim.mission.config import TrialConfig
+from asvsim.mission.feasibility import Checked, check_trial
 from asvsim.mission.loop import run_mission, sounder_noise_var, with_world_gp_defaults
 from asvsim.mission.record import RECORD_EVERY_S, boat_video, watched_platform
 from asvsim.mission.view import live_viewer
 from asvsim.mission.snapshots import MapSnapshots
 from asvsim.mission.trial import Recorder, RunFolder, write_outputs
 from asvsim.world.catalogue import World, load_world
+
+log = logging.getLogger(__name__)
 
 
 def run_trial(cfg: TrialConfig, out_dir: str | Path, progress: bool = True, figures: bool = True, *,
@@ -33,16 +38,22 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, progress: bool = True, figu
     ``planner``, ``platform``, ``model``: collaborators passed on to
     :func:`~asvsim.mission.loop.run_mission` (None: the ones ``cfg`` names).
 
-    The world is loaded (and the start checked) before any folder exists; the
+    The world is loaded and the trial checked (:func:`~asvsim.mission.feasibility.check_trial`:
+    the start, the water, the planner's settings; its warnings are logged) before any folder
+    exists; the
     folder is assembled under a temporary sibling name and renamed into place
     only when every file is written, so a failed run leaves no folder that
     looks complete.
     """
     if not isinstance(cfg, TrialConfig):
         raise TypeError(f"cfg must be a TrialConfig, got {type(cfg).__name__}")
-    world = load_trial_world(cfg)
-    cfg = with_world_gp_defaults(cfg, world)
-    world.check_start(cfg.start_xy if cfg.start_xy is not None else world.default_start)
+    cfg, world, checked = prepare_trial(cfg, planner=planner is None)
+    for warning in checked.warnings:
+        log.warning("%s", warning)
+    if cfg.start_xy is None and world.start_moved_from is not None:
+        log.warning("world %r: its grid centre (%.1f, %.1f) m is land; the trial starts at the "
+                    "nearest water node (%.1f, %.1f) m (recorded in summary.json)", world.name,
+                    *world.start_moved_from, *world.default_start)
     with ExitStack() as stack:
         if record is not None or view:
             if platform is not None or (record is not None and view):
@@ -51,7 +62,8 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, progress: bool = True, figu
                                            if record is not None else live_viewer())
             platform = stack.enter_context(watched_platform(cfg, world, observer,
                                                             "--record" if record is not None else "view"))
-        return _run_into(cfg, world, out_dir, progress, figures, replay, planner, platform, model)
+        return _run_into(cfg, world, out_dir, progress, figures, replay,
+                         checked.planner if planner is None else planner, platform, model)
 
 
 def _run_into(cfg: TrialConfig, world: World, out_dir, progress: bool, figures: bool, replay: bool | None,
@@ -75,9 +87,21 @@ def _run_into(cfg: TrialConfig, world: World, out_dir, progress: bool, figures: 
             final = run_mission(cfg, world, recorder, progress=advance, planner=planner, platform=platform,
                                 model=model)
         wall = time.perf_counter() - wall0
-        summary = recorder.summary(cfg, final, wall_time_s=wall)
+        summary = json_safe(recorder.summary(cfg, final, wall_time_s=wall))  # as summary.json holds it
         write_outputs(folder.path, cfg, world, recorder, final, summary, figures=figures)
     return summary
+
+
+def prepare_trial(cfg: TrialConfig, world: World | None = None, *,
+                  planner: bool = True) -> tuple[TrialConfig, World, Checked]:
+    """What a trial runs on, checked before it starts: ``cfg`` with the world's own GP defaults,
+    the world (loaded unless given) and :func:`~asvsim.mission.feasibility.check_trial`'s
+    findings (``planner`` False: the caller brings its own planner). WorldError or
+    ConfigError when the trial cannot work."""
+    if world is None:
+        world = load_trial_world(cfg)
+    cfg = with_world_gp_defaults(cfg, world)
+    return cfg, world, check_trial(cfg, world, planner=planner)
 
 
 def load_trial_world(cfg: TrialConfig) -> World:

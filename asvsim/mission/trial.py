@@ -50,6 +50,7 @@ from asvsim.core.io import (
     atomic_write_text,
 )
 from asvsim.core.lock import make_partial, remove_abandoned
+from asvsim.errors import OutputError
 from asvsim.mission.config import UNCERTAINTY_EVERY
 from asvsim.mission.scoring import MapScorer
 from asvsim.mission.snapshots import MapSnapshots
@@ -146,16 +147,22 @@ class RunFolder:
 
     def __init__(self, out_dir: str | Path):
         self.final = Path(out_dir)
-        if self.final.exists() and (not self.final.is_dir() or any(self.final.iterdir())):
+        if self.final.exists() and not self.final.is_dir():
+            raise OutputError(f"{self.final}: is a file, not a directory (choose another --out)")
+        if self.final.is_dir() and any(self.final.iterdir()):
             raise FileExistsError(f"{self.final}: output directory exists and is not empty "
                                   "(choose another --out or remove it)")
         self.path: Path | None = None
 
     def __enter__(self) -> Self:
         parent = self.final.absolute().parent
-        parent.mkdir(parents=True, exist_ok=True)
-        remove_abandoned(parent)  # what killed runs into this folder left (owner gone)
-        self.path = make_partial(parent / self.final.name)
+        try:
+            parent.mkdir(parents=True, exist_ok=True)
+            remove_abandoned(parent)  # what killed runs into this folder left (owner gone)
+            self.path = make_partial(parent / self.final.name)
+        except OSError as exc:
+            raise OutputError(f"{self.final}: cannot create the output directory "
+                              f"({exc.strerror or exc})") from None
         return self
 
     def __exit__(self, exc_type, exc, tb) -> bool:
@@ -311,6 +318,16 @@ class Recorder:
         return Curves(self.metrics_table(), self.flat_prior_nmse, float(np.var(self.truth(0))),
                       self.frame_changes())
 
+    def start_record(self, cfg) -> dict:
+        """summary.json's ``start_xy`` (where the trial started [m]) and ``start_moved_from``
+        (the grid centre [m] when the world's default start was moved off land from there,
+        else None). config.toml keeps ``start_xy`` unset, so a rerun resolves it the same way."""
+        if cfg.start_xy is not None:
+            return {"start_xy": [float(v) for v in cfg.start_xy], "start_moved_from": None}
+        moved = self.world.start_moved_from
+        return {"start_xy": self.world.default_start.tolist(),
+                "start_moved_from": None if moved is None else moved.tolist()}
+
     def metrics_table(self) -> np.ndarray:
         """(samples, len(METRICS_COLUMNS)) array of the metrics rows."""
         return np.array([m.row() for m in self.metrics], dtype=float).reshape(-1, len(METRICS_COLUMNS))
@@ -348,6 +365,7 @@ class Recorder:
             "replans": self.replans, "replan_wall_s": self.replan_wall_s,
             "replan_charged_s": self.replan_charged_s, "n_bv": model.n_bv,
             "eval_nodes": int(self.world.eval_grid.points.shape[0]),
+            **self.start_record(cfg),
             "asvsim_version": __version__, "code_fingerprint": code_fingerprint(),
             "status": "complete",
             **self.site(cfg),

@@ -232,6 +232,30 @@ def design_draft(hull: HullData) -> float:
     return hull.geometry.upright_draft(hull.mass / hull.rho)
 
 
+@dataclass(frozen=True)
+class Footprint:
+    """A boat's size in the water, upright at its design draft.
+
+    length_m, width_m: the hull's extent [m] (pontoon length; outer pontoon edge to edge);
+    transducer_depth_m: the sounder site's depth below the waterline [m], the shallowest
+    bottom its cone can return from.
+    """
+
+    length_m: float
+    width_m: float
+    transducer_depth_m: float
+
+
+def footprint(model: str) -> Footprint:
+    """The :class:`Footprint` of the boat ``model`` (a name or an MJCF path, as VesselConfig.model)."""
+    mj, hull = load_model(model)
+    g = hull.geometry
+    sounder = mj.site_pos[mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_SITE, "sounder")]
+    waterline_z = g.keel_z + design_draft(hull)
+    return Footprint(length_m=g.length, width_m=max(g.y_centers) - min(g.y_centers) + g.beam,
+                     transducer_depth_m=float(waterline_z - sounder[2]))
+
+
 def restoring_matrix(hull: HullData) -> np.ndarray:
     """Linear restoring matrix G (6x6, FLU, at the body origin) at the upright design draft.
 

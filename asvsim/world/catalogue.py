@@ -119,7 +119,9 @@ class GPDefaults:
 class World:
     """A loaded world. ``field`` gives the truth frame per sample; frame 0 is ``bathymetry``.
 
-    default_start: (2,) [m], used when the trial names none. gp_defaults: the
+    default_start: (2,) [m], used when the trial names none; start_moved_from: the grid
+    centre [m] (2,) when it was land and the default start was moved to the nearest water
+    node from there, else None. gp_defaults: the
     world's own initial GP hyperparameters (the ocean: the paper's sn2 = e^-2,
     sf2 = e^2, l = e^1 px), or None for worlds in metres of depth, which keep
     ``GPConfig``'s defaults (the paper's lake trial). boundary: the lake polygon the world
@@ -133,6 +135,7 @@ class World:
     default_start: np.ndarray
     gp_defaults: GPDefaults | None = None
     boundary: Boundary | None = None
+    start_moved_from: np.ndarray | None = None
 
     @property
     def bathymetry(self) -> Bathymetry:
@@ -159,10 +162,15 @@ class World:
         return p
 
 
+def _grid_centre(bathymetry: Bathymetry) -> np.ndarray:
+    """The centre (2,) [m] of the grid's box."""
+    xmin, xmax, ymin, ymax = bathymetry.bounds
+    return np.array([0.5 * (xmin + xmax), 0.5 * (ymin + ymax)])
+
+
 def _default_start(bathymetry: Bathymetry) -> np.ndarray:
     """The grid centre if it is water (the paper starts the boat mid-lake), else the nearest water node."""
-    xmin, xmax, ymin, ymax = bathymetry.bounds
-    centre = np.array([0.5 * (xmin + xmax), 0.5 * (ymin + ymax)])
+    centre = _grid_centre(bathymetry)
     if bool(bathymetry.in_water(*centre)):
         return centre
     gx, gy = np.meshgrid(bathymetry.x, bathymetry.y)
@@ -243,6 +251,10 @@ def load_world(spec: str, eval_max_nodes: int = 2048, dynamic_period_samples: in
     eval_grid = EvalGrid.of(field.bathymetry, eval_max_nodes)
     if eval_grid.points.shape[0] == 0:
         raise WorldError(f"world {spec!r}: no water node on the evaluation grid")
-    return World(name=spec, field=field, datum=datum, eval_grid=eval_grid,
-                 default_start=_default_start(field.bathymetry) if start is None else start,
-                 gp_defaults=gp_defaults, boundary=boundary)
+    moved_from = None
+    if start is None:
+        start = _default_start(field.bathymetry)
+        centre = _grid_centre(field.bathymetry)
+        moved_from = None if np.array_equal(start, centre) else centre
+    return World(name=spec, field=field, datum=datum, eval_grid=eval_grid, default_start=start,
+                 gp_defaults=gp_defaults, boundary=boundary, start_moved_from=moved_from)

@@ -56,7 +56,8 @@ def _bathymetry(path: Path, x, y, depth) -> Bathymetry:
     try:
         return Bathymetry(x, y, depth, name=path.name)
     except ValueError as exc:
-        raise WorldError(f"{path}: {exc}") from None
+        # Bathymetry's messages start with its name; the file is named once, in full.
+        raise WorldError(f"{path}: {str(exc).removeprefix(f'{path.name}: ')}") from None
 
 
 def load_npz(path: str | Path) -> tuple[Bathymetry, Datum]:
@@ -64,6 +65,9 @@ def load_npz(path: str | Path) -> tuple[Bathymetry, Datum]:
     path = Path(path)
     if not path.is_file():
         raise WorldError(f"{path}: bathymetry file not found")
+    if not zipfile.is_zipfile(path):  # np.load would call a text file "pickled data"
+        raise WorldError(f"{path}: not an .npz archive (expected a zip of the arrays depth, x, y "
+                         "as numpy.savez writes)")
     try:
         with np.load(path, allow_pickle=False) as data:
             arrays = {k: np.asarray(data[k]) for k in data.files}

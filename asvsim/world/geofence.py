@@ -43,6 +43,13 @@ class Geofence:
             raise ValueError(f"{b.name}: no water node")
         return tuple(int(v) for v in np.unravel_index(int(np.argmin(d2)), d2.shape))
 
+    @property
+    def reachable(self) -> np.ndarray:
+        """(ny, nx) bool, read-only: the truth grid's water nodes connected to the start."""
+        view = self._reachable.view()
+        view.setflags(write=False)
+        return view
+
     def contains(self, x, y) -> np.ndarray:
         """True where (x, y) is water connected to the start (the planners' feasibility mask)."""
         x = np.asarray(x, dtype=float)

@@ -117,7 +117,7 @@ def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(prog="asvsim")
     register(parser.add_subparsers(dest="command", required=True))
     args = parser.parse_args(["sweep", *argv])
-    return cmd_sweep(args, runner=RUNNER, config_cls=LoggedTrialConfig, world_check=None)
+    return cmd_sweep(args, runner=RUNNER, config_cls=LoggedTrialConfig, trial_check=None)
 
 
 def sweep_command(*args: str) -> list[str]:

@@ -191,7 +191,7 @@ def test_a_task_the_dask_cluster_kills_is_failed_and_leaves_no_partial(tmp_path,
             try:
                 outcome = run_sweep(sweep, out, executor, runner="tests.experiments.faults:"
                                     "dying_trial", config_cls=LoggedTrialConfig,
-                                    progress=False, world_check=None)
+                                    progress=False, trial_check=None)
             finally:
                 executor.close()
     rows = {int(r["seed"]): r for r in _rows(out)}
@@ -203,7 +203,7 @@ def test_a_task_the_dask_cluster_kills_is_failed_and_leaves_no_partial(tmp_path,
     assert not (out / partial).exists() and not (out / "sweep.lock").exists()
     outcome = run_sweep(sweep, out, LocalExecutor(in_process=True),
                         runner="tests.experiments.faults:logged_trial",
-                        config_cls=LoggedTrialConfig, progress=False, world_check=None)
+                        config_cls=LoggedTrialConfig, progress=False, trial_check=None)
     assert (outcome.ran, outcome.failed) == (1, 0)
     assert all(r["status"] == "done" for r in _rows(out))
 
