@@ -53,10 +53,12 @@ class Checked:
     warnings: tuple[str, ...]
 
 
-def check_trial(cfg: TrialConfig, world: World, *, planner: bool = True) -> Checked:
+def check_trial(cfg: TrialConfig, world: World, *, planner: bool = True,
+                memory_bytes: int | None = None) -> Checked:
     """Check ``cfg`` on ``world`` before anything runs (see the module docstring).
 
-    ``planner`` False skips the planner's checks (a trial given its own planner).
+    ``planner`` False skips the planner's checks (a trial given its own planner);
+    ``memory_bytes``: the memory a plan may use (None: this machine's physical memory).
     """
     start = world.check_start(cfg.start_xy if cfg.start_xy is not None else world.default_start)
     fence = Geofence(world.bathymetry, start)
@@ -64,7 +66,7 @@ def check_trial(cfg: TrialConfig, world: World, *, planner: bool = True) -> Chec
     warnings = [w for w in (constant_field_warning(world),) if w]
     built = None
     if planner:
-        built = checked_planner(cfg, world, fence)
+        built = checked_planner(cfg, world, fence, _physical_memory() if memory_bytes is None else memory_bytes)
         warnings += [w for w in (slow_plan_warning(cfg, built),) if w]
     return Checked(start, fence, built, tuple(warnings))
 
@@ -111,8 +113,9 @@ def constant_field_warning(world: World) -> str | None:
             "evaluation node), so NMSE (MSE / the field's variance) is undefined and reported as null")
 
 
-def checked_planner(cfg: TrialConfig, world: World, fence: Geofence):
-    """The planner ``cfg`` names over ``fence``, or ConfigError / WorldError naming what to change."""
+def checked_planner(cfg: TrialConfig, world: World, fence: Geofence, memory_bytes: int | None):
+    """The planner ``cfg`` names over ``fence``, or ConfigError / WorldError naming what to change
+    (``memory_bytes``: what a plan may use; None: no limit)."""
     planning = cfg.planning
     if cfg.planner == "random":
         _check_random(cfg, world, fence)
@@ -129,7 +132,7 @@ def checked_planner(cfg: TrialConfig, world: World, fence: Geofence):
         # The candidate grid has no cell on reachable water, or fewer than n_waypoints.
         raise ConfigError(_grid_message(cfg, world, fence, exc)) from None
     if cfg.planner == "informative":
-        _check_dp_memory(cfg, planner.grid.size)
+        _check_dp_memory(cfg, planner.grid.size, memory_bytes)
     return planner
 
 
@@ -150,15 +153,14 @@ def _grid_message(cfg: TrialConfig, world: World, fence: Geofence, exc: ValueErr
     return f"planning: {exc}"
 
 
-def _check_dp_memory(cfg: TrialConfig, cells: int) -> None:
-    """ConfigError if the DP's working memory exceeds this machine's physical memory."""
+def _check_dp_memory(cfg: TrialConfig, cells: int, have: int | None) -> None:
+    """ConfigError if the DP's working memory exceeds ``have`` bytes (None: no limit)."""
     need = dp_cost(cells, cfg.planning.n_waypoints).memory_bytes
-    have = _physical_memory()
     if have is not None and need > have:
         raise ConfigError(f"planning.grid_shape = {list(cfg.planning.grid_shape)}: the plan's "
                           f"dynamic programme over {cells} cells and {cfg.planning.n_waypoints} "
-                          f"waypoints needs {need / 2**30:.3g} GiB, more than this machine's "
-                          f"{have / 2**30:.3g} GiB; use a coarser planning.grid_shape or fewer "
+                          f"waypoints needs {need / 2**30:.3g} GiB, more than the "
+                          f"{have / 2**30:.3g} GiB of memory here; use a coarser planning.grid_shape or fewer "
                           "planning.n_waypoints")
 
 

@@ -33,7 +33,7 @@ from tqdm import tqdm
 from asvsim.control.config import ControllerConfig
 from asvsim.control.model import ManeuveringModel
 from asvsim.control.waypoint import WaypointController
-from asvsim.core.config import bounds
+from asvsim.core.config import bounds, dumps_toml, to_mapping
 from asvsim.core.rng import stream
 from asvsim.platforms.control_eval import fly, track_figures
 
@@ -148,6 +148,13 @@ def with_gains(config: ControllerConfig, gains: dict[str, float]) -> ControllerC
     return dataclasses.replace(config, **{s: dataclasses.replace(getattr(config, s), **v)
                                           for s, v in sections.items()})
 
+
+
+def trial_gains_toml(config: ControllerConfig, header: str = "") -> str:
+    """``config`` as a trial configuration that sets these gains and nothing else: the gains
+    nested under ``[mujoco.controller]``, where asvsim.mission.config.TrialConfig takes them,
+    after ``header`` (comment lines). ``asvsim trial --config`` accepts the file as it is."""
+    return header + dumps_toml({"mujoco": {"controller": to_mapping(config)}})
 
 @dataclass(frozen=True)
 class TuningResult:

@@ -81,23 +81,21 @@ def test_tuning_falls_back_to_the_start_when_the_held_out_cost_does_not_improve(
 @pytest.mark.slow
 def test_a_tiny_tuning_improves_the_held_out_cost(tmp_path, capsys):
     """From sluggish gains (slow heading loop, long lookahead), six evaluations over two
-    training runs must lower the held-out cost by at least 10 %, and the files written must
-    load as gains and as a trial config carrying them."""
+    training runs must lower the held-out cost by at least 10 %, and the file written must
+    load as a trial config carrying the tuned gains (the README's ``--out`` example)."""
     start = tmp_path / "start.toml"
-    start.write_text("[heading]\nomega_n = 0.6\nrate_limit_deg_s = 10.0\nreference_omega = 0.5\n"
-                     "[los]\nlookahead = 15.0\n")
-    out, trial = tmp_path / "tuned.toml", tmp_path / "trial.toml"
+    start.write_text("[mujoco.controller.heading]\nomega_n = 0.6\nrate_limit_deg_s = 10.0\n"
+                     "reference_omega = 0.5\n[mujoco.controller.los]\nlookahead = 15.0\n")
+    out = tmp_path / "tuned.toml"
     spec = importlib.util.spec_from_file_location("tune_controller", SCRIPT)
     script = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(script)
     assert script.main(["--start", str(start), "--train", "2", "--held-out", "2", "--evals", "6",
-                        "--length", "40", "--rows", "2", "--max-time", "150", "--out", str(out),
-                        "--trial-config", str(trial)]) == 0
+                        "--length", "40", "--rows", "2", "--max-time", "150", "--out", str(out)]) == 0
     printed = capsys.readouterr().out
     held = [float(v) for v in re.search(r"held-out cost: (\S+) -> (\S+)", printed).groups()]
     assert held[1] < 0.9 * held[0]
     assert "held-out cost improved" in printed
-    tuned = load_toml(ControllerConfig, out)
+    tuned = load_toml(TrialConfig, out).mujoco.controller
     # Gains are rounded and a fall-back returns the start itself, so "changed" now means "tuned".
-    assert tuned.guidance == "los" and tuned != load_toml(ControllerConfig, start)
-    assert load_toml(TrialConfig, trial).mujoco.controller == tuned
+    assert tuned.guidance == "los" and tuned != load_toml(TrialConfig, start).mujoco.controller
