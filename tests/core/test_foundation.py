@@ -130,3 +130,18 @@ def test_configs_built_in_code_get_their_types_checked():
     with pytest.raises(ConfigError, match=r"gain.*finite"):
         check_bounds(Inner(gain=np.float32("nan")))
     check_bounds(Inner(gain=np.float32(2.0)))  # numpy scalars are numbers
+
+
+def test_json_results_are_strict_with_null_for_undefined_numbers(tmp_path):
+    """summary.json and the other JSON results: NaN and infinities become null (strict JSON,
+    which other readers accept), numpy scalars plain numbers; the rest is kept as it is."""
+    import json
+    import math
+
+    from asvsim.core.io import atomic_write_json
+
+    path = atomic_write_json(tmp_path / "s.json", {"nmse": math.nan, "top": [np.float64(np.inf), -math.inf],
+                                                   "n": np.int64(3), "x": (0.5, None), "ok": True})
+    text = path.read_text()
+    assert "NaN" not in text and "Infinity" not in text
+    assert json.loads(text) == {"nmse": None, "top": [None, None], "n": 3, "x": [0.5, None], "ok": True}

@@ -83,3 +83,23 @@ def test_real_sweep_runs_resumes_and_plots(tmp_path, capsys):
     printed = capsys.readouterr().out.split()
     assert [p.rsplit("/", 1)[-1] for p in printed] == ["curves_lake_kinematic_rho0.6.png",
                                                        f"map_{tid}.png"]
+
+
+def test_a_sweep_with_a_trial_that_cannot_plan_is_refused_before_any_folder(tmp_path, capsys):
+    """Issue 14: 10 x 10 m of water in a 100 x 100 m box; informative cannot place its 10
+    waypoints. The sweep names the trial and the setting, in one line, and writes nothing."""
+    import numpy as np
+
+    depth = np.full((101, 101), np.nan)
+    depth[45:56, 45:56] = 5.0
+    world = tmp_path / "pond.npz"
+    np.savez(world, x=np.arange(101.0), y=np.arange(101.0), depth=depth)
+    out = tmp_path / "out"
+    code = main(["sweep", "--world", str(world), "--planner", "random,informative", "--seeds", "0-1",
+                 "--platform", "kinematic", "--samples", "5", "--duration", "0", "--out", str(out),
+                 "--no-progress"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1
+    assert re.match(r"asvsim sweep: error: trial pond-\w+__informative__kinematic__rho0\.6__seed0: "
+                    r"planning\.n_waypoints = 10 exceeds the \d cells", err[0])
+    assert not out.exists()

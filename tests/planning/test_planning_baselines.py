@@ -1,11 +1,13 @@
 """Candidate grid, lawnmower, random baseline and the registry: geometry, coverage, bad input."""
 
+import time
+
 import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from planning import (PRESET_SAMPLES, CandidateGrid, LawnmowerPlanner, Planner, RandomPlanner,
-                      make_planner, open_tsp)
+from planning import (PRESET_SAMPLES, CandidateGrid, LawnmowerPlanner, NoSweepError, Planner,
+                      RandomPlanner, dp_cost, make_planner, open_tsp)
 
 LAKE = (0.0, 170.0, 0.0, 165.0)
 
@@ -230,3 +232,32 @@ def test_lawnmower_alternates_across_an_all_land_line():
     assert 50.0 not in ys and len(ys) == 4
     directions = [np.sign(seg[1, 0] - seg[0, 0]) for seg in planner.segments]
     assert directions == [1, -1, 1, -1]
+
+
+def test_a_preset_no_sweep_can_cross_is_refused_at_once():
+    """Issue 14: 10 x 10 m of water in a 100 x 100 m box with a 5 m margin leaves no run; the
+    preset used to try all 1000 line counts (487 s in a trial) before saying so."""
+    pond = lambda x, y: (np.abs(x - 50) <= 5) & (np.abs(y - 50) <= 5)
+    t0 = time.perf_counter()
+    with pytest.raises(NoSweepError, match="no sweep of up to 1000 lines"):
+        LawnmowerPlanner.preset("high", (0, 100, 0, 100), pond, margin=5.0)
+    assert time.perf_counter() - t0 < 20
+    # With less clearance than half the pond, the same pond is swept.
+    assert LawnmowerPlanner(1.0, bounds=(0, 100, 0, 100), mask=pond, margin=2.0).segments
+
+
+def test_a_preset_whose_sparse_sweeps_miss_the_water_still_finds_it():
+    """Water off the box's centre line: the first sweeps miss it, which must not refuse it."""
+    band = lambda x, y: np.abs(y - 80) <= 15
+    planner = LawnmowerPlanner.preset("low", (0, 100, 0, 100), band, margin=1.0)
+    ends = np.vstack(planner.segments)
+    assert len(planner.segments) > 3 and np.all(np.abs(ends[:, 1] - 80) <= 15)
+
+
+def test_dp_cost_counts_the_gains_and_the_factor_buffers():
+    """Stage i scores k x k (state, cell) pairs: n k^2 gains; two (n, k, k) float64 buffers."""
+    cost = dp_cost(144, 10)
+    assert (cost.gains, cost.memory_bytes) == (10 * 144**2, 2 * 10 * 144**2 * 8)
+    assert dp_cost(5, 1).memory_bytes == 0
+    with pytest.raises(ValueError, match="n_waypoints"):
+        dp_cost(5, 0)

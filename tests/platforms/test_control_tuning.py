@@ -12,7 +12,8 @@ from asvsim.errors import ConfigError
 from asvsim.core.config import load_toml
 from asvsim.control.config import ControllerConfig, HeadingGains
 from asvsim.mission.config import TrialConfig
-from asvsim.platforms.tuning import TUNABLE, Tuner, TuningCost, draw_scenarios, get_gain, with_gains
+from asvsim.platforms.tuning import (TUNABLE, Tuner, TuningCost, draw_scenarios, get_gain,
+                                    trial_gains_toml, with_gains)
 
 SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "tune_controller.py"
 
@@ -99,3 +100,19 @@ def test_a_tiny_tuning_improves_the_held_out_cost(tmp_path, capsys):
     tuned = load_toml(TrialConfig, out).mujoco.controller
     # Gains are rounded and a fall-back returns the start itself, so "changed" now means "tuned".
     assert tuned.guidance == "los" and tuned != load_toml(TrialConfig, start).mujoco.controller
+
+
+def test_the_gains_file_is_a_trial_config_that_trials_and_the_tuner_accept(tmp_path):
+    """The README's ``tune_controller.py --out gains.toml`` file: ``asvsim trial --config`` takes
+    it as it is (it used to hold the gains at the top level, which trials refuse), with these
+    gains and every other setting at its default; ``--start`` reads the gains back."""
+    from asvsim.cli import build_parser, resolve_config
+
+    gains = ControllerConfig(guidance="pursuit", heading=HeadingGains(omega_n=1.7))
+    path = tmp_path / "gains.toml"
+    path.write_text(trial_gains_toml(gains, "# a header\n"))
+    cfg = resolve_config(build_parser().parse_args(["trial", "--config", str(path)]))
+    assert cfg.mujoco.controller == gains and cfg == TrialConfig(mujoco=cfg.mujoco)
+    readme = (SCRIPT.parents[1] / "README.md").read_text()
+    assert re.search(r"tune_controller\.py --guidance los --evals 20\s+--out gains\.toml", readme)
+    assert "asvsim trial --config gains.toml" in readme
