@@ -237,7 +237,9 @@ def test_lawnmower_alternates_across_an_all_land_line():
 def test_a_preset_no_sweep_can_cross_is_refused_at_once():
     """Issue 14: 10 x 10 m of water in a 100 x 100 m box with a 5 m margin leaves no run; the
     preset used to try all 1000 line counts (487 s in a trial) before saying so."""
-    pond = lambda x, y: (np.abs(x - 50) <= 5) & (np.abs(y - 50) <= 5)
+    def pond(x, y):
+        return (np.abs(x - 50) <= 5) & (np.abs(y - 50) <= 5)
+
     t0 = time.perf_counter()
     with pytest.raises(NoSweepError, match="no sweep of up to 1000 lines"):
         LawnmowerPlanner.preset("high", (0, 100, 0, 100), pond, margin=5.0)
@@ -248,7 +250,9 @@ def test_a_preset_no_sweep_can_cross_is_refused_at_once():
 
 def test_a_preset_whose_sparse_sweeps_miss_the_water_still_finds_it():
     """Water off the box's centre line: the first sweeps miss it, which must not refuse it."""
-    band = lambda x, y: np.abs(y - 80) <= 15
+    def band(x, y):
+        return np.abs(y - 80) <= 15
+
     planner = LawnmowerPlanner.preset("low", (0, 100, 0, 100), band, margin=1.0)
     ends = np.vstack(planner.segments)
     assert len(planner.segments) > 3 and np.all(np.abs(ends[:, 1] - 80) <= 15)
