@@ -120,7 +120,7 @@ def check_trials(specs: list[TrialSpec]) -> tuple[str, ...]:
     worlds, seen, warnings = {}, set(), {}
     for spec in specs:
         cfg = spec.config
-        where = (cfg.world, cfg.eval_max_nodes, cfg.dynamic_period_samples)
+        where = (cfg.world, cfg.eval_max_nodes, cfg.dynamic_period_samples, cfg.site)
         if where not in worlds:
             try:
                 worlds[where] = load_trial_world(cfg)
