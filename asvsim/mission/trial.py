@@ -283,13 +283,18 @@ class Recorder:
         return np.atleast_1d(lat), np.atleast_1d(lon)
 
     def site(self, cfg) -> dict:
-        """summary.json's ``datum`` and ``start`` entries: where the run is on Earth."""
+        """summary.json's ``datum`` and ``start`` entries: where the run is on Earth, and
+        ``start_moved_from``: the grid centre [m] (x, y) when the world's default start was moved
+        off land from there to the nearest water node, else None (config.toml keeps
+        ``start_xy`` unset, so a rerun or a resumed sweep resolves the start the same way)."""
         d = self.world.datum
+        moved = None if cfg.start_xy is not None else self.world.start_moved_from
         start = np.asarray(cfg.start_xy if cfg.start_xy is not None else self.world.default_start, dtype=float)
         lat, lon = self._geodetic(start.reshape(1, 2))
         return {"datum": {"lat0": d.lat0, "lon0": d.lon0, "h0": d.h0},
                 "start": {"x_m": float(start[0]), "y_m": float(start[1]),
-                          "lat_deg": float(lat[0]), "lon_deg": float(lon[0])}}
+                          "lat_deg": float(lat[0]), "lon_deg": float(lon[0])},
+                "start_moved_from": None if moved is None else moved.tolist()}
 
     def replan(self, samples: int, wall_s: float, charged_s: float) -> None:
         """A plan made after ``samples`` samples, taking ``wall_s`` of compute, charged ``charged_s``."""
@@ -317,16 +322,6 @@ class Recorder:
 
         return Curves(self.metrics_table(), self.flat_prior_nmse, float(np.var(self.truth(0))),
                       self.frame_changes())
-
-    def start_record(self, cfg) -> dict:
-        """summary.json's ``start_xy`` (where the trial started [m]) and ``start_moved_from``
-        (the grid centre [m] when the world's default start was moved off land from there,
-        else None). config.toml keeps ``start_xy`` unset, so a rerun resolves it the same way."""
-        if cfg.start_xy is not None:
-            return {"start_xy": [float(v) for v in cfg.start_xy], "start_moved_from": None}
-        moved = self.world.start_moved_from
-        return {"start_xy": self.world.default_start.tolist(),
-                "start_moved_from": None if moved is None else moved.tolist()}
 
     def metrics_table(self) -> np.ndarray:
         """(samples, len(METRICS_COLUMNS)) array of the metrics rows."""
@@ -365,7 +360,6 @@ class Recorder:
             "replans": self.replans, "replan_wall_s": self.replan_wall_s,
             "replan_charged_s": self.replan_charged_s, "n_bv": model.n_bv,
             "eval_nodes": int(self.world.eval_grid.points.shape[0]),
-            **self.start_record(cfg),
             "asvsim_version": __version__, "code_fingerprint": code_fingerprint(),
             "status": "complete",
             **self.site(cfg),

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from asvsim.errors import ConfigError, WorldError
-from asvsim.mission.config import PlanningConfig, TrialConfig
+from asvsim.mission.config import PlanningConfig, TrialConfig, load_config
 from asvsim.mission.feasibility import DP_SECONDS_PER_GAIN, SLOW_PLAN_S, check_trial
 from asvsim.mission.run import run_trial
 from asvsim.world.catalogue import load_world
@@ -162,12 +162,13 @@ def test_a_moved_default_start_is_logged_and_recorded_in_summary_not_config(worl
         run_trial(cfg, tmp_path / "run", progress=False, figures=False)
     summary = _strict((tmp_path / "run" / "summary.json").read_text())
     assert summary["start_moved_from"] == centre
-    assert summary["start_xy"] == [float(v) for v in nearest]
-    assert "start_xy" not in (tmp_path / "run" / "config.toml").read_text()
+    assert [summary["start"]["x_m"], summary["start"]["y_m"]] == [float(v) for v in nearest]
+    assert load_config(tmp_path / "run" / "config.toml").start_xy is None
     assert any("is land" in r.getMessage() for r in caplog.records)
     # A start given explicitly is recorded as given, and nothing was moved.
     explicit = TrialConfig(world=worlds["ring"], platform="kinematic", samples=5, planner="random",
                            start_xy=(2.0, 2.0))
     run_trial(explicit, tmp_path / "explicit", progress=False, figures=False)
     record = _strict((tmp_path / "explicit" / "summary.json").read_text())
-    assert record["start_xy"] == [2.0, 2.0] and record["start_moved_from"] is None
+    assert (record["start"]["x_m"], record["start"]["y_m"]) == (2.0, 2.0)
+    assert record["start_moved_from"] is None
