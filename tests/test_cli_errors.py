@@ -48,7 +48,7 @@ def files(tmp_path):
 @pytest.mark.parametrize("case, expected", [
     ("binary", "not a text file"),
     ("directory", "is a directory, not a TOML config file"),
-    ("text_npz", "not an .npz archive"),
+    ("text_npz", "not a readable .npz file (not a zip archive"),
     ("bad_shape", "depth must have shape"),
     ("out_file", "is a file, not a directory"),
     ("out_under_file", "cannot create the output directory"),

@@ -112,20 +112,26 @@ def check_trials(specs: list[TrialSpec]) -> tuple[str, ...]:
     settings give a route); returns the distinct warnings. ConfigError names the first world
     that does not load (``worlds: ...``) or the first trial that cannot work (``trial ID:
     ...``, naming the setting). Each world is loaded once, and trials differing only in seed
-    and rho0 are checked once (neither changes what the checks see)."""
+    and rho0 are checked once (neither changes what the checks see). Trials of another
+    configuration class than TrialConfig (a custom runner's) have only their world loaded."""
     from asvsim.core.config import dumps_toml, to_mapping
     from asvsim.errors import WorldError
+    from asvsim.mission.config import TrialConfig
     from asvsim.mission.run import load_trial_world, prepare_trial
+    from asvsim.world.catalogue import load_world
 
     worlds, seen, warnings = {}, set(), {}
     for spec in specs:
         cfg = spec.config
-        where = (cfg.world, cfg.eval_max_nodes, cfg.dynamic_period_samples, cfg.site)
+        trial = isinstance(cfg, TrialConfig)
+        where = (cfg.world, cfg.eval_max_nodes, cfg.dynamic_period_samples, cfg.site) if trial else spec.world
         if where not in worlds:
             try:
-                worlds[where] = load_trial_world(cfg)
+                worlds[where] = load_trial_world(cfg) if trial else load_world(spec.world)
             except (WorldError, OSError, ValueError) as exc:
                 raise ConfigError(f"worlds: {exc}") from None
+        if not trial:
+            continue
         settings = {k: v for k, v in to_mapping(cfg).items() if k not in ("seed", "rho0")}
         key = dumps_toml(settings)
         if key in seen:

@@ -66,8 +66,8 @@ def load_npz(path: str | Path) -> tuple[Bathymetry, Datum]:
     if not path.is_file():
         raise WorldError(f"{path}: bathymetry file not found")
     if not zipfile.is_zipfile(path):  # np.load would call a text file "pickled data"
-        raise WorldError(f"{path}: not an .npz archive (expected a zip of the arrays depth, x, y "
-                         "as numpy.savez writes)")
+        raise WorldError(f"{path}: not a readable .npz file (not a zip archive of the arrays "
+                         "depth, x, y as numpy.savez writes)")
     try:
         with np.load(path, allow_pickle=False) as data:
             arrays = {k: np.asarray(data[k]) for k in data.files}
