@@ -37,6 +37,8 @@ from asvsim.world.geofence import Geofence
 #: machine under load with one BLAS thread: 3.4e-7 to 6.6e-7 over k = 144..2500 cells and
 #: n = 5..20 waypoints. An estimate for a warning, not a promise.
 DP_SECONDS_PER_GAIN = 5e-7
+#: The planners that pick candidates of a grid, and the planning key naming its layout.
+GRID_PLANNERS = {"informative": "informative_layout", "informative-path": "path_layout"}
 #: A plan estimated to take longer than this [s] of wall time is warned about (the default
 #: 12 x 12 grid with 10 waypoints: about 0.1 s).
 SLOW_PLAN_S = 10.0
@@ -127,7 +129,7 @@ def checked_planner(cfg: TrialConfig, world: World, fence: Geofence, memory_byte
                           "that clearance from the shore at both ends; lower "
                           "planning.lawnmower_margin_m or choose a larger world") from None
     except ValueError as exc:
-        if cfg.planner != "informative":
+        if cfg.planner not in GRID_PLANNERS:
             raise
         # The candidate grid has no cell on reachable water, or fewer than n_waypoints.
         raise ConfigError(_grid_message(cfg, world, fence, exc)) from None
@@ -137,15 +139,18 @@ def checked_planner(cfg: TrialConfig, world: World, fence: Geofence, memory_byte
 
 
 def _grid_message(cfg: TrialConfig, world: World, fence: Geofence, exc: ValueError) -> str:
+    """What to change when an informative planner's candidate grid cannot be built or used."""
     planning = cfg.planning
     shape = list(planning.grid_shape)
+    layout = GRID_PLANNERS[cfg.planner]
     try:
-        free = CandidateGrid(world.bathymetry.bounds, shape=planning.grid_shape, mask=fence.contains).size
+        free = CandidateGrid(world.bathymetry.bounds, shape=planning.grid_shape, mask=fence.contains,
+                             layout=getattr(planning, layout), margin=planning.lawnmower_margin_m).size
     except ValueError:
-        return (f"planning.grid_shape = {shape}: no cell centre of the candidate grid lies on "
-                f"water reachable from the start in world {world.name!r}; use a finer "
-                "planning.grid_shape")
-    if planning.n_waypoints > free:
+        return (f"planning.grid_shape = {shape} (planning.{layout} = {getattr(planning, layout)!r}): "
+                f"no candidate of the grid lies on water reachable from the start in world "
+                f"{world.name!r}; use a finer planning.grid_shape")
+    if cfg.planner == "informative" and planning.n_waypoints > free:
         return (f"planning.n_waypoints = {planning.n_waypoints} exceeds the {free} cells of the "
                 f"planning.grid_shape = {shape} candidate grid on water reachable from the start "
                 f"in world {world.name!r}; lower planning.n_waypoints to at most {free} or use a "

@@ -91,7 +91,7 @@ def test_a_one_cell_grid_is_refused_unless_one_waypoint_fits(worlds, shape, n, k
 
 
 def test_a_grid_with_no_cell_on_water_names_grid_shape(worlds):
-    with pytest.raises(ConfigError, match=r"planning\.grid_shape = \[12, 12\]: no cell centre"):
+    with pytest.raises(ConfigError, match=r"planning\.grid_shape = \[12, 12\] .*: no candidate"):
         _check(worlds["tiny"])  # 1 m x 1 m of water: no centre of the 12 x 12 grid falls in it
 
 
