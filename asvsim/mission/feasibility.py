@@ -149,7 +149,8 @@ def _grid_message(cfg: TrialConfig, world: World, fence: Geofence, exc: ValueErr
     except ValueError:
         return (f"planning.grid_shape = {shape} (planning.{layout} = {getattr(planning, layout)!r}): "
                 f"no candidate of the grid lies on water reachable from the start in world "
-                f"{world.name!r}; use a finer planning.grid_shape")
+                f"{world.name!r}; use a finer planning.grid_shape (or, with the 'edge' layout, a "
+                "smaller planning.lawnmower_margin_m)")
     if cfg.planner == "informative" and planning.n_waypoints > free:
         return (f"planning.n_waypoints = {planning.n_waypoints} exceeds the {free} cells of the "
                 f"planning.grid_shape = {shape} candidate grid on water reachable from the start "
