@@ -5,7 +5,8 @@ Measures, in one run on one core:
   flying a long lawnmower under 0.3 m/s current and 5 m/s gusty wind for ``--duration``
   simulated seconds, beside the physics-only factor of the same run (its recorded commands
   replayed through a fresh ``VesselSim``, which must retrace the loop's boat); wall clock
-  and CPU time, which differ on a shared machine;
+  and CPU time, which differ on a shared machine; both also over the bare ``mj_step`` factor of
+  the same boat measured in the same run (``_bench_reference``), beside the load average;
 - the cost of one ``WaypointController.command()`` for pursuit and LOS, replayed on the
   estimates recorded during that run;
 - the NMPC's solve times at 10 Hz (median, 99th percentile, max; wall clock and CPU time,
@@ -23,6 +24,7 @@ import os
 import time
 
 import numpy as np
+from _bench_reference import bare_mj_step, over
 
 from asvsim.control.config import ControllerConfig
 from asvsim.control.waypoint import WaypointController
@@ -62,8 +64,12 @@ def _loop_rtf(duration: float, make_loop) -> tuple[dict, list, object]:
         sim.step(*commands[k // hold])
     physics_wall, physics_cpu = time.perf_counter() - started, time.process_time() - started_cpu
     assert np.allclose(sim.state.position, loop.truth.position), "replay must retrace the loop's boat"
-    return ({"loop_rtf": {"wall": duration / loop_wall, "cpu": duration / loop_cpu},
-             "physics_rtf": {"wall": duration / physics_wall, "cpu": duration / physics_cpu},
+    loop_rtf = {"wall": duration / loop_wall, "cpu": duration / loop_cpu}
+    physics_rtf = {"wall": duration / physics_wall, "cpu": duration / physics_cpu}
+    bare = bare_mj_step(sim.model, round(duration / sim.dt))
+    return ({"loop_rtf": loop_rtf, "physics_rtf": physics_rtf, "bare_mj_step_rtf": bare,
+             "loop_rtf_over_bare_mj_step": over(loop_rtf, bare),
+             "physics_rtf_over_bare_mj_step": over(physics_rtf, bare),
              "loop_s": {"wall": loop_wall, "cpu": loop_cpu},
              "physics_s": {"wall": physics_wall, "cpu": physics_cpu}, "duration_s": duration,
              "waypoints_reached": ctl.reached}, rec.seen, model)

@@ -4,7 +4,8 @@ Env steps per second, wall clock and process CPU (the machine may be shared), of
 - ``asvsim/Survey-v0`` on the kinematic platform (discrete cells of ``--world``; a step is a
   whole leg, so samples per second are reported too) and on the MuJoCo boat (``--mujoco-steps``);
 - ``asvsim/Helm-v0`` (one step = one 10 Hz control period of the physical loop), with the
-  simulated-time real-time factor.
+  simulated-time real-time factor, beside the bare ``mj_step`` factor of the same boat measured
+  in the same run (``_bench_reference``) and the load average.
 Episodes are reset (not timed) when they end.
 """
 
@@ -13,6 +14,8 @@ from __future__ import annotations
 import argparse
 import os
 import time
+
+from _bench_reference import bare_mj_step
 
 from asvsim.envs.helm import HelmEnv
 from asvsim.envs.survey import SurveyEnv
@@ -46,6 +49,8 @@ def _helm(steps: int) -> dict:
     env = HelmEnv(time_limit_s=10 ** 5)
     out = _rate(env, steps)
     out["real_time_factor_wall"] = steps * env.dt / out["wall_s"]
+    out["bare_mj_step_rtf"] = bare_mj_step(env.loop.sim.model)
+    out["real_time_factor_wall_over_bare_mj_step"] = out["real_time_factor_wall"] / out["bare_mj_step_rtf"]["wall"]
     return out
 
 

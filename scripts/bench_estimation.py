@@ -12,6 +12,9 @@
    share of the batch propagation), one batch propagation, a GNSS update, a heading update,
    an estimate.
 3. Unless --no-figures: the navigation figures of the recorded run (nav_eval.navigation_figures).
+
+Every real-time factor is also given over the bare ``mj_step`` factor of the same boat, measured
+in the same run (``_bench_reference``), beside the load average.
 """
 
 from __future__ import annotations
@@ -23,9 +26,14 @@ import os
 import time
 
 import numpy as np
+from _bench_reference import bare_mj_step, over
 
-from asvsim.platforms.nav_scenario import NavScenario, navigation_figures, run_navigation
 from asvsim.physics.vessel import VesselSim
+from asvsim.platforms.nav_scenario import (
+    NavScenario,
+    navigation_figures,
+    run_navigation,
+)
 
 clock = time.perf_counter
 cpu = time.process_time  # the machine may be shared: CPU time is the steadier figure
@@ -60,12 +68,17 @@ def _timed_run(scenario: NavScenario, seed: int) -> dict:
     physics_wall, physics_cpu = clock() - t0, cpu() - c0
     assert np.allclose(sim.state.position, loop.truth.position), "replay must retrace the loop's boat"
     d = scenario.duration_s
+    rtf = {"closed_loop": {"wall": d / wall, "cpu": d / busy},
+           "physics_sensors_ekf": {"wall": d / (wall - spent["control_wall"]),
+                                   "cpu": d / (busy - spent["control_cpu"])},
+           "physics_only": {"wall": d / physics_wall, "cpu": d / physics_cpu}}
+    bare = bare_mj_step(sim.model, n_steps)
     return {
         "sim_s": d, "wall_s": wall, "cpu_s": busy,
-        "rtf_closed_loop": {"wall": d / wall, "cpu": d / busy},
-        "rtf_physics_sensors_ekf": {"wall": d / (wall - spent["control_wall"]),
-                                    "cpu": d / (busy - spent["control_cpu"])},
-        "rtf_physics_only": {"wall": d / physics_wall, "cpu": d / physics_cpu},
+        **{f"rtf_{k}": v for k, v in rtf.items()},
+        "rtf_bare_mj_step": bare,
+        **{f"rtf_{k}_over_bare_mj_step": over(v, bare) for k, v in rtf.items()},
+        "rtf_physics_sensors_ekf_over_physics_only": over(rtf["physics_sensors_ekf"], rtf["physics_only"]),
         "cpu_ms_per_sim_s": {"total": 1e3 * busy / d, "physics_replayed": 1e3 * physics_cpu / d,
                              "controller": 1e3 * spent["control_cpu"] / d,
                              "sensors_ekf_loop": 1e3 * (busy - physics_cpu - spent["control_cpu"]) / d},

@@ -5,7 +5,7 @@
 Simulates ``--seconds`` of a turning boat with hydrodynamics, gusty wind
 (5 m/s + OU gusts 1 m/s) and a current (0.3 m/s uniform + a gyre) at the
 default timestep, in one process on one core, then times the bare ``mj_step``
-of the same compiled model for the same number of steps. Wall-clock and CPU
+of the same compiled model for the same number of steps (``_bench_reference``). Wall-clock and CPU
 figures are both given: on a shared machine the wall clock includes waiting
 for a core, so the CPU figure is what one idle core would do.
 """
@@ -16,10 +16,9 @@ import argparse
 import os
 import time
 
-import mujoco
+from _bench_reference import bare_mj_step, over
 
-from asvsim.physics.config import CurrentConfig, WindConfig
-from asvsim.physics.config import VesselConfig
+from asvsim.physics.config import CurrentConfig, VesselConfig, WindConfig
 from asvsim.physics.vessel import VesselSim
 
 
@@ -41,13 +40,8 @@ def run(argv: list[str]) -> dict:
     wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
     simulated = (n - 1) * sim.dt
 
-    data = mujoco.MjData(sim.model)
-    data.qpos[:] = sim.data.qpos
-    step, model = mujoco.mj_step, sim.model
-    wall1, cpu1 = time.perf_counter(), time.process_time()
-    for _ in range(n - 1):
-        step(model, data)
-    bare, bare_cpu = time.perf_counter() - wall1, time.process_time() - cpu1
+    rtf = {"wall": simulated / wall, "cpu": simulated / cpu}
+    bare = bare_mj_step(sim.model, n - 1)
     s = sim.state
     return {
         "model": args.model,
@@ -56,12 +50,12 @@ def run(argv: list[str]) -> dict:
         "steps": n - 1,
         "wall_s": wall,
         "cpu_s": cpu,
-        "real_time_factor": simulated / wall,
-        "real_time_factor_cpu": simulated / cpu,
+        "real_time_factor": rtf["wall"],
+        "real_time_factor_cpu": rtf["cpu"],
         "us_per_step": 1e6 * wall / (n - 1),
-        "bare_mj_step_per_s": (n - 1) / bare,
-        "bare_real_time_factor": simulated / bare,
-        "bare_real_time_factor_cpu": simulated / bare_cpu,
+        "bare_real_time_factor": bare["wall"],
+        "bare_real_time_factor_cpu": bare["cpu"],
+        "over_bare_mj_step": over(rtf, bare),
         # a shared machine slows the wall clock, not the CPU time: report the load too
         "load_average_1min": os.getloadavg()[0],
         "cpus": os.cpu_count(),
