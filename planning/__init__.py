@@ -1,9 +1,12 @@
 """Planning: candidate grid, mutual-information DP planner, open-path TSP, and the baselines.
 
-Coordinates are local ENU metres. ``planning`` imports only numpy (and may
+Coordinates are local ENU metres. ``planning`` computes with numpy only (and may
 use ``learning`` models, which it reaches only through the ``predict_cov``
-protocol). See docs/planning.md for the derivations.
+protocol). See docs/planning.md for the derivations. Importing it limits BLAS to one
+thread for the process, through ``learning._threads`` (so it imports ``learning``).
 """
+
+from learning._threads import limit_blas_threads
 
 from .area import Area
 from .dp import DPResult, informative_dp
@@ -18,6 +21,8 @@ from .protocol import CovarianceModel, Planner
 from .registry import PLANNERS, make_planner
 from .route_dp import OBJECTIVES, RouteResult, route_dp, route_objective
 from .tsp import EXACT_LIMIT, open_tsp, path_length, polyline_length
+
+limit_blas_threads()  # once per process: importing learning (above) has already done it
 
 __all__ = [
     "EXACT_LIMIT",
