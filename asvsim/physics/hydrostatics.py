@@ -25,6 +25,7 @@ matrix given to controllers and tests.
 from __future__ import annotations
 
 import array
+import functools
 import math
 from dataclasses import dataclass
 
@@ -266,21 +267,25 @@ def trilinear(tab: tuple, z0: float, roll: float, pitch: float) -> tuple[float, 
             + w4 * f[k4 + 3] + w5 * f[k5 + 3] + w6 * f[k6 + 3] + w7 * f[k7 + 3])
 
 
-_TABLE_CACHE: dict[PontoonGeometry, HydrostaticTable] = {}
+#: Hulls whose tables are kept: a table is a few MB, and a sweep uses one or two boats.
+TABLE_CACHE_SIZE = 8
 
 
+# A trial start would otherwise pay the build (~1-2 s; a sweep worker runs many trials):
+# the table is a pure function of the arguments (a frozen geometry and numbers), so it
+# is built once per hull and grid per process and shared read-only. build_table.cache_info()
+# counts the builds (misses) and the reuses (hits).
+@functools.lru_cache(maxsize=TABLE_CACHE_SIZE)
 def build_table(geom: PontoonGeometry, dz: float = 0.02, roll_max_deg: float = 90.0,
                 roll_step_deg: float = 3.0, pitch_max_deg: float = 60.0,
                 pitch_step_deg: float = 3.0) -> HydrostaticTable:
-    """Tabulate [V, S] for ``geom`` (cached per geometry for the life of the process).
+    """Tabulate [V, S] for ``geom`` (cached per geometry and grid for the life of the process).
 
     The z0 range spans the hull's bounding radius, so the table holds the fully
     emerged (V = 0) and fully immersed states at its ends and clamping in z0 is
     exact. Roll covers +-90 degrees (on its beam ends) and pitch +-60 degrees;
     the simulator stops with an error before leaving that range.
     """
-    if geom in _TABLE_CACHE:
-        return _TABLE_CACHE[geom]
     centres, vols, sizes = geom.elements()
     radius = geom.bounding_radius()
     n_z = int(math.ceil(2 * radius / dz)) + 1
@@ -313,5 +318,4 @@ def build_table(geom: PontoonGeometry, dz: float = 0.02, roll_max_deg: float = 9
     table = HydrostaticTable(z_min=float(z[0]), dz=dz, n_z=n_z, roll_max=roll_max, roll_step=roll_step,
                              n_roll=n_roll, pitch_max=pitch_max, pitch_step=pitch_step, n_pitch=n_pitch,
                              flat=array.array("d", data.ravel()))
-    _TABLE_CACHE[geom] = table
     return table
