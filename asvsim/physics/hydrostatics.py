@@ -26,12 +26,21 @@ from __future__ import annotations
 
 import array
 import functools
+import hashlib
+import io
+import logging
 import math
+import os
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
+from asvsim.core import frames
 from asvsim.core.frames import up_in_body
+from asvsim.core.io import atomic_write_bytes
+
+_log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -267,8 +276,10 @@ def trilinear(tab: tuple, z0: float, roll: float, pitch: float) -> tuple[float, 
             + w4 * f[k4 + 3] + w5 * f[k5 + 3] + w6 * f[k6 + 3] + w7 * f[k7 + 3])
 
 
-#: Hulls whose tables are kept: a table is a few MB, and a sweep uses one or two boats.
+#: Hulls whose tables are kept in a process: a table is a few MB, and a sweep uses one or two boats.
 TABLE_CACHE_SIZE = 8
+#: Environment variable naming the directory of the tables kept between processes ("" = none).
+CACHE_DIR_VARIABLE = "ASVSIM_CACHE_DIR"
 
 
 # A trial start would otherwise pay the build (~1-2 s; a sweep worker runs many trials):
@@ -279,22 +290,45 @@ TABLE_CACHE_SIZE = 8
 def build_table(geom: PontoonGeometry, dz: float = 0.02, roll_max_deg: float = 90.0,
                 roll_step_deg: float = 3.0, pitch_max_deg: float = 60.0,
                 pitch_step_deg: float = 3.0) -> HydrostaticTable:
-    """Tabulate [V, S] for ``geom`` (cached per geometry and grid for the life of the process).
+    """Tabulate [V, S] for ``geom`` (cached per geometry and grid, in the process and on disk).
 
     The z0 range spans the hull's bounding radius, so the table holds the fully
     emerged (V = 0) and fully immersed states at its ends and clamping in z0 is
     exact. Roll covers +-90 degrees (on its beam ends) and pitch +-60 degrees;
-    the simulator stops with an error before leaving that range.
+    the simulator stops with an error before leaving that range. A lone process
+    (one trial, a sweep worker) reads a table an earlier process computed from
+    :func:`table_cache_dir`, bit for bit the same as building it again.
     """
-    centres, vols, sizes = geom.elements()
     radius = geom.bounding_radius()
-    n_z = int(math.ceil(2 * radius / dz)) + 1
+    n_z = math.ceil(2 * radius / dz) + 1
     z = -radius + dz * np.arange(n_z)
     roll_max, pitch_max = math.radians(roll_max_deg), math.radians(pitch_max_deg)
-    n_roll = int(round(2 * roll_max / math.radians(roll_step_deg))) + 1
-    n_pitch = int(round(2 * pitch_max / math.radians(pitch_step_deg))) + 1
+    n_roll = round(2 * roll_max / math.radians(roll_step_deg)) + 1
+    n_pitch = round(2 * pitch_max / math.radians(pitch_step_deg)) + 1
     roll_step, pitch_step = 2 * roll_max / (n_roll - 1), 2 * pitch_max / (n_pitch - 1)
-    data = np.empty((n_z, n_roll, n_pitch, 4))
+    grid = (dz, roll_max_deg, roll_step_deg, pitch_max_deg, pitch_step_deg)
+    stored = _stored_path(geom, grid)
+    data = _load(stored, (n_z, n_roll, n_pitch, 4))
+    if data is None:
+        data = _tabulate(geom, z, (roll_max, roll_step, n_roll), (pitch_max, pitch_step, n_pitch))
+        _store(stored, data)
+    return HydrostaticTable(z_min=float(z[0]), dz=dz, n_z=n_z, roll_max=roll_max, roll_step=roll_step,
+                            n_roll=n_roll, pitch_max=pitch_max, pitch_step=pitch_step, n_pitch=n_pitch,
+                            flat=_doubles(data))
+
+
+def _doubles(data: np.ndarray) -> array.array:
+    """``data`` as a flat array of doubles, C order (from its bytes: element by element is slow)."""
+    flat = array.array("d")
+    flat.frombytes(np.ascontiguousarray(data, dtype=np.float64).tobytes())
+    return flat
+
+
+def _tabulate(geom: PontoonGeometry, z: np.ndarray, rolls: tuple, pitches: tuple) -> np.ndarray:
+    """(n_z, n_roll, n_pitch, 4) [V, S] at origin heights ``z`` and (max, step, count) of roll and pitch."""
+    (roll_max, roll_step, n_roll), (pitch_max, pitch_step, n_pitch) = rolls, pitches
+    centres, vols, sizes = geom.elements()
+    data = np.empty((len(z), n_roll, n_pitch, 4))
     full = np.concatenate([[vols.sum()], vols @ centres])           # fully immersed [V, S]
     mirrored = sorted(geom.y_centers) == sorted(-y for y in geom.y_centers)
     for i in range(n_roll):
@@ -315,7 +349,57 @@ def build_table(geom: PontoonGeometry, dz: float = 0.02, roll_max_deg: float = 9
             data[hi:, i, j] = 0.0
             if hi > lo:
                 data[lo:hi, i, j] = immersed_moments(centres, vols, sizes, z[lo:hi], roll, pitch)
-    table = HydrostaticTable(z_min=float(z[0]), dz=dz, n_z=n_z, roll_max=roll_max, roll_step=roll_step,
-                             n_roll=n_roll, pitch_max=pitch_max, pitch_step=pitch_step, n_pitch=n_pitch,
-                             flat=array.array("d", data.ravel()))
-    return table
+    return data
+
+
+def table_cache_dir() -> Path | None:
+    """Directory of the tables kept between processes, or None if that is switched off.
+
+    ``$ASVSIM_CACHE_DIR/hydrostatics`` if the variable is set (to "" for none), else
+    ``$XDG_CACHE_HOME/asvsim/hydrostatics`` (``~/.cache`` when XDG_CACHE_HOME is unset).
+    """
+    chosen = os.environ.get(CACHE_DIR_VARIABLE)
+    if chosen is not None:
+        return Path(chosen) / "hydrostatics" if chosen else None
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "asvsim" / "hydrostatics"
+
+
+def _stored_path(geom: PontoonGeometry, grid: tuple) -> Path | None:
+    """The file of this hull's table on this grid, named by everything its numbers depend on.
+
+    The key hashes the geometry and grid (repr: exact floats), numpy's version (its BLAS
+    does the sums) and the source of the code that computes the table, so that a change
+    to any of them builds a new table instead of reading a stale one.
+    """
+    folder = table_cache_dir()
+    if folder is None:
+        return None
+    key = hashlib.sha256(repr((geom, grid, np.__version__)).encode())
+    for source in (__file__, frames.__file__):
+        key.update(Path(source).read_bytes())
+    return folder / f"{key.hexdigest()[:40]}.npy"
+
+
+def _load(path: Path | None, shape: tuple) -> np.ndarray | None:
+    """The stored table at ``path`` if it is whole and has ``shape``; None to build it instead."""
+    if path is None:
+        return None
+    try:
+        data = np.load(path, allow_pickle=False)
+    except (OSError, ValueError, EOFError):   # absent, unreadable or not an .npy: build it
+        return None
+    if data.shape != shape or data.dtype != np.float64 or not np.isfinite(data).all():
+        return None
+    return data
+
+
+def _store(path: Path | None, data: np.ndarray) -> None:
+    """Keep ``data`` at ``path`` for later processes (atomically); a read-only cache is no error."""
+    if path is None:
+        return
+    buffer = io.BytesIO()
+    np.save(buffer, data, allow_pickle=False)
+    try:
+        atomic_write_bytes(path, buffer.getvalue())
+    except OSError as exc:
+        _log.info("hydrostatics table not kept in %s: %s", path.parent, exc)
