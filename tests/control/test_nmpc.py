@@ -13,6 +13,7 @@ from asvsim.control.config import ControllerConfig, NmpcGains
 from asvsim.control.model import ManeuveringModel, dynamics
 from asvsim.control.guidance import points_along
 from asvsim.control.nmpc import CurrentObserver, NmpcTracker
+import asvsim.mission.config  # noqa: F401  (registers TrialConfig: the keys asserted are its paths)
 
 MODEL = ManeuveringModel(m11=60.0, m22=110.0, m66=30.0, d11=19.0, d22=60.0, d66=12.0,
                          d11q=5.0, d22q=40.0, d66q=8.0, lever=0.3, max_forward=40.0, max_reverse=25.0)

@@ -16,6 +16,7 @@ from asvsim.control.config import HeadingGains
 from asvsim.control.model import ManeuveringModel
 from asvsim.platforms.control_eval import Trace, lawnmower_course, square_course, track_figures
 from asvsim.control.guidance import IntegralLos, WaypointFence, leg_coordinates, points_along
+import asvsim.mission.config  # noqa: F401  (registers TrialConfig: the keys asserted are its paths)
 
 LEVER, FWD, REV = 0.3, 40.0, 25.0
 

@@ -13,6 +13,7 @@ from asvsim.errors import SimulationDiverged
 from asvsim.physics.config import VesselConfig
 from asvsim.physics.vessel import VesselSim
 from asvsim.errors import ModelError
+import asvsim.mission.config  # noqa: F401  (registers TrialConfig: the keys asserted are its paths)
 
 
 @pytest.fixture(scope="module")
