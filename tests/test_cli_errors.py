@@ -12,6 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from tests.experiments.faults import interruptible
+
 from asvsim.cli import failure, main
 from asvsim.errors import ConfigError
 
@@ -97,7 +99,7 @@ def test_ctrl_c_in_a_trial_exits_130_in_one_line_and_leaves_nothing(tmp_path):
     proc = subprocess.Popen([sys.executable, "-m", "asvsim.cli", "trial", "--duration", "600",
                              "--quiet", "--no-figures", "--out", str(out)],
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-                            env={**os.environ, "OPENBLAS_NUM_THREADS": "1"})
+                            env={**os.environ, "OPENBLAS_NUM_THREADS": "1"}, preexec_fn=interruptible)
     try:
         deadline = time.monotonic() + 120
         while not list(tmp_path.glob(".run.partial-*")):

@@ -7,6 +7,7 @@ the checker fails there, so a contract that can never break is caught too.
 
 from __future__ import annotations
 
+import logging
 import re
 import tomllib
 from pathlib import Path
@@ -24,7 +25,16 @@ def contracts_config() -> dict:
 
 
 def lint(config_path: Path) -> int:
-    return importlinter_cli.lint_imports(config_filename=str(config_path), no_cache=True)
+    # import-linter's CLI configures logging with dictConfig, whose default disables every logger
+    # that already exists (ours too) for the rest of the process: later tests would see no log
+    # records. Put each logger's state back.
+    loggers = [lg for lg in logging.root.manager.loggerDict.values() if isinstance(lg, logging.Logger)]
+    disabled = [lg.disabled for lg in loggers]
+    try:
+        return importlinter_cli.lint_imports(config_filename=str(config_path), no_cache=True)
+    finally:
+        for lg, was in zip(loggers, disabled):
+            lg.disabled = was
 
 
 def test_the_package_keeps_its_layers(capsys):

@@ -103,8 +103,10 @@ def _config_paths(cls: type) -> tuple[str, ...]:
                 if child not in seen:
                     walk(child, f"{path}{name}.", seen + (child,))
 
-    for root in _ROOTS:
+    for root in _ROOTS:  # in registration order: the first root that holds cls names it
         walk(root, "", (root,))
+        if found:
+            break
     return tuple(dict.fromkeys(found))
 
 
@@ -119,8 +121,10 @@ def dotted_key(obj_or_cls: Any, name: str) -> str:
     """The full dotted key of field ``name`` of a config class, as a TOML file would spell it.
 
     The key is the field's path from the root config class (``gp.signal_var`` in a
-    TrialConfig); a class reachable along several paths names them all (``a.x | b.x``); a
-    class under no root is named by itself (``SounderConfig.rate_hz``).
+    TrialConfig); a class reachable along several paths of that root names them all
+    (``a.x | b.x``); a class under several roots is named by the first registered one that
+    holds it (TrialConfig registers before the envs' HelmConfig, which imports it); a class
+    under no root is named by itself (``SounderConfig.rate_hz``).
     """
     cls = obj_or_cls if isinstance(obj_or_cls, type) else type(obj_or_cls)
     paths = _config_paths(cls)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from dataclasses import field, replace
 
+import asvsim.mission.config  # noqa: F401  (registers TrialConfig first: its paths name the shared classes)
 from asvsim.control.config import ControllerConfig
 from asvsim.core.config import bounds, config_class, dotted_key
 from asvsim.errors import ConfigError

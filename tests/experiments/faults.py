@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import os
 import secrets
+import signal
 import subprocess
 import sys
 import time
@@ -131,7 +132,13 @@ def start_sweep(args: list[str], log: Path, mark: str, run: int = 0, **popen) ->
     log to ``log`` as run ``run``."""
     env = dict(os.environ, ASVSIM_TEST_LOG=str(log), ASVSIM_TEST_RUN=str(run), **{MARK: mark},
                PYTHONPATH=str(REPO))
-    return subprocess.Popen(sweep_command(*args), cwd=REPO, env=env, **popen)
+    return subprocess.Popen(sweep_command(*args), cwd=REPO, env=env, preexec_fn=interruptible, **popen)
+
+
+def interruptible() -> None:
+    """Give a child the default SIGINT, as a terminal would: a shell's background job (nohup,
+    ``cmd &``) inherits it ignored, and Python then installs no KeyboardInterrupt handler."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def marked_processes(mark: str) -> list[int]:
