@@ -96,8 +96,12 @@ REFERENCE_SETS = {
         # Calibrated as above: harmless perturbations up to x1.91 (start moved 1.5 m);
         # capacity 10 x5.4 and lengthscales of 2 m x5.0 (samples 251-550).
         tolerance={"informative": 1.5},
+        # With the issue-12 learner (tied mean term, stated noise floor) re-estimation repairs a
+        # 2 m start (inside the x2.5 band) and capacity 10 moves MSE x1.24, capacity 5 x0.76;
+        # a 2 m lengthscale it may not re-estimate moves it x3.0 (measured 2026-12-17).
         weakened={"capacity 10": {"capacity": 10},
-                  "lengthscale 2 m": {"gp": {"lengthscales_m": [2.0, 2.0]}}},
+                  "lengthscale 2 m": {"gp": {"lengthscales_m": [2.0, 2.0]}},
+                  "lengthscale 2 m, fixed": {"gp": {"lengthscales_m": [2.0, 2.0], "min_refit_bv": 1000000}}},
         metric="mse"),
 }
 

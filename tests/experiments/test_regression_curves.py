@@ -28,14 +28,15 @@ REFERENCES = {name: load_reference(Path(__file__).resolve().parents[1] / "refere
 #: The weakened learners (REFERENCE_SETS[...].weakened) the band must catch, per set. Kinematic:
 #: the mildest ones calibrated (capacity 50 moves the last window x1.66, capacity 30 x2.4,
 #: against a band of x1.45); MuJoCo: one weakened learner only, as each set costs ~4 boat trials.
-# mujoco-short: with the issue-12 learner (mean term, replay refits) capacity 10 stays within
-# the x1.5 band over 600 s of the boat, so the band is checked against the 2 m lengthscale.
+# mujoco-short: with the issue-12 learner capacity 10 (x1.24) and a 2 m start that re-estimation
+# repairs stay within the x2.5 band over 600 s of the boat; a 2 m lengthscale kept fixed (x3.0 over
+# samples 251-550) is caught.
 # kinematic-lake with the second issue-12 learner (tied mean term, stated noise floor), measured
-# against its reference (/tmp script over REFERENCE_SETS' weakened variants, 2026-12-17):
+# against its reference (each weakened variant of REFERENCE_SETS run through reference.measure, 2026-12-17):
 # capacity 10 x1.11/2.66/11.7, capacity 30 x0.95/0.84/2.28, capacity 50 x0.99/0.71/1.36 over
 # the three windows; capacity 50 now stays inside the x1.45 band, so the mildest one caught is 30.
 WEAKENED_TESTED = {"kinematic-lake": ("capacity 30",),
-                   "mujoco-short": ("lengthscale 2 m",)}
+                   "mujoco-short": ("lengthscale 2 m, fixed",)}
 
 ORDERING = {"kinematic-lake": [(1, ("random", "lawnmower-high", "lawnmower-low"))]}
 

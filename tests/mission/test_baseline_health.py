@@ -14,6 +14,7 @@ import pytest
 
 from asvsim.mission.config import TrialConfig
 from asvsim.mission.run import run_trial
+from tests.mission.coarse import COARSE
 
 BOUND = 0.05
 
@@ -23,7 +24,7 @@ BOUND = 0.05
 @pytest.mark.parametrize("planner", ["lawnmower-low", "lawnmower-high"])
 def test_each_lawnmower_maps_well_at_its_sweep_end(tmp_path, world, planner):
     samples = 1200 if planner == "lawnmower-low" else 2000
-    cfg = TrialConfig(world=world, planner=planner, platform="kinematic", samples=samples)
+    cfg = TrialConfig(world=world, planner=planner, platform="kinematic", samples=samples, **COARSE)
     summary = run_trial(cfg, tmp_path / "t", progress=False, figures=False)
     end = summary["sweep_end_sample"]
     assert end is not None and end <= samples

@@ -17,6 +17,7 @@ from asvsim.mission.loop import initial_model, run_mission, with_world_gp_defaul
 from asvsim.mission.run import load_trial_world, run_trial
 from asvsim.mission.scoring import NLPD_VAR_FLOOR, MapScorer
 from asvsim.mission.trial import Recorder
+from tests.mission.coarse import COARSE
 
 
 def _field(p):
@@ -118,9 +119,9 @@ def test_calibration_band_must_contain_one():
 
 @pytest.mark.parametrize("planner,expect_end", [("lawnmower-low", True), ("informative", False)])
 def test_sweep_end_sample_is_when_the_first_pass_ends(tmp_path, planner, expect_end):
-    cfg = TrialConfig(platform="kinematic", samples=1600, planner=planner)
+    cfg = TrialConfig(platform="kinematic", samples=1600, planner=planner, **COARSE)
     world = load_trial_world(cfg)
-    rec = Recorder(world)
+    rec = Recorder(world, cfg.uncertainty_every)
     run_mission(cfg, world, rec)
     if expect_end:
         assert rec.sweep_end_sample == rec.replan_samples[1]  # the next plan starts the sweep again

@@ -20,6 +20,7 @@ from asvsim.errors import ConfigError
 from asvsim.mission.trial import Recorder
 from asvsim.world.catalogue import load_world
 from planning.lawnmower import PRESET_SAMPLES
+from tests.mission.coarse import COARSE
 
 PLANNERS = ("informative", "lawnmower-high", "lawnmower-low", "random")
 SAMPLES = 2000
@@ -28,8 +29,8 @@ SAMPLES = 2000
 class _Probe(Recorder):
     """A recorder that also notes the model's hyperparameters after every sample."""
 
-    def __init__(self, world):
-        super().__init__(world)
+    def __init__(self, world, uncertainty_every):
+        super().__init__(world, uncertainty_every)
         self.params = []
 
     def sample(self, model, platform, reestimated):
@@ -38,9 +39,9 @@ class _Probe(Recorder):
 
 
 def _run(**kw):
-    cfg = TrialConfig(platform="kinematic", duration_s=0.0, **kw)
+    cfg = TrialConfig(platform="kinematic", duration_s=0.0, **{**COARSE, **kw})
     world = load_trial_world(cfg)
-    rec = _Probe(world)
+    rec = _Probe(world, cfg.uncertainty_every)
     run_mission(cfg, world, rec)
     return cfg, world, rec
 

@@ -16,6 +16,7 @@ from asvsim.mission.scoring import MapScorer
 from asvsim.mission.trial import Recorder
 from asvsim.sensors.sounder import Ping
 from learning import SparseOnlineGP, SquaredExponentialARD
+from tests.mission.coarse import COARSE
 
 
 def test_lengthscale_conversion_matches_geodesic_distances():
@@ -63,8 +64,8 @@ def test_kinematic_platform_pings_every_step_along_a_polyline():
 class _Probe(Recorder):
     """A recorder that also notes the model's rho, BV count and kernel after every sample."""
 
-    def __init__(self, world):
-        super().__init__(world)
+    def __init__(self, world, uncertainty_every):
+        super().__init__(world, uncertainty_every)
         self.probes = []
 
     def sample(self, model, platform, reestimated):
@@ -73,9 +74,9 @@ class _Probe(Recorder):
 
 
 def _run(**kw):
-    cfg = TrialConfig(platform="kinematic", duration_s=0.0, **kw)
+    cfg = TrialConfig(platform="kinematic", duration_s=0.0, **{**COARSE, **kw})
     world = load_trial_world(cfg)
-    rec = _Probe(world)
+    rec = _Probe(world, uncertainty_every=cfg.uncertainty_every)
     model = run_mission(cfg, world, rec)
     return cfg, rec, model
 
