@@ -50,6 +50,7 @@ as 1e-3); removals subtract large terms, and the recomputation wipes what they a
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 
 import numpy as np
@@ -288,7 +289,7 @@ class SparseOnlineGP(GPPrior):
             self._restore_conditioning()
             if self._q_changes >= self._recondition_every:
                 self._recondition()
-        if not np.isfinite(self._alpha).all():  # O(capacity): cheap beside the update itself
+        if not math.isfinite(self._alpha.sum()):  # O(capacity), no allocation: any inf/NaN shows
             raise SOGPBreakdown(f"SOGP state is no longer finite after ping {ping_no} (noise_var "
                                 f"{self._noise_var:.3g} against prior variance {kxx:.3g})")
 

@@ -68,10 +68,9 @@ from asvsim.mission.loop import (
     initial_model,
     make_platform,
     planning_start,
-    sounder_noise_var,
     with_world_gp_defaults,
 )
-from asvsim.mission.run import load_trial_world
+from asvsim.mission.run import load_trial_world, trial_recorder
 from asvsim.mission.trial import Recorder
 from asvsim.world.geofence import Geofence
 from planning import CandidateGrid
@@ -197,8 +196,7 @@ class SurveyEnv(gym.Env):
         cfg = replace(self.cfg, seed=trial_seed, start_xy=tuple(float(v) for v in start))
         if self.mission is not None:
             self.mission.platform.close()
-        self.recorder = Recorder(self.world, uncertainty_every=cfg.uncertainty_every,
-                                 sounder_noise_var=sounder_noise_var(cfg))  # as run_trial's
+        self.recorder = trial_recorder(cfg, self.world)  # as run_trial's
         platform = make_platform(cfg, self.world, np.asarray(start, dtype=float))
         self.mission = Mission(cfg, self.world, self.recorder, self.fence, self._agent, platform)
         self._plan_step = 0

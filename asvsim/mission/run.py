@@ -75,8 +75,7 @@ def _run_into(cfg: TrialConfig, world: World, out_dir, progress: bool, figures: 
     with RunFolder(out_dir) as folder:
         snapshots = MapSnapshots.of_grid(world.eval_grid, cfg.capacity) if (
             figures if replay is None else replay) else None
-        recorder = Recorder(world, uncertainty_every=cfg.uncertainty_every, snapshots=snapshots,
-                            sounder_noise_var=sounder_noise_var(cfg))
+        recorder = trial_recorder(cfg, world, snapshots)
         wall0 = time.perf_counter()
         with tqdm(total=total, disable=not progress, unit="sample" if by_samples else "sim s",
                   desc=f"trial {cfg.planner}/{cfg.platform}", leave=False) as bar:
@@ -108,3 +107,10 @@ def load_trial_world(cfg: TrialConfig) -> World:
     """The world of ``cfg`` with its evaluation-grid and dynamic-frame options."""
     return load_world(cfg.world, eval_max_nodes=cfg.eval_max_nodes,
                       dynamic_period_samples=cfg.dynamic_period_samples, site=cfg.site)
+
+
+def trial_recorder(cfg: TrialConfig, world: World, snapshots: MapSnapshots | None = None) -> Recorder:
+    """The Recorder a trial of ``cfg`` on ``world`` scores with (its uncertainty cadence and the
+    sounder's own noise, which the nugget leaves out); ``snapshots`` for the replay."""
+    return Recorder(world, uncertainty_every=cfg.uncertainty_every, snapshots=snapshots,
+                    sounder_noise_var=sounder_noise_var(cfg))
