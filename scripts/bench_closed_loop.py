@@ -1,4 +1,5 @@
-"""Closed-loop benchmark: ``python scripts/bench.py closed-loop [--duration 600] [--skip-figures] [--model-toml F]``.
+"""Closed-loop benchmark: ``python scripts/bench.py closed-loop [--duration 600] [--skip-figures] [--courses]
+[--model-source physics|identified] [--model-toml F]``.
 
 Measures, in one run on one core:
 - the real-time factor of the physical loop (physics, sensors, EKF, controller at 10 Hz)
@@ -13,20 +14,27 @@ Measures, in one run on one core:
   which differ on a shared machine) and the tracking figures
   of pursuit, LOS and NMPC on the issue's course (lawnmower, 80 m legs, 20 m apart).
 
-``--model-toml F`` gives the controllers the ``[model]`` of a controller TOML (e.g. the one
-``asvsim identify`` writes) instead of the boat's physical 3-DOF model.
+``--courses`` measures instead the seven courses of issue 16's acceptance rule
+(``asvsim.platforms.tuning.COURSE_SCENARIOS``: the lawnmower of 80 m legs x 3 rows under turned
+current and wind): the tracking figures of LOS and NMPC per course, beside the bare ``mj_step``
+factor and the load average of the same run.
+
+The controllers' 3-DOF model: ``--model-source physics`` (the boat's physical model) or
+``identified`` (identified now, as ``asvsim identify`` does), or ``--model-toml F`` for the
+``[model]`` of a controller TOML (e.g. one ``asvsim identify`` wrote).
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import time
 
 import numpy as np
 from _bench_reference import bare_mj_step, over
 
-from asvsim.control.config import ControllerConfig
+from asvsim.control.config import ControllerConfig, ModelConfig
 from asvsim.control.waypoint import WaypointController
 from asvsim.core.config import load_toml
 from asvsim.physics.vessel import VesselSim
@@ -37,6 +45,7 @@ from asvsim.platforms.control_eval import (
     track_figures,
 )
 from asvsim.platforms.tuning import BENCHMARK_SCENARIO as SCENARIO
+from asvsim.platforms.tuning import COURSE_SCENARIOS
 from asvsim.platforms.tuning import physical_loop_factory
 
 
@@ -87,11 +96,11 @@ def _command_cost(seen: list, model) -> dict:
     return out
 
 
-def _figures(make_loop) -> dict:
+def _figures(make_loop, scenario=SCENARIO, guidances=("pursuit", "los", "nmpc")) -> dict:
     course = lawnmower_course(80.0, 20.0, 3)
     out = {}
-    for guidance in ("pursuit", "los", "nmpc"):
-        loop, model = make_loop(SCENARIO)
+    for guidance in guidances:
+        loop, model = make_loop(scenario)
         config = ControllerConfig(guidance=guidance)
         ctl = WaypointController(config, model)
         fig = track_figures(fly(loop, ctl, course, max_time=400.0), config.speed, config.hit_radius)
@@ -107,14 +116,46 @@ def _figures(make_loop) -> dict:
     return out
 
 
+def _courses(make_loop) -> dict:
+    """LOS and NMPC figures on each of the seven courses, with the machine's yardstick and load."""
+    courses = []
+    for scenario in COURSE_SCENARIOS:
+        figures = _figures(make_loop, scenario, ("los", "nmpc"))
+        courses.append({"scenario": dataclasses.asdict(scenario), **figures})
+    loop, _ = make_loop(COURSE_SCENARIOS[0])
+    return {"courses": courses, "bare_mj_step_rtf": bare_mj_step(loop.sim.model),
+            "load_average_1min": os.getloadavg()[0],
+            "los_xte_mean": [c["los"]["xte_mean"] for c in courses],
+            "nmpc_xte_mean": [c["nmpc"]["xte_mean"] for c in courses]}
+
+
+def _controller_model(args) -> ModelConfig | None:
+    """The ``ModelConfig`` the options select (None: the factory's default)."""
+    if args.model_toml is not None:
+        return load_toml(ControllerConfig, args.model_toml).model
+    if args.model_source == "physics":
+        return ModelConfig(source="physics")
+    if args.model_source == "identified":
+        from asvsim.platforms.identification import identify, model_config
+        return model_config(identify("asv").result.model)
+    return None
+
+
 def run(argv: list[str]) -> dict:
     ap = argparse.ArgumentParser(prog="bench.py closed-loop")
     ap.add_argument("--duration", type=float, default=600.0, help="simulated seconds of the RTF run")
     ap.add_argument("--skip-figures", action="store_true", help="only the real-time factors and command cost")
+    ap.add_argument("--courses", action="store_true", help="the seven courses of issue 16 (LOS and NMPC) only")
+    ap.add_argument("--model-source", choices=("physics", "identified"), default=None,
+                    help="the controllers' model: the boat's physical one, or identified now")
     ap.add_argument("--model-toml", default=None, help="controller TOML whose [model] the controllers use")
     args = ap.parse_args(argv)
-    controller_model = None if args.model_toml is None else load_toml(ControllerConfig, args.model_toml).model
+    controller_model = _controller_model(args)
     make_loop = physical_loop_factory(controller_model=controller_model)
+    if args.courses:
+        result = _courses(make_loop)
+        result["model_source"] = "default" if controller_model is None else controller_model.source
+        return result
     result, seen, model = _loop_rtf(args.duration, make_loop)
     result["load_average_1min"] = os.getloadavg()[0]
     result.update(_command_cost(seen, model))

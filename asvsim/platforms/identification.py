@@ -32,6 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import lsq_linear
 
+from asvsim.control.config import ModelConfig
 from asvsim.control.model import ManeuveringModel, dynamics
 from asvsim.physics.thrusters import thrust
 from asvsim.platforms import manoeuvres as mv
@@ -218,10 +219,15 @@ def identify(model: str) -> IdentifyReport:
                           peaks_identified=tuple(map(float, ident_peaks)), peaks_physical=tuple(map(float, phys_peaks)))
 
 
+def model_config(model: ManeuveringModel) -> ModelConfig:
+    """The ``[model]`` table (``ModelConfig``, source "identified") holding ``model``'s values."""
+    return ModelConfig(source="identified", **{k: float(getattr(model, k)) for k in MODEL_KEYS})
+
+
 def to_toml(report: IdentifyReport, model: str) -> str:
     """A controller TOML (``ControllerConfig``) with the identified ``[model]`` table; the fit's
     parameters, 95 % intervals, residuals and the held-out check as comments."""
-    from asvsim.core.config import dumps_toml
+    from asvsim.core.config import dumps_toml, to_mapping
     m = report.result.model
     lines = [f"# 3-DOF manoeuvring model of {model!r} identified by `asvsim identify`",
              "# (asvsim.platforms.identification; FLU, SI). Fit rows: value +- 95 % interval"]
@@ -233,8 +239,7 @@ def to_toml(report: IdentifyReport, model: str) -> str:
                  + ", ".join(f"{p:.4f}" for p in report.peaks_identified)
                  + f" (worst {100 * report.worst_peak_error:.1f} %); physical 3-DOF "
                  + ", ".join(f"{p:.4f}" for p in report.peaks_physical))
-    table = {"source": "identified", **{k: float(getattr(m, k)) for k in MODEL_KEYS}}
-    return "\n".join(lines) + "\n" + dumps_toml({"model": table})
+    return "\n".join(lines) + "\n" + dumps_toml({"model": to_mapping(model_config(m))})
 
 
 def run_command(model: str, out: str | None) -> str:

@@ -78,6 +78,15 @@ BENCHMARK_SCENARIO = Scenario(seed=3, current_speed=0.3, current_toward_deg=90.0
                               wind_toward_deg=45.0, gust_std=1.0)
 
 
+#: The seven closed-loop courses of issue 16's acceptance rule (``bench.py closed-loop --courses``): the
+#: benchmark's current and gusty wind, the current and the wind turned course by course, seeds 10-16.
+COURSE_SCENARIOS = tuple(
+    Scenario(seed=10 + k, current_speed=0.3, current_toward_deg=current, wind_speed=5.0, wind_toward_deg=wind,
+             gust_std=1.0)
+    for k, (current, wind) in enumerate(zip((90.0, 90.0, 0.0, 0.0, 90.0, 0.0, 0.0),
+                                            (0.0, 45.0, 90.0, 135.0, 180.0, 225.0, 45.0))))
+
+
 def draw_scenarios(seed: int, count: int, name: str, current_max: float = 0.4,
                    wind_range: tuple[float, float] = (2.0, 7.0)) -> list[Scenario]:
     """``count`` scenarios from the random stream ``tuning.<name>`` of ``seed`` (train and
