@@ -61,11 +61,21 @@ class HeadingReference:
         """Start the reference at the boat's heading and yaw rate (no jump at engagement)."""
         self.psi, self.rate, self.accel = psi, min(max(rate, -self.rate_limit), self.rate_limit), 0.0
 
-    def update(self, psi_cmd: float, dt: float) -> tuple[float, float, float]:
-        """Advance by dt [s] towards psi_cmd; returns (psi_ref, r_ref, r_ref')."""
+    def update(self, psi_cmd: float, dt: float, accel_bounds: tuple[float, float] | None = None
+               ) -> tuple[float, float, float]:
+        """Advance by dt [s] towards psi_cmd; returns (psi_ref, r_ref, r_ref').
+
+        The acceleration is clipped to the configured cap (if any), then to accel_bounds
+        (lo, hi) [rad/s^2] when given: the boat's own limits at the present reference rate
+        (``HeadingAutopilot.reference_bounds``), which win because they are what the boat can do.
+        """
         w = self.omega
         accel = w * w * wrap_angle(psi_cmd - self.psi) - 2.0 * w * self.rate
-        self.accel = min(max(accel, -self.accel_limit), self.accel_limit)
+        if self.accel_limit is not None:
+            accel = min(max(accel, -self.accel_limit), self.accel_limit)
+        if accel_bounds is not None:
+            accel = min(max(accel, accel_bounds[0]), accel_bounds[1])
+        self.accel = accel
         rate = self.rate + self.accel * dt
         self.rate = min(max(rate, -self.rate_limit), self.rate_limit)
         self.psi = wrap_angle(self.psi + self.rate * dt)
@@ -87,16 +97,24 @@ class HeadingAutopilot:
         self.reference.reset(psi, rate)
         self.integral = 0.0
 
-    def moment(self, psi_cmd: float, psi: float, r: float, dt: float) -> float:
-        """Yaw moment [N m] for commanded heading psi_cmd, measured heading psi and yaw rate r."""
+    def reference_bounds(self, u: float) -> tuple[float, float]:
+        """The reference's acceleration bounds [rad/s^2] at surge speed u [m/s]: what the model can do
+        at the present reference rate, m66 r' = N - turn_moment(u, r_ref) with |N| <= max_yaw_moment."""
+        m = self.model
+        steady = m.turn_moment(u, self.reference.rate)
+        return (-m.max_yaw_moment - steady) / m.m66, (m.max_yaw_moment - steady) / m.m66
+
+    def moment(self, psi_cmd: float, psi: float, r: float, u: float, dt: float) -> float:
+        """Yaw moment [N m] for commanded heading psi_cmd, measured heading psi [rad], yaw rate r
+        [rad/s] and surge speed u [m/s]."""
         if self.reference.psi is None:
             self.reset(psi, r)
-        psi_ref, r_ref, a_ref = self.reference.update(psi_cmd, dt)
+        psi_ref, r_ref, a_ref = self.reference.update(psi_cmd, dt, self.reference_bounds(u))
         err = wrap_angle(psi - psi_ref)
         if self.ki > 0.0:
             lim = self.integral_limit
             self.integral = min(max(self.integral + self.ki * err * dt, -lim), lim)
-        feedforward = self.model.m66 * a_ref + self.model.yaw_drag(r_ref)
+        feedforward = self.model.m66 * a_ref + self.model.turn_moment(u, r_ref)
         return feedforward - self.kp * err - self.kd * (r - r_ref) - self.integral
 
 

@@ -25,7 +25,8 @@ class HeadingGains:
     for the Otter). The defaults of this file are scripts/tune_controller.py's result for
     LOS from hand-tuned gains, rounded (docs/notes/issue-4.md).
     ki_ratio: integral pole as a fraction of omega_n (Fossen's omega_n/10 rule).
-    rate_limit_deg_s / accel_limit_deg_s2: the reference model's yaw-rate and -acceleration limits.
+    rate_limit_deg_s: the reference model's yaw-rate limit; accel_limit_deg_s2: an optional cap on its
+    yaw acceleration (None: only the model's own bound, HeadingAutopilot.reference_bounds).
     reference_omega [rad/s]: bandwidth of the critically damped reference model.
     """
 
@@ -33,7 +34,7 @@ class HeadingGains:
     zeta: float = field(default=1.0, metadata=bounds(gt=0, le=5))
     ki_ratio: float = field(default=0.1, metadata=bounds(ge=0, le=1))
     rate_limit_deg_s: float = field(default=25.0, metadata=bounds(gt=0, le=180))
-    accel_limit_deg_s2: float = field(default=20.0, metadata=bounds(gt=0, le=720))
+    accel_limit_deg_s2: float | None = field(default=None, metadata=bounds(gt=0, le=720))
     reference_omega: float = field(default=1.9, metadata=bounds(gt=0, le=20))
 
     @property
@@ -41,8 +42,8 @@ class HeadingGains:
         return math.radians(self.rate_limit_deg_s)
 
     @property
-    def accel_limit_rad_s2(self) -> float:
-        return math.radians(self.accel_limit_deg_s2)
+    def accel_limit_rad_s2(self) -> float | None:
+        return None if self.accel_limit_deg_s2 is None else math.radians(self.accel_limit_deg_s2)
 
 
 @config_class

@@ -136,6 +136,20 @@ class ManeuveringModel:
         """Yaw damping moment [N m] at yaw rate r [rad/s]."""
         return self.d66 * r + self.d66q * abs(r) * r
 
+    def steady_sway(self, u: float, r: float) -> float:
+        """Sway speed [m/s] that balances the sway row at surge speed u [m/s] and yaw rate r [rad/s]
+        (v' = r' = 0): d22q |v| v + d22 v = -(m11 u + d26) r, solved in the form that stays exact
+        for d22q = 0 (0 when the model has no sway damping at all: no balance exists)."""
+        b = -(self.m11 * u + self.d26) * r
+        den = self.d22 + math.sqrt(self.d22 * self.d22 + 4.0 * self.d22q * abs(b))
+        return 0.0 if den == 0.0 else 2.0 * b / den
+
+    def turn_moment(self, u: float, r: float) -> float:
+        """Yaw moment [N m] that holds yaw rate r [rad/s] at surge speed u [m/s] with the sway at
+        its balance (:meth:`steady_sway`): the yaw row with v' = r' = 0, sway-yaw coupling included."""
+        v = self.steady_sway(u, r)
+        return self.yaw_drag(r) + self.d62 * v + self.m26 * u * r - self.yaw_uv * u * v
+
     @property
     def max_yaw_moment(self) -> float:
         """Largest yaw moment [N m]: one thruster full ahead, the other full astern."""

@@ -175,7 +175,7 @@ class WaypointController:
                 self.speed.reset(u)
                 self.nmpc.cold_start()
         psi_cmd, u_cmd = self._guidance(x, y, yaw, vx, vy, dt)
-        moment = self.heading.moment(psi_cmd, yaw, r, dt)
+        moment = self.heading.moment(psi_cmd, yaw, r, u, dt)
         force = self.speed.force(u_cmd, u, dt)
         m = self.model
         left, right = allocate(force, moment, m.lever, m.max_forward, m.max_reverse)
