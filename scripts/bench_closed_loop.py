@@ -19,9 +19,10 @@ Measures, in one run on one core:
 current and wind): the tracking figures of LOS and NMPC per course, beside the bare ``mj_step``
 factor and the load average of the same run.
 
-The controllers' 3-DOF model: ``--model-source physics`` (the boat's physical model) or
-``identified`` (identified now, as ``asvsim identify`` does), or ``--model-toml F`` for the
-``[model]`` of a controller TOML (e.g. one ``asvsim identify`` wrote).
+The controllers' 3-DOF model: the boat's default (``asvsim.platforms.controller_model``: the
+shipped identified model), or ``--model-source physics`` (the boat's physical model) or
+``identified`` (the shipped identified one, named), or ``--model-toml F`` for the ``[model]`` of
+a controller TOML (e.g. one ``asvsim identify`` wrote).
 """
 
 from __future__ import annotations
@@ -44,6 +45,7 @@ from asvsim.platforms.control_eval import (
     lawnmower_course,
     track_figures,
 )
+from asvsim.platforms.controller_model import shipped_model
 from asvsim.platforms.tuning import BENCHMARK_SCENARIO as SCENARIO
 from asvsim.platforms.tuning import COURSE_SCENARIOS
 from asvsim.platforms.tuning import physical_loop_factory
@@ -136,8 +138,7 @@ def _controller_model(args) -> ModelConfig | None:
     if args.model_source == "physics":
         return ModelConfig(source="physics")
     if args.model_source == "identified":
-        from asvsim.platforms.identification import identify, model_config
-        return model_config(identify("asv").result.model)
+        return shipped_model("asv")
     return None
 
 
@@ -147,14 +148,15 @@ def run(argv: list[str]) -> dict:
     ap.add_argument("--skip-figures", action="store_true", help="only the real-time factors and command cost")
     ap.add_argument("--courses", action="store_true", help="the seven courses of issue 16 (LOS and NMPC) only")
     ap.add_argument("--model-source", choices=("physics", "identified"), default=None,
-                    help="the controllers' model: the boat's physical one, or identified now")
+                    help="the controllers' model: the boat's physical one, or its shipped identified one "
+                         "(default: the boat's default, asvsim.platforms.controller_model)")
     ap.add_argument("--model-toml", default=None, help="controller TOML whose [model] the controllers use")
     args = ap.parse_args(argv)
     controller_model = _controller_model(args)
     make_loop = physical_loop_factory(controller_model=controller_model)
     if args.courses:
         result = _courses(make_loop)
-        result["model_source"] = "default" if controller_model is None else controller_model.source
+        result["model_source"] = "boat" if controller_model is None else controller_model.source
         return result
     result, seen, model = _loop_rtf(args.duration, make_loop)
     result["load_average_1min"] = os.getloadavg()[0]

@@ -134,14 +134,17 @@ class NmpcGains:
 class ModelConfig:
     """The controllers' 3-DOF manoeuvring model (``asvsim.control.model``; TOML table ``[model]``).
 
-    source "physics": derived from the boat's parameters (``ManeuveringModel.from_vessel_params``:
-    diagonal, with the ideal-fluid yaw Munk moment); "identified": the values below, as
-    ``asvsim identify`` writes them (asvsim.platforms.identification). The thrusters' lever and
+    source "boat" (the default): the boat's default model, resolved where the boat is known
+    (``asvsim.platforms.controller_model.resolve``): the identified model shipped for asv and
+    otter, "physics" for any other MJCF file; "physics": derived from the boat's parameters
+    (``ManeuveringModel.from_vessel_params``: diagonal, with the ideal-fluid yaw Munk moment);
+    "identified": the values below, as ``asvsim identify`` writes them
+    (asvsim.platforms.identification). "boat" and "physics" ignore the values. The thrusters' lever and
     limits always come from the boat. Units: m11, m22 [kg], m66 [kg m^2], m26 [kg m], d11, d22
     [N s/m], d66 [N m s], d26, d62 [N s], d11q, d22q [N s^2/m^2], d66q [N m s^2], n_uv [kg].
     """
 
-    source: Literal["physics", "identified"] = "physics"
+    source: Literal["boat", "physics", "identified"] = "boat"
     m11: float = field(default=0.0, metadata=bounds(ge=0))
     m22: float = field(default=0.0, metadata=bounds(ge=0))
     m66: float = field(default=0.0, metadata=bounds(ge=0))

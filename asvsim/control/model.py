@@ -122,6 +122,9 @@ class ManeuveringModel:
         """The model a ``ControllerConfig.model`` (``asvsim.control.config.ModelConfig``) selects for
         the boat of ``params`` (``sim.params``): its physical model, or the identified values
         with the boat's thruster lever and limits."""
+        if config.source == "boat":
+            raise ValueError("ModelConfig.source 'boat' must be resolved for the boat first "
+                             "(asvsim.platforms.controller_model.resolve)")
         physical = cls.from_vessel_params(params)
         if config.source == "physics":
             return physical

@@ -22,10 +22,10 @@ from dataclasses import replace
 
 import numpy as np
 
-from asvsim.control.model import ManeuveringModel
 from asvsim.control.waypoint import WaypointController
 from asvsim.errors import WorldError
 from asvsim.platforms.config import MujocoConfig
+from asvsim.platforms.controller_model import controller_model
 from asvsim.platforms.loop import PhysicalLoop
 from asvsim.sensors.sounder import Ping
 from asvsim.world.catalogue import World
@@ -123,8 +123,8 @@ class MujocoPlatform:
         # Waypoints must be water: the mission's routes (asvsim.world.geofence) consist of reachable
         # waypoints and detour nodes, all of them where ``in_water`` holds.
         self.controller = WaypointController(replace(mujoco.controller, speed=float(speed_mps)),
-                                             ManeuveringModel.from_config(mujoco.controller.model,
-                                                                          self.loop.sim.params),
+                                             controller_model(mujoco.controller.model, loop_cfg.vessel.model,
+                                                              self.loop.sim.params),
                                              geofence=world.bathymetry.in_water)
         self.step_s = mujoco.step_s
         self._timeout_factor = mujoco.leg_timeout_factor

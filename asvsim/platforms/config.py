@@ -6,12 +6,13 @@ MuJoCo, filterpy or casadi.
 
 from __future__ import annotations
 
-from dataclasses import field
+from dataclasses import field, replace
 
 from asvsim.control.config import ControllerConfig
 from asvsim.core.config import bounds, config_class
 from asvsim.navigation.config import EkfConfig
 from asvsim.physics.config import VesselConfig
+from asvsim.platforms.controller_model import resolve
 from asvsim.sensors.config import SensorsConfig
 
 
@@ -37,6 +38,7 @@ class MujocoConfig:
     a waypoint not hit within factor x (straight-line time at the commanded
     speed) + margin seconds is skipped with a warning, so an unreachable
     waypoint (a current too strong, a hit radius too small) cannot stall a trial.
+    The controller's ``model`` is held resolved for the boat (``asvsim.platforms.controller_model``).
     """
 
     loop: PhysicalLoopConfig = field(default_factory=PhysicalLoopConfig)
@@ -44,3 +46,10 @@ class MujocoConfig:
     step_s: float = field(default=0.1, metadata=bounds(gt=0, le=1))
     leg_timeout_factor: float = field(default=3.0, metadata=bounds(ge=1))
     leg_timeout_margin_s: float = field(default=60.0, metadata=bounds(ge=0))
+
+    def __post_init__(self) -> None:
+        # The controllers' model is resolved for this boat here, so config.toml records the model
+        # the trial used (source "physics", or "identified" with its values), not "boat".
+        model = resolve(self.controller.model, self.loop.vessel.model)
+        if model is not self.controller.model:
+            object.__setattr__(self, "controller", replace(self.controller, model=model))

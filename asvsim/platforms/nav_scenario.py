@@ -18,13 +18,13 @@ from scipy.stats import chi2
 
 from asvsim.core.frames import wrap_angle
 from asvsim.control.waypoint import WaypointController
-from asvsim.control.config import ControllerConfig
-from asvsim.control.model import ManeuveringModel
+from asvsim.control.config import ControllerConfig, ModelConfig
 from asvsim.physics.config import CurrentConfig, WindConfig
 from asvsim.sensors.config import GnssConfig
 from asvsim.sensors.gnss import FixType
 from asvsim.sensors.config import SensorsConfig
 from asvsim.platforms.config import PhysicalLoopConfig
+from asvsim.platforms.controller_model import controller_model
 from asvsim.platforms.loop import PhysicalLoop
 from asvsim.physics.config import VesselConfig
 
@@ -81,7 +81,8 @@ def run_navigation(scenario: NavScenario = NavScenario(), seed: int = 0, waypoin
     benchmark installs its timers there and may wrap the controller).
     """
     loop = PhysicalLoop(scenario.loop_config(), seed=seed)
-    controller = WaypointController(ControllerConfig(), ManeuveringModel.from_vessel_params(loop.sim.params))
+    model = controller_model(ModelConfig(), loop.cfg.vessel.model, loop.sim.params)
+    controller = WaypointController(ControllerConfig(), model)
     laps = max(1, math.ceil(scenario.duration_s * 1.5 / (4 * 60.0)))  # more than the boat can do
     controller.set_waypoints(list(waypoints) * laps)
     driver = controller if prepare is None else prepare(loop, controller)

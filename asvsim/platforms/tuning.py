@@ -30,12 +30,12 @@ import numpy as np
 from scipy.optimize import minimize
 from tqdm import tqdm
 
-from asvsim.control.config import ControllerConfig
-from asvsim.control.model import ManeuveringModel
+from asvsim.control.config import ControllerConfig, ModelConfig
 from asvsim.control.waypoint import WaypointController
 from asvsim.core.config import bounds, dumps_toml, to_mapping
 from asvsim.core.rng import stream
 from asvsim.platforms.control_eval import fly, track_figures
+from asvsim.platforms.controller_model import controller_model as boat_model
 
 
 @dataclass(frozen=True)
@@ -84,7 +84,7 @@ COURSE_SCENARIOS = tuple(
     Scenario(seed=10 + k, current_speed=0.3, current_toward_deg=current, wind_speed=5.0, wind_toward_deg=wind,
              gust_std=1.0)
     for k, (current, wind) in enumerate(zip((90.0, 90.0, 0.0, 0.0, 90.0, 0.0, 0.0),
-                                            (0.0, 45.0, 90.0, 135.0, 180.0, 225.0, 45.0))))
+                                            (0.0, 45.0, 90.0, 135.0, 180.0, 225.0, 45.0), strict=True)))
 
 
 def draw_scenarios(seed: int, count: int, name: str, current_max: float = 0.4,
@@ -107,7 +107,8 @@ def draw_scenarios(seed: int, count: int, name: str, current_max: float = 0.4,
 
 def physical_loop_factory(model: str = "asv", timestep: float = 0.01, controller_model=None) -> Callable:
     """make_loop(scenario) -> (PhysicalLoop, ManeuveringModel) for the boat ``model``; the
-    controllers' model is ``controller_model`` (a ``ModelConfig``), default the physical one."""
+    controllers' model is ``controller_model`` (a ``ModelConfig``), default the boat's default
+    (``asvsim.platforms.controller_model``: the shipped identified model of asv and otter)."""
     from asvsim.physics.config import CurrentConfig, VesselConfig, WindConfig
     from asvsim.platforms.config import PhysicalLoopConfig
     from asvsim.platforms.loop import PhysicalLoop
@@ -119,9 +120,8 @@ def physical_loop_factory(model: str = "asv", timestep: float = 0.01, controller
                               current=CurrentConfig(speed=scenario.current_speed,
                                                     toward_deg=scenario.current_toward_deg))
         loop = PhysicalLoop(PhysicalLoopConfig(vessel=vessel), seed=scenario.seed)
-        if controller_model is None:
-            return loop, ManeuveringModel.from_vessel_params(loop.sim.params)
-        return loop, ManeuveringModel.from_config(controller_model, loop.sim.params)
+        return loop, boat_model(ModelConfig() if controller_model is None else controller_model, model,
+                                loop.sim.params)
 
     return make_loop
 

@@ -76,9 +76,7 @@ def test_identify_command_writes_a_controller_toml_that_loads(tmp_path, capsys):
     for key in ident.MODEL_KEYS:
         assert getattr(model, key) == pytest.approx(getattr(result.model, key), rel=1e-12)
     assert model.lever == result.model.lever and model.max_forward == result.model.max_forward
-    # the physical model is still the default
-    assert ManeuveringModel.from_config(ControllerConfig().model, sim.params) == \
-        ManeuveringModel.from_vessel_params(sim.params)
+
 
 
 def test_identify_command_names_a_missing_model(capsys):
@@ -92,4 +90,5 @@ def test_identified_model_config_needs_positive_masses():
         ModelConfig(source="identified", m11=80.0, m66=40.0)
     with pytest.raises(ConfigError, match=r"m26"):
         ModelConfig(source="identified", m11=80.0, m22=100.0, m66=40.0, m26=70.0)
-    assert ModelConfig(m11=0.0).source == "physics"      # physics ignores the values
+    assert ModelConfig(m11=0.0).source == "boat"         # the boat's default ignores the values
+    assert ModelConfig(source="physics", m11=0.0).m11 == 0.0
