@@ -23,7 +23,7 @@ def test_shipped_model_is_what_identify_regenerates(boat):
     """Identification is deterministic, so regenerating must give the shipped values to within a
     hundredth of each value's own 95 % interval (the fit's uncertainty, from the fit just run)."""
     _, _, result, _ = identify(boat)
-    ci = {n: c for row in (result.surge, result.sway, result.yaw) for n, c in zip(row.names, row.ci95)}
+    ci = {n: c for row in (result.surge, result.sway, result.yaw) for n, c in zip(row.names, row.ci95, strict=True)}
     shipped = shipped_model(boat)
     assert shipped.source == "identified"
     for key in MODEL_KEYS:
