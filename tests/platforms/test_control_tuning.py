@@ -1,6 +1,7 @@
 """Tuning: the cost, the scenario draws, the search and its held-out fallback on costs with a
 known optimum, and a tiny tuning end to end through the script."""
 
+import dataclasses
 import importlib.util
 import math
 import re
@@ -12,6 +13,7 @@ from asvsim.errors import ConfigError
 from asvsim.core.config import load_toml
 from asvsim.control.config import ControllerConfig, HeadingGains
 from asvsim.mission.config import TrialConfig
+from asvsim.platforms.controller_model import shipped_model
 from asvsim.platforms.tuning import (TUNABLE, Tuner, TuningCost, draw_scenarios, get_gain,
                                     trial_gains_toml, with_gains)
 
@@ -112,7 +114,9 @@ def test_the_gains_file_is_a_trial_config_that_trials_and_the_tuner_accept(tmp_p
     path = tmp_path / "gains.toml"
     path.write_text(trial_gains_toml(gains, "# a header\n"))
     cfg = resolve_config(build_parser().parse_args(["trial", "--config", str(path)]))
-    assert cfg.mujoco.controller == gains and cfg == TrialConfig(mujoco=cfg.mujoco)
+    # The trial holds the controllers' model resolved for its boat (asvsim.platforms.controller_model).
+    resolved = dataclasses.replace(gains, model=shipped_model("asv"))
+    assert cfg.mujoco.controller == resolved and cfg == TrialConfig(mujoco=cfg.mujoco)
     readme = (SCRIPT.parents[1] / "README.md").read_text()
     assert re.search(r"tune_controller\.py --guidance los --evals 20\s+--out gains\.toml", readme)
     assert "asvsim trial --config gains.toml" in readme
