@@ -70,14 +70,15 @@ REFERENCE_SETS = {
                           platforms=("kinematic",), rho0=(0.6,), seeds=(0,),
                           trial={"samples": 1500, "duration_s": 0.0, **REGRESSION_SCORING}),
         windows=((1, 300), (301, 800), (801, 1500)),
-        # Sized from ``update_reference_curves.py --calibrate`` (docs/experiments.md): the
-        # swing under harmless perturbations (start moved 1.5 m, novelty threshold x10) is
-        # up to x1.82 (random), x1.34 (informative), x1.37 (lawnmowers); random in
-        # informative's place moves the informative windows x2.5-3.5 (after sample 300),
-        # capacity 10 x7.4-27, capacity 30 x2.4, capacity 50 x1.66, novelty threshold 1e-2
-        # x1.65 (last window). Informative's band, x1.45, is the largest harmless swing plus
-        # about 8 %, so that the mild regressions (x1.65) are caught too.
-        tolerance={"informative": 0.45, "random": 1.5, "lawnmower-high": 1.0,
+        # Sized from ``update_reference_curves.py --calibrate`` (docs/experiments.md), last run
+        # with the issue-12 learner on 2026-12-17 (session 4): harmless perturbations (start
+        # moved 1.5 m, novelty threshold x10) swing informative's windows up to x1.25, the
+        # lawnmowers' x1.66 and random's x1.61 (down); random in informative's place moves the
+        # informative windows x2.8-4.2 (after sample 300), capacity 10 x2.7-11.7, capacity 30
+        # x2.3, novelty threshold 1e-2 x1.88, capacity 50 x1.36 (last window). Informative's
+        # band, x1.35, is the largest harmless swing plus about 8 % (as before, when it was
+        # x1.45 over a swing of x1.34), so capacity 50 now sits on its edge.
+        tolerance={"informative": 0.35, "random": 1.5, "lawnmower-high": 1.0,
                    "lawnmower-low": 1.0},
         weakened={"capacity 10": {"capacity": 10}, "capacity 30": {"capacity": 30},
                   "capacity 50": {"capacity": 50},

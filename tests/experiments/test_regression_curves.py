@@ -27,14 +27,15 @@ REFERENCES = {name: load_reference(Path(__file__).resolve().parents[1] / "refere
 #: (docs/experiments.md). MuJoCo: no claim; that set runs the informative planner only.
 #: The weakened learners (REFERENCE_SETS[...].weakened) the band must catch, per set. Kinematic:
 #: the mildest ones calibrated (capacity 50 moves the last window x1.66, capacity 30 x2.4,
-#: against a band of x1.45); MuJoCo: one weakened learner only, as each set costs ~4 boat trials.
+#: against a band of x1.45, now x1.35); MuJoCo: one weakened learner only, as each set costs ~4 boat trials.
 # mujoco-short: with the issue-12 learner capacity 10 (x1.24) and a 2 m start that re-estimation
 # repairs stay within the x2.5 band over 600 s of the boat; a 2 m lengthscale kept fixed (x3.0 over
 # samples 251-550) is caught.
 # kinematic-lake with the second issue-12 learner (tied mean term, stated noise floor), measured
 # against its reference (each weakened variant of REFERENCE_SETS run through reference.measure, 2026-12-17):
 # capacity 10 x1.11/2.66/11.7, capacity 30 x0.95/0.84/2.28, capacity 50 x0.99/0.71/1.36 over
-# the three windows; capacity 50 now stays inside the x1.45 band, so the mildest one caught is 30.
+# the three windows; capacity 50 stays about on the edge of the band (x1.45, since session 4
+# x1.35: `--calibrate` measured capacity 50 at x1.36), so the mildest one tested is capacity 30.
 WEAKENED_TESTED = {"kinematic-lake": ("capacity 30",),
                    "mujoco-short": ("lengthscale 2 m, fixed",)}
 
