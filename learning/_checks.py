@@ -6,19 +6,24 @@ the argument, so a rejected call never reaches code that mutates a model.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
 def scalar(value, name: str, positive: bool = False) -> float:
     """``value`` as a finite float; with ``positive``, also > 0."""
     kind = "positive" if positive else "finite"
-    if isinstance(value, bool) or np.ndim(value) != 0:
-        raise ValueError(f"{name} must be a {kind} scalar, got {value!r}")
-    try:
-        out = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a {kind} scalar, got {value!r}") from None
-    if not np.isfinite(out) or (positive and out <= 0.0):
+    if type(value) is float:  # the per-ping path: skip numpy's dispatch
+        out = value
+    else:
+        if isinstance(value, bool) or np.ndim(value) != 0:
+            raise ValueError(f"{name} must be a {kind} scalar, got {value!r}")
+        try:
+            out = float(value)
+        except (TypeError, ValueError):
+            raise ValueError(f"{name} must be a {kind} scalar, got {value!r}") from None
+    if not math.isfinite(out) or (positive and out <= 0.0):
         raise ValueError(f"{name} must be finite{' and > 0' if positive else ''}, got {out!r}")
     return out
 
@@ -38,7 +43,7 @@ def finite_array(value, name: str, ndim: int) -> np.ndarray:
         raise ValueError(f"{name} must be a numeric array, got {type(value).__name__}") from None
     if arr.ndim != ndim:
         raise ValueError(f"{name} must be {ndim}-D, got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         raise ValueError(f"{name} contains NaN or infinite values")
     return arr
 

@@ -108,14 +108,18 @@ class SquaredExponentialARD:
         d2 = cdist(X1 * self._inv_l, X2 * self._inv_l, "sqeuclidean")
         return self._signal_var * np.exp(-0.5 * d2)
 
-    def vector(self, X: np.ndarray, x: np.ndarray, out: np.ndarray) -> np.ndarray:
+    def vector(self, X: np.ndarray, x: np.ndarray, out: np.ndarray, scratch: np.ndarray | None = None) -> np.ndarray:
         """k(X_i, x) for checked (m, d) ``X`` and (d,) ``x``, written into ``out`` (m,).
 
-        The per-ping SOGP update calls this, so it avoids cdist's overhead and
-        allocates only (m, d) scratch.
+        The per-ping SOGP update calls this: with ``scratch``, an (m, d) array for the
+        scaled differences, it allocates nothing. Every step is one ufunc call, so its
+        cost is numpy's per-call overhead: Fortran-ordered ``X`` and ``scratch`` (as the
+        SOGP keeps them) let each call run along the m axis instead of m rows of d.
         """
-        diff = (X - x) * self._inv_l
-        np.einsum("ij,ij->i", diff, diff, out=out)
+        diff = np.subtract(X, x, out=scratch)
+        np.multiply(diff, self._inv_l, out=diff)
+        np.square(diff, out=diff)
+        np.add.reduce(diff, axis=1, out=out)
         out *= -0.5
         np.exp(out, out=out)
         out *= self._signal_var

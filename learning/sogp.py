@@ -133,18 +133,23 @@ class SparseOnlineGP(GPPrior):
         self._recondition_every = _checks.integer(recondition_every, "recondition_every", 1)
         size, dim = self._capacity + 1, kernel.input_dim
         self._history = PingHistory(_checks.integer(history, "history", 0), dim)
-        self._X = np.zeros((size, dim))
+        # Fortran order: the kernel vector's ufuncs then run along the BV axis (kernels.vector).
+        self._X = np.zeros((size, dim), order="F")
+        self._diff = np.zeros((size, dim), order="F")
         self._y = np.zeros(size)
         self._ping_no = np.zeros(size, dtype=np.int64)  # which ping each BV entry is (for the replay)
         self._alpha = np.zeros(size)
         self._C = np.zeros((size, size), order="F")
         self._Q = np.zeros((size, size), order="F")
+        self._Q_diag = np.diagonal(self._Q)  # a read-only view: always Q's current diagonal
         # Zero-padded scratch vectors for the BLAS calls.
         self._k = np.zeros(size)
         self._Ck = np.zeros(size)
         self._e = np.zeros(size)
         self._u = np.zeros(size)
         self._v = np.zeros(size)
+        self._w = np.zeros(size)  # a scaled vector before it is added (a * s, then +=: no temporary)
+        self._score = np.zeros(size)
         self._m = 0
         self._n_updates = 0
         self._replacements = 0
@@ -230,8 +235,13 @@ class SparseOnlineGP(GPPrior):
 
     def scores(self) -> np.ndarray:
         """Deletion scores |alpha_i| / Q_ii of the BV entries (n_bv,)."""
+        return self._scores().copy()
+
+    def _scores(self) -> np.ndarray:
+        """``scores()`` in a scratch buffer (a view, overwritten by the next call)."""
         m = self._m
-        return np.abs(self._alpha[:m]) / np.diagonal(self._Q)[:m]
+        out = np.abs(self._alpha[:m], out=self._score[:m])
+        return np.divide(out, self._Q_diag[:m], out=out)
 
     # ---------------------------------------------------------------- updates
     def update(self, x, y) -> None:
@@ -254,31 +264,35 @@ class SparseOnlineGP(GPPrior):
         self._n_updates += 1
 
     def _absorb(self, x: np.ndarray, y: float, ping_no: int) -> None:
+        # Every step is a BLAS call or a ufunc into a preallocated buffer: at capacity 100
+        # the cost is the number of calls, not the flops. ddot and symv give the bits of
+        # numpy's dot here (both are OpenBLAS); a * s then += keeps numpy's rounding where
+        # BLAS axpy would fuse the multiply-add.
         m = self._m
         kxx = self._kernel.prior_var
-        k = self._k
-        self._kernel.vector(self._X[:m], x, out=k[:m])
+        k, Ck, e, alpha = self._k, self._Ck, self._e, self._alpha
+        self._kernel.vector(self._X[:m], x, out=k[:m], scratch=self._diff[:m])
         k[m:] = 0.0
-        Ck = blas.dsymv(1.0, self._C, k, y=self._Ck, overwrite_y=1)
-        e = blas.dsymv(1.0, self._Q, k, y=self._e, overwrite_y=1)
-        var = max(kxx + k @ Ck, 0.0)
+        blas.dsymv(1.0, self._C, k, y=Ck, overwrite_y=1)
+        blas.dsymv(1.0, self._Q, k, y=e, overwrite_y=1)
+        var = max(kxx + blas.ddot(k, Ck), 0.0)
         denom = var + self._noise_var
-        q = (y - self._prior_mean - self._alpha @ k) / denom
+        q = (y - self._prior_mean - blas.ddot(alpha, k)) / denom
         r = -1.0 / denom
         # With Q = (K + E)^-1 for a small round-off E, this gamma and the Q update
         # below give exactly (K' + E')^-1 for the grown K': errors stay backward
         # (a slightly perturbed kernel matrix) instead of being amplified by 1/gamma.
-        gamma = kxx - k @ e
+        gamma = kxx - blas.ddot(k, e)
         if gamma < self._threshold:
             s = np.add(Ck, e, out=self._u)
-            self._alpha += q * s
+            alpha += np.multiply(s, q, out=self._w)
             self._syr(self._C, r, s)
         else:
             self._X[m] = x
             self._y[m] = y
             self._ping_no[m] = ping_no
             Ck[m] = 1.0  # s = [C k; 1]
-            self._alpha += q * Ck
+            alpha += np.multiply(Ck, q, out=self._w)
             self._syr(self._C, r, Ck)
             e[m] = -1.0
             self._syr(self._Q, 1.0 / gamma, e)
@@ -289,13 +303,13 @@ class SparseOnlineGP(GPPrior):
             self._restore_conditioning()
             if self._q_changes >= self._recondition_every:
                 self._recondition()
-        if not math.isfinite(self._alpha.sum()):  # O(capacity), no allocation: any inf/NaN shows
+        if not math.isfinite(alpha.sum()):  # O(capacity), no allocation: any inf/NaN shows
             raise SOGPBreakdown(f"SOGP state is no longer finite after ping {ping_no} (noise_var "
                                 f"{self._noise_var:.3g} against prior variance {kxx:.3g})")
 
     def _delete_for_capacity(self) -> None:
         """Delete the lowest-score entry of an over-full set and count what it was."""
-        j = int(np.argmin(self.scores()))
+        j = int(self._scores().argmin())
         if j == self._m - 1:  # the newcomer sits in the last slot
             self._rejected_newcomers += 1
         else:
@@ -313,7 +327,7 @@ class SparseOnlineGP(GPPrior):
         """
         limit = 1.0 / self._threshold
         while self._m > 1:
-            diag = np.diagonal(self._Q)[: self._m]
+            diag = self._Q_diag[: self._m]
             j = int(np.argmax(diag))
             if diag[j] <= limit:
                 return
@@ -337,14 +351,14 @@ class SparseOnlineGP(GPPrior):
 
     def _delete(self, j: int) -> None:
         """Remove BV entry j with the paper's re-update of alpha, C and Q."""
-        a_j, c_j, q_j = self._alpha[j], self._C[j, j], self._Q[j, j]
+        a_j, c_j, q_j = float(self._alpha[j]), float(self._C[j, j]), float(self._Q[j, j])
         Qj = self._column(self._Q, j, self._e)
         Cj = self._column(self._C, j, self._Ck)
-        self._alpha -= (a_j / q_j) * Qj
+        self._alpha -= np.multiply(Qj, a_j / q_j, out=self._w)
         # C + c Qj Qj^T / q^2 - (Qj Cj^T + Cj Qj^T) / q  ==  C + u v^T + v u^T
         # with u = -Qj / q and v = Cj + (c / 2) u: one symmetric rank-2 update.
         u = np.multiply(Qj, -1.0 / q_j, out=self._u)
-        v = np.add(Cj, 0.5 * c_j * u, out=self._v)
+        v = np.add(Cj, np.multiply(u, 0.5 * c_j, out=self._w), out=self._v)
         out = blas.dsyr2(1.0, u, v, a=self._C, overwrite_a=1)
         assert out is self._C, "BLAS copied the buffer: it must stay Fortran-contiguous"
         self._syr(self._Q, -1.0 / q_j, Qj)
