@@ -254,7 +254,7 @@ class SparseOnlineGP(GPPrior):
         """Absorb rows of ``X`` (n, d) with targets ``y`` (n,) in order; all checked first."""
         X = _checks.inputs(X, "X", self._kernel.input_dim)
         y = _checks.targets(y, "y", X.shape[0])
-        for xi, yi in zip(X, y):
+        for xi, yi in zip(X, y, strict=True):
             self._observe(xi, float(yi))
 
     def _observe(self, x: np.ndarray, y: float) -> None:
@@ -447,7 +447,7 @@ class SparseOnlineGP(GPPrior):
             prior_mean = self._prior_mean
         model = SparseOnlineGP(kernel, noise_var, self._capacity, self._novelty_tol, self._recondition_every,
                                prior_mean, history=0)
-        for number, x, y in zip(*self._replay_set()):
+        for number, x, y in zip(*self._replay_set(), strict=True):
             model._absorb(x, float(y), int(number))
         model._history = self._history.copy()
         model._n_updates = self._n_updates

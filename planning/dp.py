@@ -108,17 +108,23 @@ def informative_dp(cov_z, n: int) -> DPResult:
     if n == 1:
         return _result(values, back, None)
     # factor[j, s, :] is row j of state s's factor; two buffers, swapped each stage,
-    # so extending the paths copies each surviving row once and allocates nothing.
+    # so extending the paths copies each surviving row once. Every (k, k) temporary
+    # of a stage lives in a buffer allocated once: at k ~ 150 each would be a fresh
+    # mmap (and its page faults) per array operation.
     factor = np.empty((n, k, k))
     spare = np.empty((n, k, k))
     factor[0] = cov_z / np.sqrt(diag)[:, None]                        # path (s,): S[s, :] / sqrt(S[s, s])
     cond_var = diag[None, :] - factor[0] ** 2                         # (state, cell)
+    next_var, gains, total, cross = (np.empty((k, k)) for _ in range(4))
     on_path = np.eye(k, dtype=bool)                                   # (state, cell)
     rows = np.arange(k)
 
     for i in range(1, n):
-        gains = 0.5 * np.log(np.maximum(cond_var, floor[None, :]) * pdiag[None, :])
-        total = values[i - 1][:, None] + gains
+        np.maximum(cond_var, floor[None, :], out=gains)                # gains = 1/2 log(max(var, floor) P_xx)
+        gains *= pdiag[None, :]
+        np.log(gains, out=gains)
+        gains *= 0.5
+        np.add(values[i - 1][:, None], gains, out=total)
         total[on_path] = -np.inf
         best = first_max(total, axis=0)                               # best predecessor of each cell
         values[i] = total[best, rows]
@@ -130,10 +136,16 @@ def informative_dp(cov_z, n: int) -> DPResult:
             np.take(factor[j], best, axis=0, out=spare[j])
         factor, spare = spare, factor
         coef = factor[:i, rows, rows]                                 # G_prev[:, x] for each x: (i, cell)
-        cross = cov_z - np.einsum("jx,jxy->xy", coef, factor[:i])     # cov(Z_x, Z_y | path(prev))
+        np.einsum("jx,jxy->xy", coef, factor[:i], out=cross)
+        np.subtract(cov_z, cross, out=cross)                          # cov(Z_x, Z_y | path(prev))
         pivot = np.where(reachable, cond_var[best, rows], 1.0)
-        factor[i] = np.where(reachable[:, None], cross / np.sqrt(np.maximum(pivot, floor))[:, None], 0.0)
-        cond_var = cond_var[best] - factor[i] ** 2
+        cross /= np.sqrt(np.maximum(pivot, floor))[:, None]
+        factor[i] = 0.0                                               # rows of unreachable states
+        np.copyto(factor[i], cross, where=reachable[:, None])
+        np.take(cond_var, best, axis=0, out=next_var)
+        np.square(factor[i], out=cross)
+        np.subtract(next_var, cross, out=next_var)
+        cond_var, next_var = next_var, cond_var
         on_path = on_path[best]
         on_path[rows, rows] = True
     return _result(values, back, total)
@@ -155,7 +167,7 @@ def _result(values: np.ndarray, back: np.ndarray, last_total: np.ndarray | None)
         plans = [[int(x)] for x in np.nonzero(ties_with(values[0], best))[0]]
     else:
         cells, preds = np.nonzero(ties_with(last_total, best).T)      # ordered by cell, then predecessor
-        plans = [_path(back, n - 2, int(p)) + [int(x)] for x, p in zip(cells, preds)]
+        plans = [_path(back, n - 2, int(p)) + [int(x)] for x, p in zip(cells, preds, strict=True)]
     ties, seen = [], set()
     for plan in plans:
         if frozenset(plan) not in seen and len(ties) < MAX_TIES:

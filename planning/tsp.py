@@ -14,6 +14,8 @@ lowest-indexed one, so a symmetric instance gives the same route on every machin
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from .ties import first_min
@@ -67,15 +69,11 @@ def held_karp(dist: np.ndarray) -> np.ndarray:
     """
     m = len(dist) - 1
     d = dist[1:, 1:]
-    bits = 1 << np.arange(m)
+    bits, layers = _subset_layers(m)
     cost = np.full((1 << m, m), np.inf)
     parent = np.full((1 << m, m), -1, dtype=np.int64)
     cost[bits, np.arange(m)] = dist[0, 1:]
-    popcount = np.array([bin(t).count("1") for t in range(1 << m)])
-    for size in range(2, m + 1):
-        layer = np.nonzero(popcount == size)[0]                      # (L,)
-        members = (layer[:, None] & bits[None, :]) != 0               # (L, k)
-        prev = layer[:, None] ^ bits[None, :]                         # T minus k, (L, k)
+    for layer, members, prev in layers:
         # cand[l, k, j] = cost[T_l minus k, j] + d(j, k); inf where j is not in that set.
         cand = cost[prev] + d.T[None, :, :]
         best = np.min(cand, axis=2)
@@ -89,6 +87,27 @@ def held_karp(dist: np.ndarray) -> np.ndarray:
         subset &= ~(1 << order[-1])
         order.append(prev_point)
     return np.array(order[::-1])
+
+
+@lru_cache(maxsize=16)
+def _subset_layers(m: int) -> tuple[np.ndarray, tuple[tuple[np.ndarray, np.ndarray, np.ndarray], ...]]:
+    """Held-Karp's bookkeeping for m points, which depends on m alone (so it is built once per m).
+
+    Returns the single-point subsets' bit masks (m,) and, for each subset size 2..m,
+    (layer (L,): the subsets of that size, members (L, m): point k in subset l,
+    prev (L, m): subset l without point k). The arrays are read-only: they are shared.
+    """
+    bits = 1 << np.arange(m)
+    popcount = np.array([bin(t).count("1") for t in range(1 << m)])
+    layers = []
+    for size in range(2, m + 1):
+        layer = np.nonzero(popcount == size)[0]
+        members = (layer[:, None] & bits[None, :]) != 0
+        prev = layer[:, None] ^ bits[None, :]
+        layers.append((layer, members, prev))
+    for arr in (bits, *(a for entry in layers for a in entry)):
+        arr.setflags(write=False)
+    return bits, tuple(layers)
 
 
 def _nearest_neighbour(dist: np.ndarray) -> list[int]:
