@@ -18,7 +18,9 @@ Three children, so the same run shows before and after:
 
 Each child reports the thread count of every BLAS library it loaded. ``--rounds``
 repeats the three in turn (the machine may be shared; medians over rounds are given).
-Goals (issue 17): update median < 50 us, plan < 20 ms.
+Goals (issue 17): update median < 50 us, plan < 20 ms. The parent then measures the bare
+``mj_step`` yardstick of the default boat (``_bench_reference``) and gives each median also in
+``mj_step`` costs (median / the wall time of one bare step), a figure another machine can check.
 """
 
 from __future__ import annotations
@@ -132,7 +134,15 @@ def run(argv: list[str]) -> dict:
     rounds = [{mode: _run_child(mode, args) for mode in modes} for _ in range(args.rounds)]
     summary = {mode: {key: statistics.median(r[mode][key] for r in rounds)
                       for key in ("update_median_us", "plan_12x12_n10_median_ms")} for mode in modes}
-    return {"summary_medians_over_rounds": summary, "rounds": rounds, "cpus": os.cpu_count(),
+    from _bench_reference import yardsticks  # here: the children must not import asvsim
+
+    reference = yardsticks()
+    step_us = 1e6 * reference["timestep_s"] / reference["bare_mj_step_rtf"]["wall"]
+    for figures in summary.values():
+        figures["update_in_bare_mj_steps"] = figures["update_median_us"] / step_us
+        figures["plan_in_bare_mj_steps"] = 1e3 * figures["plan_12x12_n10_median_ms"] / step_us
+    return {"summary_medians_over_rounds": summary, "reference": reference, "bare_mj_step_us": step_us,
+            "rounds": rounds, "cpus": os.cpu_count(),
             "load_average": {"before": list(load_before), "after": list(os.getloadavg())},
             "goals": {"update_median_us": 50.0, "plan_12x12_n10_median_ms": 20.0}}
 

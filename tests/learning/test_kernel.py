@@ -53,6 +53,11 @@ def test_vector_equals_matrix_column():
     kern = SquaredExponentialARD(1.5, (1.0, 2.0, 3.0))
     out = np.empty(9)
     np.testing.assert_allclose(kern.vector(X, x, out), kern(X, x[None, :])[:, 0], rtol=1e-14)
+    # The SOGP's way: Fortran-ordered rows of a larger buffer and a scratch array give the same bits.
+    buffer, scratch, into = np.zeros((12, 3), order="F"), np.zeros((12, 3), order="F"), np.zeros(12)
+    buffer[:9] = X
+    got = kern.vector(buffer[:9], x, into[:9], scratch=scratch[:9])
+    assert got.base is into and np.array_equal(into[:9], out) and not into[9:].any()
 
 
 def test_log_params_round_trip():
