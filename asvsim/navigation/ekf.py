@@ -27,7 +27,8 @@ change, so this matches per-sample propagation to second order at a tenth of the
 filterpy's ``ExtendedKalmanFilter.predict`` with ``predict_x`` overridden to integrate the batch
 and refresh ``F`` and ``Q``.
 
-Updates (filterpy's ``update``; innovations wrapped for yaw):
+Updates (``_InsFilter.joseph_update``: filterpy's ``update`` without its bookkeeping, the same
+operations in the same order, so the same bits; innovations wrapped for yaw):
 - GNSS: antenna position = p + (R l_ant)_xy; R = h_acc^2 I. A fix applies to the last
   propagated state; if that is later than the fix, the prediction is back-dated by the
   difference with the velocity and yaw rate. In the loop a fix's epoch is a propagation epoch
@@ -63,6 +64,7 @@ from typing import NamedTuple
 
 import numpy as np
 from filterpy.kalman import ExtendedKalmanFilter
+from scipy.linalg import inv
 from scipy.stats import chi2
 
 from asvsim.core.frames import into_axes_xy, rotate_xy, rotation_zyx, wrap_angle
@@ -170,6 +172,25 @@ class _InsFilter(ExtendedKalmanFilter):
             return
         self._refresh_transition(total, (swx / total, swy / total, swz / total),
                                  (sfx / total, sfy / total, sfz / total))
+
+    def joseph_update(self, H: np.ndarray, R: np.ndarray, y: np.ndarray) -> None:
+        """x, P <- the Kalman update with Jacobian ``H`` (p, 13), noise covariance ``R`` (p, p)
+        and innovation ``y`` (p, 1) = z - h(x) (its angles wrapped); sets ``S`` (p, p) too.
+
+        The operations of filterpy's ``ExtendedKalmanFilter.update`` (K = P H^T S^-1 and the
+        Joseph form P = (I - K H) P (I - K H)^T + K R K^T), in its order, so the result is
+        bit for bit filterpy's; what it skips is filterpy's bookkeeping (the deep copy of z,
+        the posterior copies, the callbacks and the argument handling), about half its cost.
+        S is not checked for finiteness: a non-finite result is the caller's to undo.
+        """
+        P = self.P
+        PHT = np.dot(P, H.T)
+        S = np.dot(H, PHT) + R
+        K = PHT.dot(inv(S, check_finite=False))
+        self.x = self.x + np.dot(K, y)
+        I_KH = self._I - np.dot(K, H)
+        self.P = np.dot(I_KH, P).dot(I_KH.T) + np.dot(K, R).dot(K.T)
+        self.y, self.S = y, S
 
     # Entries of A that depend on the state and inputs, in the order _refresh_transition lists them.
     _ROWS = np.array([VX, VX, VX, VY, VY, VY, VX, VX, VY, VY, ROLL, ROLL, PITCH, YAW, YAW]
@@ -462,15 +483,15 @@ class NavEkf:
             parts.append(self._heading_part(heading))
         chi = self._update(parts)
         if chi is not None:
-            passing = [p for p, c in zip(parts, chi) if c <= p.gate]
+            passing = [p for p, c in zip(parts, chi, strict=True) if c <= p.gate]
             if passing:
                 self._update(passing)
-            for part, c in zip(parts, chi):
+            for part, c in zip(parts, chi, strict=True):
                 if c > part.gate and part.source == "heading":
                     innovation = math.degrees(wrap_angle(part.z[0] - part.hx[0]))
                     self._reject("heading", "gated", f"innovation {innovation:.2f} deg (chi2 {c:.1f})", part.time,
                                  level=logging.INFO)
-        accepted = {p.source for p, c in zip(parts, chi or [0.0] * len(parts)) if c <= p.gate}
+        accepted = {p.source for p, c in zip(parts, chi or [0.0] * len(parts), strict=True) if c <= p.gate}
         if "heading" in accepted:
             self.accepted["heading"] += 1
         if gnss is None:
@@ -529,9 +550,9 @@ class NavEkf:
         self._last_h_acc = msg.h_acc_m
 
     def _update(self, parts: list[_Part]) -> list[float] | None:
-        """One filterpy update with the stacked ``parts``; None if it stands.
+        """One Kalman update (``joseph_update``) with the stacked ``parts``; None if it stands.
 
-        Each part's chi-square y_i' S_ii^-1 y_i is read from filterpy's own innovation y and
+        Each part's chi-square y_i' S_ii^-1 y_i is read from the update's own innovation y and
         covariance S (built from the prior P), so gating costs no second computation. If any
         part exceeds its gate (or the result is not finite) the prior is restored and the
         chi-squares are returned.
@@ -543,8 +564,7 @@ class NavEkf:
         z = np.array([v for p in parts for v in p.z]).reshape(-1, 1)
         hx = np.array([v for p in parts for v in p.hx]).reshape(-1, 1)
         angles = [i for i, is_angle in enumerate(a for p in parts for a in [p.angle] * len(p.z)) if is_angle]
-        residual = (lambda a, b: _residual(a, b, angles)) if angles else np.subtract
-        kf.update(z, HJacobian=lambda _x: H, Hx=lambda _x: hx, R=R, residual=residual)
+        kf.joseph_update(H, R, _residual(z, hx, angles))
         y, S = kf.y[:, 0].tolist(), kf.S.tolist()
         chi = []
         row = 0
@@ -562,7 +582,7 @@ class NavEkf:
             log.error("t=%.2f: update produced a non-finite state; undone", self.time)
             self.rejections["non-finite update"] += 1
             return [math.inf] * len(parts)
-        if any(c > p.gate for c, p in zip(chi, parts)):
+        if any(c > p.gate for c, p in zip(chi, parts, strict=True)):
             kf.x, kf.P = x0, P0
             return chi
         kf.x[YAW, 0] = wrap_angle(float(kf.x[YAW, 0]))

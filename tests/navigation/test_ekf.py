@@ -46,9 +46,13 @@ def figure_eight(t: float) -> dict:
 
 
 class Rig:
-    """Sensors on the analytic trajectory feeding a NavEkf (IMU 100 Hz, heading and GNSS 10 Hz)."""
+    """Sensors on the analytic trajectory feeding a NavEkf (IMU 100 Hz, heading and GNSS 10 Hz);
+    configs None: the defaults, the GNSS without losses or outages."""
 
-    def __init__(self, seed=0, gnss=GnssConfig(**QUIET), heading=HeadingConfig(), ekf=EkfConfig()):
+    def __init__(self, seed=0, gnss=None, heading=None, ekf=None):
+        gnss = GnssConfig(**QUIET) if gnss is None else gnss
+        heading = HeadingConfig() if heading is None else heading
+        ekf = EkfConfig() if ekf is None else ekf
         self.imu = Imu(ImuConfig(), stream(seed, "sensors.imu"))
         self.heading = HeadingSensor(heading, stream(seed, "sensors.heading"))
         self.gnss = GnssReceiver(gnss, FRAME, stream(seed, "sensors.gnss"))
@@ -108,6 +112,35 @@ def test_transition_matrix_matches_finite_differences_of_the_mechanisation():
         J[:, j] = (step(x0 + d) - step(x0 - d)) / 2e-6
     # F is linearised at the end of the step; the difference is second order in dt (1e-6).
     assert np.allclose(F, J, atol=2e-5)
+
+
+@pytest.mark.parametrize("rows", [1, 2, 3])
+def test_joseph_update_equals_filterpys_update(rows):
+    """The hand-written update against filterpy's generic one on random states, covariances,
+    Jacobians and noises (1, 2 or 3 measurement rows, as heading, GNSS and both fused)."""
+    from filterpy.kalman import ExtendedKalmanFilter
+
+    rng = np.random.default_rng(40 + rows)
+    for _ in range(20):
+        A = rng.normal(size=(N_STATES, N_STATES))
+        P = A @ A.T * 10.0 ** rng.uniform(-4, 1) + 1e-6 * np.eye(N_STATES)
+        x = rng.normal(size=(N_STATES, 1))
+        H = rng.normal(size=(rows, N_STATES)) * (rng.random((rows, N_STATES)) < 0.5)
+        R = np.diag(10.0 ** rng.uniform(-4, 0, rows))
+        z, hx = rng.normal(size=(rows, 1)), rng.normal(size=(rows, 1))
+        reference = ExtendedKalmanFilter(dim_x=N_STATES, dim_z=rows)
+        reference.x, reference.P = x.copy(), P.copy()
+        reference.update(z, HJacobian=lambda _x, H=H: H, Hx=lambda _x, hx=hx: hx, R=R)
+        ours = _InsFilter(EkfConfig())
+        ours.x, ours.P = x.copy(), P.copy()
+        ours.joseph_update(H, R, z - hx)
+        scale = np.abs(reference.P).max()
+        np.testing.assert_allclose(ours.x, reference.x, rtol=1e-10, atol=1e-10 * np.abs(reference.x).max())
+        np.testing.assert_allclose(ours.P, reference.P, rtol=1e-10, atol=1e-10 * scale)
+        np.testing.assert_allclose(ours.S, reference.S, rtol=1e-12)
+        np.testing.assert_allclose(ours.y, reference.y, rtol=0, atol=0)
+        # The update lowers the covariance: P_prior - P_post is positive semi-definite.
+        assert np.linalg.eigvalsh(P - ours.P).min() > -1e-9 * scale
 
 
 def test_predicted_covariance_matches_monte_carlo_of_the_imu_errors():
