@@ -28,8 +28,12 @@ K and G change only when a BV input changes (an addition/deletion moves one
 row of the BV set) or the kernel does (a re-estimation); only those columns
 are recomputed, O(N m) each, and the kernel is not re-evaluated otherwise.
 (The mean is formed directly, not through G, so a large alpha cannot make
-the MSE cancel.) The SOGP clamps a negative variance to 0 per node; the sum
-does not, which differs only when the model's variance is already broken.
+the MSE cancel.) The per-node mean and error live in one preallocated (N,) vector:
+at N ~ 16000 each fresh (N,) temporary is an mmap and its page faults. What is
+left per sample is the mat-vec K alpha, which must read all of K (13 MB at
+N = 16384, m = 100: memory-bound), and one K^T K column per changed BV input.
+The SOGP clamps a negative variance to 0 per node; the sum does not, which
+differs only when the model's variance is already broken.
 """
 
 from __future__ import annotations
@@ -52,6 +56,7 @@ class MapScorer:
         self._kernel = None
         self._bv = np.empty((0, self.points.shape[1]))
         self._K = np.empty((self.points.shape[0], 0))
+        self._node = np.empty(self.points.shape[0])  # per-node mean, then error, then squared error
         self._t = None
         self._truth_var = np.nan
 
@@ -94,7 +99,10 @@ class MapScorer:
         self._sync(model)
         n = self.points.shape[0]
         alpha, C = model.alpha, model.C
-        mse = float(np.mean((model.prior_mean + self._K @ alpha - self._t) ** 2))
+        err = np.dot(self._K, alpha, out=self._node)
+        err += model.prior_mean
+        err -= self._t
+        mse = float(np.mean(np.square(err, out=err)))
         mean_var = model.kernel.prior_var + float(np.sum(C * self._G)) / n
         nmse = mse / self._truth_var if self._truth_var > 0 else np.nan
         return float(mse), float(nmse), float(mean_var)
