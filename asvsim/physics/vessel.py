@@ -117,6 +117,10 @@ class StepConstants:
     table: tuple               # the hydrostatics table (asvsim.physics.hydrostatics, as_tuple())
 
 
+#: The default boat (a frozen config, so one instance can be every call's default).
+DEFAULT_VESSEL = VesselConfig()
+
+
 def _check_command(name: str, value: float) -> float:
     try:
         c = float(value)
@@ -130,7 +134,7 @@ def _check_command(name: str, value: float) -> float:
 class VesselSim:
     """Deterministic 6-DOF simulation of one boat; see the module docstring."""
 
-    def __init__(self, cfg: VesselConfig = VesselConfig(), seed: int = 0) -> None:
+    def __init__(self, cfg: VesselConfig = DEFAULT_VESSEL, seed: int = 0) -> None:
         if not isinstance(cfg, VesselConfig):
             raise TypeError(f"cfg must be a VesselConfig, got {type(cfg).__name__}")
         self.cfg = cfg
@@ -263,7 +267,7 @@ class VesselSim:
         (rx, ry, rz), Rs = self._site_floats(name)
         px, py, pz, qw, qx, qy, qz = self.data.qpos.tolist()
         rows = quat_rotation_rows(qw, qx, qy, qz)
-        pos = np.array([p0 + a * rx + b * ry + c * rz for p0, (a, b, c) in zip((px, py, pz), rows)])
+        pos = np.array([p0 + a * rx + b * ry + c * rz for p0, (a, b, c) in zip((px, py, pz), rows, strict=True)])
         R = np.array(rows)
         return pos, (R if Rs is None else R @ Rs)
 
@@ -273,7 +277,7 @@ class VesselSim:
         rows = quat_rotation_rows(*self.data.qpos[3:7].tolist())
         vx, vy, vz, p, q, r = self.data.qvel.tolist()
         cx, cy, cz = q * rz - r * ry, r * rx - p * rz, p * ry - q * rx
-        return np.array([v0 + a * cx + b * cy + c * cz for v0, (a, b, c) in zip((vx, vy, vz), rows)])
+        return np.array([v0 + a * cx + b * cy + c * cz for v0, (a, b, c) in zip((vx, vy, vz), rows, strict=True)])
 
     def _site_floats(self, name: str) -> tuple[tuple[float, float, float], np.ndarray | None]:
         """A site's body position as floats and its rotation (None when aligned with the body)."""
@@ -285,11 +289,20 @@ class VesselSim:
     def imu_truth(self) -> tuple[np.ndarray, np.ndarray]:
         """Noise-free (angular velocity (3,) [rad/s], specific force (3,) [m/s^2]) at site 'imu', site axes.
 
+        The arrays of :meth:`imu_truth_floats` (which the 100 Hz loop calls instead).
+        """
+        w, f = self.imu_truth_floats()
+        return np.array(w), np.array(f)
+
+    def imu_truth_floats(self) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+        """:meth:`imu_truth` as two tuples of plain floats: no array is made on the IMU path.
+
         The angular velocity is the current one. The specific force a - g uses the
         acceleration of the last step, (v_now - v_before) / dt, which for the
         semi-implicit Euler integrator is exactly the acceleration MuJoCo applied
-        over that step. At rest it reads (0, 0, +9.81). Plain floats: this runs
-        at the IMU rate, every physics step.
+        over that step. At rest it reads (0, 0, +9.81). This runs at the IMU rate,
+        every physics step. A site rotated from the body axes goes through numpy's
+        product, as it always did (its rounding kept).
         """
         (rx, ry, rz), imu_rot = self._site_cache["imu"]
         (r11, r12, r13), (r21, r22, r23), (r31, r32, r33) = quat_rotation_rows(*self.data.qpos[3:7].tolist())
@@ -303,10 +316,10 @@ class VesselSim:
         fx = r11 * ax + r21 * ay + r31 * az + (dq * rz - dr * ry) + (q * cz - r * cy)
         fy = r12 * ax + r22 * ay + r32 * az + (dr * rx - dp * rz) + (r * cx - p * cz)
         fz = r13 * ax + r23 * ay + r33 * az + (dp * ry - dq * rx) + (p * cy - q * cx)
-        w, f = np.array((p, q, r)), np.array((fx, fy, fz))
         if imu_rot is not None:
-            return imu_rot.T @ w, imu_rot.T @ f
-        return w, f
+            return (tuple((imu_rot.T @ np.array((p, q, r))).tolist()),
+                    tuple((imu_rot.T @ np.array((fx, fy, fz))).tolist()))
+        return (p, q, r), (fx, fy, fz)
 
     def wind_velocity_world(self) -> np.ndarray:
         """Wind velocity (2,) [m/s] ENU at the boat now (as used by the physics)."""

@@ -40,6 +40,10 @@ from asvsim.sensors.sounder import DepthSounder, Ping
 from asvsim.physics.vessel import VesselSim, VesselState
 
 
+#: The default loop (a frozen config, so one instance can be every call's default).
+DEFAULT_LOOP = PhysicalLoopConfig()
+
+
 class Controller(Protocol):
     """Anything with ``command(estimate, t) -> (left, right)``, commands in [-1, 1]."""
 
@@ -65,7 +69,7 @@ class PhysicalLoop:
     geodetic origin (GNSS latitude/longitude are converted through it).
     """
 
-    def __init__(self, cfg: PhysicalLoopConfig = PhysicalLoopConfig(), seed: int = 0,
+    def __init__(self, cfg: PhysicalLoopConfig = DEFAULT_LOOP, seed: int = 0,
                  bathymetry: Bathymetry | None = None, datum: Datum = DEFAULT_DATUM) -> None:
         if not isinstance(cfg, PhysicalLoopConfig):
             raise TypeError(f"cfg must be a PhysicalLoopConfig, got {type(cfg).__name__}")
@@ -151,7 +155,7 @@ class PhysicalLoop:
             raise TypeError(f"controller must have a command(estimate, t) method, got {controller!r}")
         sim = self.sim
         # The 100 Hz path is inlined with local names; everything slower happens in _events.
-        step, imu_truth, sample, add_imu = sim.step, sim.imu_truth, self.imu.sample, self.ekf.add_imu
+        step, imu_truth, sample, add_imu = sim.step, sim.imu_truth_floats, self.imu.sample, self.ekf.add_imu
         dt, imu_every = sim.dt, self._every["imu"]
         k = self._k
         end = k + round(duration_s / dt)

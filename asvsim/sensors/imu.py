@@ -84,8 +84,13 @@ class Imu:
         return ImuSample(float(t), (w0 + e0, w1 + e1, w2 + e2), (f0 + e3, f1 + e4, f2 + e5))
 
 
-def _floats(values) -> list[float]:
-    return values.tolist() if isinstance(values, np.ndarray) else [float(v) for v in values]
+def _floats(values) -> list[float] | tuple[float, ...]:
+    """Three readings as plain floats; a tuple of floats (the loop's IMU truth) is used as it is."""
+    if isinstance(values, np.ndarray):
+        return values.tolist()
+    if type(values) is tuple and all(type(v) is float for v in values):
+        return values
+    return [float(v) for v in values]
 
 
 class HeadingSensor:

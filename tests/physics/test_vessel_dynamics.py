@@ -85,7 +85,7 @@ def test_velocities_decay_without_inputs():
         sim.advance(0.0, 0.0, 1.0)
         energies.append(_kinetic_energy(sim))
     assert energies[0] < e0
-    assert all(b <= a * 1.001 for a, b in zip(energies[2:], energies[3:]))   # after the thrusters spin down
+    assert all(b <= a * 1.001 for a, b in zip(energies[2:], energies[3:], strict=False))   # after the thrusters spin down
     assert energies[-1] < 1e-3 * e0
     assert np.abs(sim.state.nu).max() < 0.05
 
@@ -105,7 +105,7 @@ def test_same_seed_same_trajectory_and_step_equals_advance():
     def run(seed, stepwise):
         sim = VesselSim(cfg, seed=seed)
         out = []
-        for k in range(20):
+        for _ in range(20):
             if stepwise:
                 for _ in range(50):
                     sim.step(0.7, 0.5)
@@ -154,6 +154,10 @@ def test_imu_truth_at_rest_and_in_a_turn():
     expected = R.T @ (a_fd + np.array([0.0, 0.0, 9.81]))
     assert np.allclose(f, expected, atol=2e-2)
     assert np.allclose(w, sim.state.nu[3:], atol=1e-12)
+    # The loop's allocation-free form: the same numbers, as plain floats.
+    wf, ff = sim.imu_truth_floats()
+    assert all(type(v) is float for v in wf + ff)
+    assert np.array_equal(wf, w) and np.array_equal(ff, f)
     # centripetal u r (the turn is to starboard, r < 0: toward -y) plus gravity seen through the heel
     s = sim.state
     lateral = s.nu[0] * s.nu[5] - s.nu[3] * s.nu[2] + 9.81 * math.sin(s.rpy[0]) * math.cos(s.rpy[1])
