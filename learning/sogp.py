@@ -141,7 +141,6 @@ class SparseOnlineGP(GPPrior):
         self._alpha = np.zeros(size)
         self._C = np.zeros((size, size), order="F")
         self._Q = np.zeros((size, size), order="F")
-        self._Q_diag = np.diagonal(self._Q)  # a read-only view: always Q's current diagonal
         # Zero-padded scratch vectors for the BLAS calls.
         self._k = np.zeros(size)
         self._Ck = np.zeros(size)
@@ -241,7 +240,7 @@ class SparseOnlineGP(GPPrior):
         """``scores()`` in a scratch buffer (a view, overwritten by the next call)."""
         m = self._m
         out = np.abs(self._alpha[:m], out=self._score[:m])
-        return np.divide(out, self._Q_diag[:m], out=out)
+        return np.divide(out, self._Q.diagonal()[:m], out=out)
 
     # ---------------------------------------------------------------- updates
     def update(self, x, y) -> None:
@@ -327,7 +326,7 @@ class SparseOnlineGP(GPPrior):
         """
         limit = 1.0 / self._threshold
         while self._m > 1:
-            diag = self._Q_diag[: self._m]
+            diag = self._Q.diagonal()[: self._m]
             j = int(np.argmax(diag))
             if diag[j] <= limit:
                 return

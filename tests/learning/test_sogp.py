@@ -316,3 +316,22 @@ def test_many_updates_with_duplicates_stay_finite_and_conditioned(novelty_tol, n
     mean, _ = model.predict(grid)
     truth = 10 + 4 * np.sin(grid[:, 0] / 25) * np.cos(grid[:, 1] / 30)
     assert np.sqrt(np.mean((mean - truth) ** 2)) < 0.1
+
+
+def test_a_deep_copy_continues_exactly_like_the_original():
+    """The update works in preallocated buffers and scratch; a copy must own all of them (no
+    attribute may be a view into another), so the two evolve independently and identically."""
+    import copy
+
+    rng = np.random.default_rng(12)
+    X, y = rng.uniform(0, 1, (400, 2)), rng.normal(0, 1, 400)
+    model = SparseOnlineGP(KERNEL, NOISE, capacity=20)
+    model.update_batch(X[:200], y[:200])
+    twin = copy.deepcopy(model)
+    model.update_batch(X[200:], y[200:])
+    assert not np.array_equal(model.alpha, twin.alpha) or model.n_bv != twin.n_bv  # the copy stood still
+    twin.update_batch(X[200:], y[200:])
+    assert model.replacements > 0 and model.n_bv == twin.n_bv == 20
+    for a, b in zip(_state(model), _state(twin), strict=True):
+        assert np.array_equal(a, b)
+    np.testing.assert_array_equal(model.scores(), twin.scores())
