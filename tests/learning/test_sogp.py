@@ -162,7 +162,7 @@ def test_capacity_is_never_exceeded_and_replacements_are_counted():
     y = _field(X) + rng.normal(0, 0.1, 600)
     model = SparseOnlineGP(KERNEL, NOISE, capacity=20)
     sizes = []
-    for xi, yi in zip(X, y):
+    for xi, yi in zip(X, y, strict=True):
         before = (model.n_bv, _deletions(model))
         model.update(xi, yi)
         sizes.append(model.n_bv)
@@ -227,7 +227,7 @@ def test_same_stream_gives_identical_state():
         model = SparseOnlineGP(KERNEL, NOISE, capacity=25, recondition_every=50)
         model.update_batch(X, y)
         runs.append(_state(model))
-    for a, b in zip(*runs):
+    for a, b in zip(*runs, strict=True):
         assert np.array_equal(a, b)
 
 
@@ -256,7 +256,7 @@ def test_bad_input_raises_naming_the_argument_and_changes_nothing():
     for name, call in calls:
         with pytest.raises(ValueError, match=name):
             call()
-        for a, b in zip(before, _state(model)):
+        for a, b in zip(before, _state(model), strict=True):
             assert np.array_equal(a, b), f"rejected call naming {name!r} changed the model"
 
 
