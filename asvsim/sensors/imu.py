@@ -84,11 +84,13 @@ class Imu:
         return ImuSample(float(t), (w0 + e0, w1 + e1, w2 + e2), (f0 + e3, f1 + e4, f2 + e5))
 
 
-def _floats(values) -> list[float] | tuple[float, ...]:
-    """Three readings as plain floats; a tuple of floats (the loop's IMU truth) is used as it is."""
+def _floats(values) -> list[float] | tuple:
+    """Three readings as plain floats. A tuple is used as it is: the loop's IMU truth
+    (``VesselSim.imu_truth_floats``) is one of floats already, checking each would cost
+    as much as converting it, and any other tuple of numbers gives the same sums."""
     if isinstance(values, np.ndarray):
         return values.tolist()
-    if type(values) is tuple and all(type(v) is float for v in values):
+    if type(values) is tuple:
         return values
     return [float(v) for v in values]
 
