@@ -65,7 +65,12 @@ def targets(y, name: str, n: int) -> np.ndarray:
 
 
 def point(x, name: str, dim: int) -> np.ndarray:
-    """One input point of shape (dim,), finite."""
+    """One input point of shape (dim,), finite. A float64 array of that shape is returned
+    as it is (not copied: the per-ping path; callers copy what they keep)."""
+    if type(x) is np.ndarray and x.dtype == np.float64 and x.shape == (dim,):
+        if all(map(math.isfinite, x.tolist())):
+            return x
+        raise ValueError(f"{name} contains NaN or infinite values")
     arr = finite_array(x, name, ndim=1)
     if arr.shape[0] != dim:
         raise ValueError(f"{name} must have shape ({dim},), got {arr.shape}")

@@ -302,7 +302,7 @@ class SparseOnlineGP(GPPrior):
             self._restore_conditioning()
             if self._q_changes >= self._recondition_every:
                 self._recondition()
-        if not math.isfinite(alpha.sum()):  # O(capacity), no allocation: any inf/NaN shows
+        if not math.isfinite(blas.dasum(alpha)):  # O(capacity), no allocation: any inf/NaN shows
             raise SOGPBreakdown(f"SOGP state is no longer finite after ping {ping_no} (noise_var "
                                 f"{self._noise_var:.3g} against prior variance {kxx:.3g})")
 

@@ -239,6 +239,8 @@ def test_bad_input_raises_naming_the_argument_and_changes_nothing():
     bad_rows = np.vstack((rng.uniform(0, 1, (3, 2)), [[np.nan, 0.5]]))
     calls = [
         ("x", lambda: model.update([np.nan, 0.1], 1.0)),
+        ("x", lambda: model.update(np.array([0.1, np.inf]), 1.0)),  # a float64 array: the fast path
+        ("x", lambda: model.update(np.array([0.1, 0.2, 0.3]), 1.0)),
         ("x", lambda: model.update([0.1, 0.2, 0.3], 1.0)),
         ("x", lambda: model.update([[0.1, 0.2]], 1.0)),
         ("y", lambda: model.update([0.1, 0.2], np.inf)),
