@@ -162,7 +162,7 @@ def test_capacity_is_never_exceeded_and_replacements_are_counted():
     y = _field(X) + rng.normal(0, 0.1, 600)
     model = SparseOnlineGP(KERNEL, NOISE, capacity=20)
     sizes = []
-    for xi, yi in zip(X, y):
+    for xi, yi in zip(X, y, strict=True):
         before = (model.n_bv, _deletions(model))
         model.update(xi, yi)
         sizes.append(model.n_bv)
@@ -227,7 +227,7 @@ def test_same_stream_gives_identical_state():
         model = SparseOnlineGP(KERNEL, NOISE, capacity=25, recondition_every=50)
         model.update_batch(X, y)
         runs.append(_state(model))
-    for a, b in zip(*runs):
+    for a, b in zip(*runs, strict=True):
         assert np.array_equal(a, b)
 
 
@@ -239,6 +239,8 @@ def test_bad_input_raises_naming_the_argument_and_changes_nothing():
     bad_rows = np.vstack((rng.uniform(0, 1, (3, 2)), [[np.nan, 0.5]]))
     calls = [
         ("x", lambda: model.update([np.nan, 0.1], 1.0)),
+        ("x", lambda: model.update(np.array([0.1, np.inf]), 1.0)),  # a float64 array: the fast path
+        ("x", lambda: model.update(np.array([0.1, 0.2, 0.3]), 1.0)),
         ("x", lambda: model.update([0.1, 0.2, 0.3], 1.0)),
         ("x", lambda: model.update([[0.1, 0.2]], 1.0)),
         ("y", lambda: model.update([0.1, 0.2], np.inf)),
@@ -256,7 +258,7 @@ def test_bad_input_raises_naming_the_argument_and_changes_nothing():
     for name, call in calls:
         with pytest.raises(ValueError, match=name):
             call()
-        for a, b in zip(before, _state(model)):
+        for a, b in zip(before, _state(model), strict=True):
             assert np.array_equal(a, b), f"rejected call naming {name!r} changed the model"
 
 
@@ -316,3 +318,22 @@ def test_many_updates_with_duplicates_stay_finite_and_conditioned(novelty_tol, n
     mean, _ = model.predict(grid)
     truth = 10 + 4 * np.sin(grid[:, 0] / 25) * np.cos(grid[:, 1] / 30)
     assert np.sqrt(np.mean((mean - truth) ** 2)) < 0.1
+
+
+def test_a_deep_copy_continues_exactly_like_the_original():
+    """The update works in preallocated buffers and scratch; a copy must own all of them (no
+    attribute may be a view into another), so the two evolve independently and identically."""
+    import copy
+
+    rng = np.random.default_rng(12)
+    X, y = rng.uniform(0, 1, (400, 2)), rng.normal(0, 1, 400)
+    model = SparseOnlineGP(KERNEL, NOISE, capacity=20)
+    model.update_batch(X[:200], y[:200])
+    twin = copy.deepcopy(model)
+    model.update_batch(X[200:], y[200:])
+    assert not np.array_equal(model.alpha, twin.alpha) or model.n_bv != twin.n_bv  # the copy stood still
+    twin.update_batch(X[200:], y[200:])
+    assert model.replacements > 0 and model.n_bv == twin.n_bv == 20
+    for a, b in zip(_state(model), _state(twin), strict=True):
+        assert np.array_equal(a, b)
+    np.testing.assert_array_equal(model.scores(), twin.scores())
