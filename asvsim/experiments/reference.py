@@ -94,12 +94,12 @@ REFERENCE_SETS = {
                           platforms=("mujoco",), rho0=(0.6,), seeds=(0, 1, 2, 3),
                           trial={"duration_s": 600.0, **REGRESSION_SCORING}),
         windows=((1, 250), (251, 550)),
-        # Calibrated as above: harmless perturbations up to x1.91 (start moved 1.5 m);
-        # capacity 10 x5.4 and lengthscales of 2 m x5.0 (samples 251-550).
-        tolerance={"informative": 1.5},
-        # With the issue-12 learner (tied mean term, stated noise floor) re-estimation repairs a
-        # 2 m start (inside the x2.5 band) and capacity 10 moves MSE x1.24, capacity 5 x0.76;
-        # a 2 m lengthscale it may not re-estimate moves it x3.0 (measured 2026-12-17).
+        # Calibrated as above. With the identified controller model (issue 16) and the issue-12
+        # learner (session 4): harmless perturbations x1.11 (start moved 1.5 m) and x1.13
+        # (novelty threshold x10); capacity 10 x2.54, a 2 m start x3.2, a 2 m lengthscale
+        # kept fixed x4.2 (samples 251-550). The band, x2, keeps the largest harmless swing
+        # ever measured on this set (x1.91, with the physical model) inside and catches all three.
+        tolerance={"informative": 1.0},
         weakened={"capacity 10": {"capacity": 10},
                   "lengthscale 2 m": {"gp": {"lengthscales_m": [2.0, 2.0]}},
                   "lengthscale 2 m, fixed": {"gp": {"lengthscales_m": [2.0, 2.0], "min_refit_bv": 1000000}}},

@@ -28,9 +28,8 @@ REFERENCES = {name: load_reference(Path(__file__).resolve().parents[1] / "refere
 #: The weakened learners (REFERENCE_SETS[...].weakened) the band must catch, per set. Kinematic:
 #: the mildest ones calibrated (capacity 50 moves the last window x1.66, capacity 30 x2.4,
 #: against a band of x1.45, now x1.35); MuJoCo: one weakened learner only, as each set costs ~4 boat trials.
-# mujoco-short: with the issue-12 learner capacity 10 (x1.24) and a 2 m start that re-estimation
-# repairs stay within the x2.5 band over 600 s of the boat; a 2 m lengthscale kept fixed (x3.0 over
-# samples 251-550) is caught.
+# mujoco-short (session 4, identified controller model): capacity 10 x2.54, a 2 m start x3.2 and a
+# 2 m lengthscale kept fixed x4.2 over samples 251-550, against a band of x2; the last is tested.
 # kinematic-lake with the second issue-12 learner (tied mean term, stated noise floor), measured
 # against its reference (each weakened variant of REFERENCE_SETS run through reference.measure, 2026-12-17):
 # capacity 10 x1.11/2.66/11.7, capacity 30 x0.95/0.84/2.28, capacity 50 x0.99/0.71/1.36 over
