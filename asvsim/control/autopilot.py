@@ -10,9 +10,21 @@ Placing its roots at a double pole -omega_n (damping zeta) and an integral pole 
 
     Kd = m66 (2 zeta omega_n + a) - d66,  Kp = m66 (omega_n^2 + 2 zeta omega_n a),  Ki = m66 omega_n^2 a.
 
-The reference model (a critically damped second-order filter whose rate and acceleration
-are clipped) turns a step in commanded heading into a smooth psi_ref, r_ref, r_ref'; the
-moment is then N = m66 r_ref' + d66 r_ref + (feedback), so the PID only corrects errors.
+The reference model (a critically damped second-order filter whose rate is capped and
+whose acceleration is bounded by what the model can do under the thrusters' moment limit,
+``HeadingAutopilot.reference_bounds``) turns a step in commanded heading into a smooth psi_ref,
+r_ref, r_ref'; the moment is then N = m66 r_ref' + turn_moment(u, r_ref) + (feedback): the
+feed-forward is the model's yaw row with the sway at its steady-turn value (docs/control.md),
+so the PID corrects the model's errors and the sway's lag. The bounds are taken explicitly at
+the rate the step starts from and the feed-forward at the rate it ends on, so while a turn
+builds up the feed-forward may ask for up to m66 |r_ref'| dt d(turn_moment)/dr more than the
+thrusters have (first order in dt: 13.5 % of the limit at the controller's 10 Hz on the
+asv's identified model at 0.6 m/s, tests/control/test_model_based_heading.py), which the
+allocation clips. Taking both at the start rate (feed-forward within the limit), or bounding
+implicitly at the end rate, gave LOS -2.3 % to +1.4 % of the physical model's per course of
+issue 16's seven, each worse on one course (docs/notes/issue-16.md): no better, so the
+measured scheme stays. u is the surge speed of the estimate (over ground: the controllers do
+not know the current).
 
 Surge: N-free analogue, X = m11 u_ref' + d11 u_ref + d11q |u_ref| u_ref + Kp (u_ref - u) + Ki int(...),
 with Kp = m11 * bandwidth and Ki = Kp * bandwidth * ki_ratio; u_ref ramps to the command at
@@ -104,17 +116,22 @@ class HeadingAutopilot:
         steady = m.turn_moment(u, self.reference.rate)
         return (-m.max_yaw_moment - steady) / m.m66, (m.max_yaw_moment - steady) / m.m66
 
+    def reference_step(self, psi_cmd: float, u: float, dt: float) -> tuple[float, float, float]:
+        """Advance the reference by dt [s] towards psi_cmd [rad] at surge speed u [m/s]; returns
+        (psi_ref [rad], r_ref [rad/s], feed-forward moment [N m] = m66 r_ref' + turn_moment(u, r_ref))."""
+        psi_ref, r_ref, a_ref = self.reference.update(psi_cmd, dt, self.reference_bounds(u))
+        return psi_ref, r_ref, self.model.m66 * a_ref + self.model.turn_moment(u, r_ref)
+
     def moment(self, psi_cmd: float, psi: float, r: float, u: float, dt: float) -> float:
         """Yaw moment [N m] for commanded heading psi_cmd, measured heading psi [rad], yaw rate r
         [rad/s] and surge speed u [m/s]."""
         if self.reference.psi is None:
             self.reset(psi, r)
-        psi_ref, r_ref, a_ref = self.reference.update(psi_cmd, dt, self.reference_bounds(u))
+        psi_ref, r_ref, feedforward = self.reference_step(psi_cmd, u, dt)
         err = wrap_angle(psi - psi_ref)
         if self.ki > 0.0:
             lim = self.integral_limit
             self.integral = min(max(self.integral + self.ki * err * dt, -lim), lim)
-        feedforward = self.model.m66 * a_ref + self.model.turn_moment(u, r_ref)
         return feedforward - self.kp * err - self.kd * (r - r_ref) - self.integral
 
 

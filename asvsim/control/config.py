@@ -130,6 +130,10 @@ class NmpcGains:
                               f"(got {self.weight_position!r} and {self.weight_speed!r})")
 
 
+#: The value fields of ModelConfig (everything but ``source`` and ``boat``).
+MODEL_VALUES = ("m11", "m22", "m66", "d11", "d22", "d66", "d11q", "d22q", "d66q", "m26", "d26", "d62", "n_uv")
+
+
 @config_class
 class ModelConfig:
     """The controllers' 3-DOF manoeuvring model (``asvsim.control.model``; TOML table ``[model]``).
@@ -139,8 +143,10 @@ class ModelConfig:
     otter, "physics" for any other MJCF file; "physics": derived from the boat's parameters
     (``ManeuveringModel.from_vessel_params``: diagonal, with the ideal-fluid yaw Munk moment);
     "identified": the values below, as ``asvsim identify`` writes them
-    (asvsim.platforms.identification). "boat" and "physics" ignore the values. The thrusters' lever and
-    limits always come from the boat. Units: m11, m22 [kg], m66 [kg m^2], m26 [kg m], d11, d22
+    (asvsim.platforms.identification); values given with another source are refused, since it
+    would ignore them. ``boat``: with "identified", the boat whose shipped model these values are
+    ("" for a model of the user's own), so a config moved to another boat gets that boat's
+    default instead of keeping these. The thrusters' lever and limits always come from the boat. Units: m11, m22 [kg], m66 [kg m^2], m26 [kg m], d11, d22
     [N s/m], d66 [N m s], d26, d62 [N s], d11q, d22q [N s^2/m^2], d66q [N m s^2], n_uv [kg].
     """
 
@@ -158,9 +164,14 @@ class ModelConfig:
     d26: float = 0.0
     d62: float = 0.0
     n_uv: float = 0.0
+    boat: str = ""
 
     def __post_init__(self) -> None:
         if self.source != "identified":
+            given = [name for name in MODEL_VALUES if getattr(self, name) != 0.0]
+            if given or self.boat:
+                raise ConfigError(f"{dotted_key(self, 'source')}: {self.source!r} ignores the model's values "
+                                  f"({', '.join(given) or 'boat'} given); set it to 'identified' to use them")
             return
         for name in ("m11", "m22", "m66"):
             if not getattr(self, name) > 0:

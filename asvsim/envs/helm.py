@@ -92,7 +92,7 @@ class HelmEnv(gym.Env):
         self.cfg = helm_config(config, overrides)
         self.render_mode, self.render_view = render_mode, render_view
         self._scene = None
-        self.make_loop = physical_loop_factory(self.cfg.boat)
+        self.make_loop = physical_loop_factory(self.cfg.boat, controller_model=self.cfg.controller.model)
         self.observation_space = spaces.Box(-OBS_LIMITS, OBS_LIMITS, dtype=np.float64)
         self.action_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float64)
         self.loop = None

@@ -7,12 +7,15 @@ tests check that regenerating it reproduces it); for a user's own MJCF file it i
 model derived from the file (``source = "physics"``), because no identified model of that boat
 exists until its user runs ``asvsim identify --model FILE --out F`` and gives F's ``[model]``.
 A resolved ``ModelConfig`` (source "physics" or "identified" with its values) is what a trial's
-config.toml records.
+config.toml records; a shipped model carries its boat's name (``ModelConfig.boat``), so a
+config whose boat is changed afterwards (``dataclasses.replace``, an edited config.toml) is
+resolved again for the new boat instead of keeping the old boat's values.
 """
 
 from __future__ import annotations
 
 import functools
+from dataclasses import replace
 from importlib import resources
 
 from asvsim.control.config import ControllerConfig, ModelConfig
@@ -30,12 +33,13 @@ def shipped_model(boat: str) -> ModelConfig | None:
     if name is None:
         return None
     with resources.as_file(resources.files("asvsim.models") / name) as path:
-        return load_toml(ControllerConfig, path).model
+        return replace(load_toml(ControllerConfig, path).model, boat=boat)
 
 
 def resolve(config: ModelConfig, boat: str) -> ModelConfig:
-    """``config`` with source "boat" replaced by the boat's default (module doc); others unchanged."""
-    if config.source != "boat":
+    """``config`` with source "boat", or another boat's shipped model, replaced by the default of
+    ``boat`` (module doc); "physics" and a user's identified model unchanged."""
+    if config.source == "physics" or (config.source == "identified" and config.boat in ("", boat)):
         return config
     shipped = shipped_model(boat)
     return ModelConfig(source="physics") if shipped is None else shipped

@@ -35,14 +35,14 @@ def test_turn_moment_holds_the_turn_on_the_models_own_equations(model, u, r):
 
 
 def _run_reference(model, u, psi_cmd, steps, dt=0.05):
-    """The autopilot's reference from rest towards psi_cmd at constant surge speed u; returns
-    (r_ref, r_ref') per step."""
+    """The autopilot's reference from rest towards psi_cmd at constant surge speed u, at step dt [s];
+    returns (r_ref [rad/s], the feed-forward moment moment() adds [N m]) per step."""
     pilot = HeadingAutopilot(HeadingGains(), model)
     pilot.reset(0.0)
     out = []
     for _ in range(steps):
-        _, rate, accel = pilot.reference.update(psi_cmd, dt, pilot.reference_bounds(u))
-        out.append((rate, accel))
+        _, rate, feedforward = pilot.reference_step(psi_cmd, u, dt)
+        out.append((rate, feedforward))
     return out
 
 
@@ -52,11 +52,16 @@ def test_reference_asks_only_for_what_the_model_can_do_and_reaches_its_turn_rate
     attainable = brentq(lambda r: model.turn_moment(u, r) - model.max_yaw_moment, 0.0, 3.0)
     assert attainable < HeadingGains().rate_limit_rad_s     # so the model's limit is the one that binds
     trace = _run_reference(model, u, math.radians(170.0), 200)
-    # The feed-forward the autopilot adds is within the thrusters' moment at every step ...
-    for i, (_, accel) in enumerate(trace):
-        rate_before = trace[i - 1][0] if i else 0.0
-        ff = model.m66 * accel + model.turn_moment(u, rate_before)
-        assert abs(ff) <= model.max_yaw_moment * (1 + 1e-12)
+    # The feed-forward moment() adds asks for the moment there is: bounds at the step's start rate,
+    # feed-forward at its end rate, so it overshoots the limit while the turn builds up, by a first-
+    # order amount (m66 |r'| dt d turn_moment / dr) that shrinks linearly with the step ...
+    def overshoot(dt):
+        steps = round(10.0 / dt)
+        return max(abs(ff) for _, ff in _run_reference(model, u, math.radians(170.0), steps, dt)) \
+            / model.max_yaw_moment - 1.0
+    at_10hz, at_40hz = overshoot(0.1), overshoot(0.025)
+    assert 0.0 <= at_10hz < 0.2          # measured at 0.6 m/s: 13.5 % (coupled), 11.8 % (Munk)
+    assert at_40hz == pytest.approx(at_10hz / 4.0, rel=0.25, abs=1e-3)
     # ... and the reference rate climbs to the model's attainable turn rate, never past it.
     rates = [rate for rate, _ in trace]
     assert max(rates) <= attainable * (1 + 1e-9)

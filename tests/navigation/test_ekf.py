@@ -135,10 +135,9 @@ def test_joseph_update_equals_filterpys_update(rows):
         ours.x, ours.P = x.copy(), P.copy()
         ours.joseph_update(H, R, z - hx)
         scale = np.abs(reference.P).max()
-        np.testing.assert_allclose(ours.x, reference.x, rtol=1e-10, atol=1e-10 * np.abs(reference.x).max())
-        np.testing.assert_allclose(ours.P, reference.P, rtol=1e-10, atol=1e-10 * scale)
-        np.testing.assert_allclose(ours.S, reference.S, rtol=1e-12)
-        np.testing.assert_allclose(ours.y, reference.y, rtol=0, atol=0)
+        # filterpy's operations in filterpy's order: the same doubles, not merely close ones.
+        for name in ("x", "P", "S", "y"):
+            assert np.array_equal(getattr(ours, name), getattr(reference, name)), name
         # The update lowers the covariance: P_prior - P_post is positive semi-definite.
         assert np.linalg.eigvalsh(P - ours.P).min() > -1e-9 * scale
 

@@ -62,3 +62,26 @@ def test_a_trial_config_records_the_resolved_model_and_loads_back_equal():
     assert from_mapping(TrialConfig, tomllib.loads(dumps_toml(to_mapping(cfg)))) == cfg
     user = MujocoConfig(loop=PhysicalLoopConfig(vessel=VesselConfig(model="otter")))
     assert user.controller.model == shipped_model("otter")
+
+
+def test_a_config_moved_to_another_boat_gets_that_boats_model_not_the_old_ones():
+    from dataclasses import replace
+    asv = MujocoConfig()
+    assert asv.controller.model == shipped_model("asv") and asv.controller.model.boat == "asv"
+    otter = replace(asv, loop=PhysicalLoopConfig(vessel=VesselConfig(model="otter")))
+    assert otter.controller.model == shipped_model("otter")
+    assert otter.controller.model.m66 != asv.controller.model.m66
+    # a user's own boat falls back to physics; a user's own identified model stays as given
+    own = replace(asv, loop=PhysicalLoopConfig(vessel=VesselConfig(model="/home/me/my_boat.xml")))
+    assert own.controller.model == ModelConfig(source="physics")
+    mine = ModelConfig(source="identified", m11=80.0, m22=100.0, m66=40.0)
+    assert resolve(mine, "otter") is mine
+
+
+@pytest.mark.parametrize("source", ["boat", "physics"])
+def test_model_values_without_source_identified_are_refused_by_key(source):
+    from asvsim.errors import ConfigError
+    with pytest.raises(ConfigError, match=r"source.*ignores the model's values \(m66, d66q given\)"):
+        ModelConfig(source=source, m66=30.0, d66q=400.0)
+    with pytest.raises(ConfigError, match=r"source.*\(boat given\)"):
+        ModelConfig(source=source, boat="asv")
