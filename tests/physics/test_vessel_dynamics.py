@@ -190,3 +190,28 @@ def test_manoeuvre_converges_from_the_largest_timestep(model):
     fine, coarse = states
     assert np.linalg.norm(coarse.velocity_world - fine.velocity_world) < 0.03 * np.linalg.norm(fine.velocity_world)
     assert abs(coarse.rpy[2] - fine.rpy[2]) < 0.03
+
+
+def test_a_rotated_imu_site_reads_the_body_readings_in_its_own_axes(tmp_path):
+    """The IMU mounted turned 90 deg about z (site quat) on the same boat: through the same motion its
+    angular velocity and specific force are the aligned IMU's body readings expressed in the site's
+    axes, R_site^T x (the rotated branch of imu_truth_floats)."""
+    from importlib import resources
+    source = (resources.files("asvsim.models") / "asv.xml").read_text()
+    aligned_site = '<site name="imu" pos="0 0 0.15" size="0.02"/>'
+    assert source.count(aligned_site) == 1
+    c = math.cos(math.pi / 4.0)
+    rotated = tmp_path / "asv_imu_turned.xml"
+    rotated.write_text(source.replace(aligned_site, f'<site name="imu" pos="0 0 0.15" size="0.02" quat="{c} 0 0 {c}"/>'))
+    sims = [VesselSim(VesselConfig()), VesselSim(VesselConfig(model=str(rotated)))]
+    for sim in sims:
+        sim.advance(1.0, 0.3, 20.0)              # a steady turn: yaw rate and centripetal force
+        sim.step(0.9, 0.5)                       # and an unsteady step
+    (w0, f0), (w1, f1) = (sim.imu_truth() for sim in sims)
+    _, R = sims[1].site_pose("imu")
+    _, R_body = sims[0].site_pose("imu")
+    R_site = R_body.T @ R                        # the site's axes in body axes: 90 deg about z
+    assert np.allclose(R_site, [[0, -1, 0], [1, 0, 0], [0, 0, 1]], atol=1e-12)
+    assert np.allclose(w1, R_site.T @ w0, rtol=0, atol=1e-12)
+    assert np.allclose(f1, R_site.T @ f0, rtol=0, atol=1e-9)
+    assert abs(w0[2]) > 0.05 and abs(f0[1]) > 0.05      # the readings being rotated are not ~0
