@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import lsq_linear
 
-from asvsim.control.config import ModelConfig
+from asvsim.control.config import MODEL_VALUES, ModelConfig
 from asvsim.control.model import ManeuveringModel, dynamics
 from asvsim.physics.thrusters import thrust
 from asvsim.platforms import manoeuvres as mv
@@ -181,7 +181,8 @@ def validate(model: ManeuveringModel, track: mv.Track, hull) -> tuple[np.ndarray
     return np.array(truth), np.array(pred)
 
 
-MODEL_KEYS = ("m11", "m22", "m66", "d11", "d22", "d66", "d11q", "d22q", "d66q", "m26", "d26", "d62", "n_uv")
+#: The fitted values a ModelConfig carries (one list for the config and the fit).
+MODEL_KEYS = MODEL_VALUES
 
 
 @dataclass(frozen=True)
