@@ -1,0 +1,63 @@
+"""Claims 1 and 2 by sampling design alone (asvsim.experiments.design), from the comparisons' runs.
+
+    python scripts/design_scores.py --runs runs/paper
+
+reads the kinematic sweeps ``scripts/paper_comparisons.py --run`` wrote (the lakes' and the
+oceans' informative/lawnmower trials, and informative-path's when present), scores every
+planner's samples with an exact GP and the baseline's final hyperparameters, and prints one
+JSON object: per family and row, the median [q25, q75] over worlds, how many reached, and
+every world's figure with what it was computed from. ``--out FILE`` also writes it
+(atomically). Takes a few minutes (an exact GP per scored sample count).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from asvsim.core.io import atomic_write_json
+from asvsim.experiments.compare import INFORMATIVE, INFORMATIVE_PATH, group_family, load_trials
+from asvsim.experiments.design import design_claim1, design_claim2
+
+#: family -> the sweeps of its deterministic planners (informative-path's is optional)
+SWEEPS = {"lakes": ("paper_lakes", "paper_lakes_path"), "oceans": ("paper_oceans", "paper_oceans_path")}
+
+
+def family_rows(runs: Path, name: str) -> dict:
+    main, path = (runs / s for s in SWEEPS[name])
+    trials = [t for t in load_trials(main) if t.planner != "random"]
+    planners = [INFORMATIVE]
+    if path.is_dir():
+        trials += load_trials(path)
+        planners.append(INFORMATIVE_PATH)
+    family = group_family(trials)
+    out = {}
+    for planner in planners:
+        for row in (design_claim1(family, planner), design_claim2(family, planner)):
+            s = row.spread
+            out[row.key] = {"what": row.what, "median": s.median.text(), "q25": s.q25.text(),
+                            "q75": s.q75.text(), "reached": s.reached, "worlds": s.n,
+                            "per_world": {w: {"value": row.values[w].text(), **row.details[w]}
+                                          for w in row.values}}
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=Path, default=Path("runs/paper"), help="the comparisons' runs folder")
+    ap.add_argument("--family", choices=sorted(SWEEPS), action="append",
+                    help="only this family (repeatable; default both)")
+    ap.add_argument("--out", type=Path, help="also write the JSON here")
+    args = ap.parse_args(argv)
+    report = {name: family_rows(args.runs, name) for name in (args.family or sorted(SWEEPS))}
+    text = json.dumps(report, indent=2, default=str)
+    print(text)
+    if args.out:
+        atomic_write_json(args.out, report)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
