@@ -89,7 +89,15 @@ class ExactGP(GPPrior):
         X, Ks = self._cross(X)
         V = solve_triangular(self._chol[0], Ks.T, lower=True)
         var = self._kernel.prior_var - np.einsum("ij,ij->j", V, V)
-        return self._prior_mean + Ks @ self._weights, np.maximum(var, 0.0)
+        return self._mean(Ks), np.maximum(var, 0.0)
+
+    def predict_mean(self, X) -> np.ndarray:
+        """Latent posterior mean at ``X`` (n, d), shape (n,): ``predict``'s mean without the
+        variance's triangular solve (O(n m^2) for m training points)."""
+        return self._mean(self._cross(X)[1])
+
+    def _mean(self, Ks: np.ndarray) -> np.ndarray:
+        return self._prior_mean + Ks @ self._weights
 
     def predict_cov(self, X) -> np.ndarray:
         """Latent posterior covariance at ``X`` (n, d), shape (n, n)."""

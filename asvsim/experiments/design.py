@@ -94,15 +94,21 @@ class DesignScorer:
         self.kernel, self.noise_var = kernel, float(noise_var)
         self._truth_var = float(np.var(self.truth))
 
-    def score(self, xy: np.ndarray, depth: np.ndarray, n: int) -> DesignScore:
-        """The map of the first ``n`` (>= 1) samples at ``xy`` (m, 2) with depths ``depth`` (m,)."""
+    def score(self, xy: np.ndarray, depth: np.ndarray, n: int, variance: bool = True) -> DesignScore:
+        """The map of the first ``n`` (>= 1) samples at ``xy`` (m, 2) with depths ``depth`` (m,).
+
+        ``variance=False`` skips the mean variance (NaN in the score): the mean costs
+        O(N n + n^3), the variance a further O(N n^2) (~20 s at n = 1800, N = 13,764)."""
         if not 1 <= n <= len(depth):
             raise ValueError(f"n must be in [1, {len(depth)}], got {n}")
         X, y = xy[:n], depth[:n]
         gp = ExactGP(self.kernel, self.noise_var, prior_mean=float(y.mean())).fit(X, y)
-        mean, var = gp.predict(self.points)
-        return DesignScore(n, float(np.mean((mean - self.truth) ** 2)) / self._truth_var,
-                           float(np.mean(var)) / self.kernel.signal_var)
+        if variance:
+            mean, var = gp.predict(self.points)
+            ratio = float(np.mean(var)) / self.kernel.signal_var
+        else:
+            mean, ratio = gp.predict_mean(self.points), math.nan
+        return DesignScore(n, float(np.mean((mean - self.truth) ** 2)) / self._truth_var, ratio)
 
 
 def _world_of(trial: Trial) -> World:
@@ -134,7 +140,7 @@ def design_claim1(family: Family, planner: str = INFORMATIVE, at: int = CLAIM1_A
         xy, depth = design_samples(high)
         reached = None
         for n in range(step, min(budget, len(depth)) + 1, step):
-            if scorer.score(xy, depth, n).nmse <= target.nmse:
+            if scorer.score(xy, depth, n, variance=False).nmse <= target.nmse:
                 reached = n
                 break
         value = Bounded.exact(at / reached) if reached else Bounded(-math.inf, at / (budget + 1))

@@ -25,6 +25,7 @@ def test_predictions_equal_explicit_inverse_formulas():
     np.testing.assert_allclose(mean, Ks @ Kinv @ y, rtol=1e-9)
     np.testing.assert_allclose(cov, kern(Xs) - Ks @ Kinv @ Ks.T, rtol=1e-8, atol=1e-10)
     np.testing.assert_allclose(var, np.diag(cov), rtol=1e-9, atol=1e-12)
+    np.testing.assert_array_equal(gp.predict_mean(Xs), mean)  # the same mean, without the variance
 
 
 def test_prior_mean_is_added_back_and_predicted_far_from_the_data():
