@@ -19,6 +19,9 @@ claim 2), used for both designs of a comparison, so that neither design is score
 hyperparameters fitted to itself. (A LOO fit on random truth nodes was tried as a neutral
 choice and rejected: on the lakes it fits the 4 m roughness, l ~ 7 m with sf2 ~ 1 m^2.)
 
+``sweep_variants`` asks the converse for claim 2: how much better than lawnmower-low's own
+design, at its own sweep end, a sweep of another spacing, margin or heading would have been.
+
 Kinematic, static worlds only: the truth is frame 0, and true positions are the sample
 positions. Cost: one Cholesky of n x n and one (N x n) cross-covariance per scored count
 (n up to the budget, N evaluation nodes): ~1 s at n = 2000, N = 13,764.
@@ -36,12 +39,20 @@ from asvsim.experiments.analysis import Bounded
 from asvsim.experiments.compare import (CLAIM1_AT, INFORMATIVE, LAWNMOWER_HIGH, LAWNMOWER_LOW,
                                         Family, Row, Trial, budget_of, runs_of, sweep_end_of)
 from asvsim.mission.config import load_config
+from asvsim.mission.loop import kinematic_step
 from asvsim.mission.run import load_trial_world
 from asvsim.world.catalogue import World
+from asvsim.world.geofence import Geofence
 from learning import ExactGP, SquaredExponentialARD
+from planning.lawnmower import LawnmowerPlanner
 
 #: Sample counts between which lawnmower-high's design curve is scored for claim 1.
 CLAIM1_STEP = 50
+#: The sweeps ``sweep_variants`` tries beside lawnmower-low's own: spacing factors (x its
+#: spacing), margins [m] and headings [rad, ENU].
+SPACING_FACTORS = (0.8, 0.9, 1.0, 1.1, 1.25)
+MARGINS_M = (5.0, 2.0)
+HEADINGS = (0.0, math.pi / 2)
 
 
 @dataclass(frozen=True)
@@ -176,3 +187,51 @@ def design_claim2(family: Family, planner: str = INFORMATIVE) -> Row:
     return Row(f"design_claim2_{planner}", f"claim 2 by design (exact GP, lawnmower-low's final "
                f"hyperparameters): {planner}'s design NMSE / lawnmower-low's at its sweep end",
                "≈ 0.5", {w: v for w, (v, _) in rows.items()}, {w: d for w, (_, d) in rows.items()})
+
+
+def polyline_samples(points: np.ndarray, step: float, n: int) -> np.ndarray:
+    """Up to ``n`` positions (k, 2) [m] every ``step`` [m] of travel along the polyline
+    ``points`` (p, 2) from its first point (which is not itself a sample), the phase carried
+    across corners: the kinematic platform's samples along straight legs."""
+    seg = np.hypot(*np.diff(points, axis=0).T)
+    arc = np.concatenate([[0.0], np.cumsum(seg)])
+    s = step * np.arange(1, n + 1)
+    s = s[s <= arc[-1] * (1 + 1e-12)]
+    return np.column_stack([np.interp(s, arc, points[:, 0]), np.interp(s, arc, points[:, 1])])
+
+
+def sweep_variants(low: Trial, factors=SPACING_FACTORS, margins=MARGINS_M,
+                   headings=HEADINGS) -> dict[str, float]:
+    """How simple sweeps compare with lawnmower-low's own design at its sweep end S.
+
+    For each spacing (factor x lawnmower-low's), margin and heading, the boustrophedon of
+    :class:`planning.lawnmower.LawnmowerPlanner` from the trial's start, sampled every
+    kinematic step along straight legs (an all-water box, as the lakes are), cut at S samples
+    (fewer if it ends first: a finished sweep's map no longer changes), is scored with
+    lawnmower-low's final hyperparameters. Returns variant name "factor/margin/heading_deg"
+    -> its design NMSE / lawnmower-low's own (its actual samples) at S; "own" -> that NMSE.
+    """
+    end = sweep_end_of([low])
+    if end is None:
+        raise SweepError(f"{low.folder}: the sweep did not end within the budget")
+    world = _world_of(low)
+    scorer = DesignScorer(world, *final_hyperparameters(low))
+    own = scorer.score(*design_samples(low), end, variance=False).nmse
+    start = np.array([low.key("start")["x_m"], low.key("start")["y_m"]])
+    cfg = load_config(low.folder / "config.toml")
+    step = kinematic_step(cfg, world)
+    fence = Geofence(world.bathymetry, start)
+    spacing = LawnmowerPlanner.preset("low", world.bathymetry.bounds, fence.contains, speed=step,
+                                      margin=cfg.planning.lawnmower_margin_m).spacing
+    truth = world.truth(0)
+    out = {"own": own}
+    for f in factors:
+        for margin in margins:
+            for heading in headings:
+                sweep = LawnmowerPlanner(f * spacing, heading, bounds=world.bathymetry.bounds,
+                                         mask=fence.contains, margin=margin)
+                xy = polyline_samples(np.vstack([start, sweep.plan(None, start)]), step, end)
+                depth = truth.depth_at(xy[:, 0], xy[:, 1])
+                name = f"{f:g}/{margin:g}/{math.degrees(heading):.0f}"
+                out[name] = scorer.score(xy, depth, len(xy), variance=False).nmse / own
+    return out

@@ -9,7 +9,7 @@ from asvsim.core.config import dumps_toml
 from asvsim.core.io import atomic_write_csv, atomic_write_text
 from asvsim.errors import SweepError
 from asvsim.experiments.design import (DesignScorer, design_claim1, design_claim2,
-                                       design_samples)
+                                       design_samples, polyline_samples, sweep_variants)
 from asvsim.world.catalogue import load_world
 from learning import SquaredExponentialARD
 from tests.experiments.test_sweep_compare import FakeSweep, family_of
@@ -151,3 +151,30 @@ def test_dynamic_worlds_are_refused_by_name():
     world = load_world("dynamic", eval_max_nodes=64)
     with pytest.raises(SweepError, match="'dynamic'.*static"):
         DesignScorer(world, SquaredExponentialARD(1.0, (10.0, 10.0)), 0.1)
+
+
+def test_polyline_samples_carry_the_phase_across_corners():
+    square = np.array([[0.0, 0.0], [3.0, 0.0], [3.0, 3.0]])
+    got = polyline_samples(square, 2.0, 10)
+    np.testing.assert_allclose(got, [[2.0, 0.0], [3.0, 1.0], [3.0, 3.0]])
+    np.testing.assert_allclose(polyline_samples(square, 2.0, 2), [[2.0, 0.0], [3.0, 1.0]])
+
+
+def test_sweep_variants_score_lawnmower_lows_own_sweep_as_one(tmp_path, lake):
+    """A trial whose samples are the preset sweep itself: the variant with its spacing, margin
+    and heading scores exactly 1; a sparser sweep cut at the same sample count differs."""
+    from asvsim.world.geofence import Geofence
+    from planning.lawnmower import LawnmowerPlanner
+
+    start = np.zeros(2)
+    fence = Geofence(lake.bathymetry, start)
+    step = min(lake.bathymetry.dx, lake.bathymetry.dy)
+    preset = LawnmowerPlanner.preset("low", lake.bathymetry.bounds, fence.contains, speed=step, margin=5.0)
+    xy = polyline_samples(np.vstack([start, preset.plan(None, start)]), step, 400)
+    sweep = FakeSweep(tmp_path)
+    add(sweep, "lawnmower-low", xy, lake, {"sweep_end_sample": 400, "start": {"x_m": 0.0, "y_m": 0.0}})
+    (low,) = family_of(sweep)["lake"]["lawnmower-low"]
+    got = sweep_variants(low, factors=(1.0, 1.5), margins=(5.0,), headings=(0.0,))
+    assert got["1/5/0"] == pytest.approx(1.0, rel=1e-12)
+    assert got["1.5/5/0"] != pytest.approx(1.0, rel=1e-3)
+    assert got["own"] > 0
