@@ -57,8 +57,10 @@ def variant_rows(runs: Path) -> dict:
     family = group_family(t for t in load_trials(runs / SWEEPS["lakes"][0]) if t.planner == LAWNMOWER_LOW)
     per_world = {w: sweep_variants(runs_of(family, w, LAWNMOWER_LOW)[0]) for w in family}
     names = [k for k in next(iter(per_world.values())) if k != "own"]
+    # Below by more than round-off: lawnmower-low's own variant scores 1 +- 1e-15.
     summary = {k: {"median_ratio": float(np.median([v[k] for v in per_world.values()])),
-                   "lakes_below": sum(v[k] < 1 for v in per_world.values()), "lakes": len(per_world)}
+                   "lakes_below": sum(v[k] < 1 - 1e-9 for v in per_world.values()),
+                   "lakes": len(per_world)}
                for k in names}
     best = {w: min((v[k], k) for k in names) for w, v in per_world.items()}
     return {"variants": summary, "best_per_lake": {w: {"ratio": r, "variant": k} for w, (r, k) in best.items()},
