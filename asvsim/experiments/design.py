@@ -23,8 +23,9 @@ choice and rejected: on the lakes it fits the 4 m roughness, l ~ 7 m with sf2 ~ 
 design, at its own sweep end, a sweep of another spacing, margin or heading would have been.
 
 Kinematic, static worlds only: the truth is frame 0, and true positions are the sample
-positions. Cost: one Cholesky of n x n and one (N x n) cross-covariance per scored count
-(n up to the budget, N evaluation nodes): ~1 s at n = 2000, N = 13,764.
+positions. Cost per scored count (n samples, N evaluation nodes): the mean needs one n x n
+Cholesky and one N x n cross-covariance (~1 s at n = 2000, N = 13,764), the mean variance a
+further O(N n^2) triangular solve (~20 s there), so claim 1's search scores the mean only.
 """
 
 from __future__ import annotations
