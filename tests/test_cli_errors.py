@@ -127,3 +127,13 @@ def test_an_unwritable_out_is_one_line_exit_2(tmp_path, capsys):
         locked.chmod(0o700)
     assert code == 2 and "cannot create the output directory" in _one_line(err)
     assert not list(locked.iterdir())
+
+
+def test_a_bad_config_value_is_refused_even_where_a_flag_overrides_it(tmp_path, capsys):
+    config = tmp_path / "g.toml"
+    config.write_text('samples = "many"\n')
+    out = tmp_path / "run"
+    argv = _trial(tmp_path, "--config", str(config), "--samples", "50", "--out", str(out))
+    code, err = _run(argv, capsys)
+    assert code == 2 and not out.exists()
+    assert _one_line(err) == f"asvsim trial: error: {config}: samples: expected an integer, got 'many'"

@@ -229,6 +229,18 @@ def _coerce(key: str, value: Any, annotation: Any) -> Any:
 
 
 def _build(cls: type[T], data: Mapping[str, Any], prefix: str) -> T:
+    kwargs = _field_values(cls, data, prefix)
+    try:
+        return cls(**kwargs)
+    except ConfigError as exc:
+        raise ConfigError(_as_read(str(exc), cls, prefix)) from None
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"{prefix.rstrip('.') or cls.__name__}: {exc}") from exc
+
+
+def _field_values(cls: type, data: Mapping[str, Any], prefix: str) -> dict[str, Any]:
+    """``data``'s values for the fields of ``cls``, each coerced and range-checked (nested tables
+    built whole); ConfigError for an unknown key. ``cls``'s own cross-field rules are not run."""
     fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
     unknown = sorted(set(data) - set(fields))
     if unknown:
@@ -244,12 +256,7 @@ def _build(cls: type[T], data: Mapping[str, Any], prefix: str) -> T:
         if spec:
             _check_bounds(key, coerced, spec)
         kwargs[name] = coerced
-    try:
-        return cls(**kwargs)
-    except ConfigError as exc:
-        raise ConfigError(_as_read(str(exc), cls, prefix)) from None
-    except (TypeError, ValueError) as exc:
-        raise ConfigError(f"{prefix.rstrip('.') or cls.__name__}: {exc}") from exc
+    return kwargs
 
 
 def _as_read(message: str, cls: type, prefix: str) -> str:
@@ -266,17 +273,38 @@ def from_mapping(cls: type[T], data: Mapping[str, Any], prefix: str = "") -> T:
     Raises ConfigError naming the dotted key for unknown keys, wrong types and
     values outside the ranges declared with :func:`bounds`.
     """
+    return _build(cls, _table(cls, data, prefix), _dotted(prefix))
+
+
+def check_values(cls: type, data: Mapping[str, Any], prefix: str = "") -> None:
+    """ConfigError naming the dotted key unless every key of ``data`` is a field of ``cls`` with a
+    valid value (type, range; nested tables checked whole, with their own rules).
+
+    For a partial mapping that other keys will complete (a file before command-line
+    overrides): ``cls``'s own cross-field rules, which may depend on those keys, are not run.
+    """
+    _field_values(cls, _table(cls, data, prefix), _dotted(prefix))
+
+
+def _table(cls: type, data: Any, prefix: str) -> Mapping[str, Any]:
+    """``data``, or ConfigError naming ``prefix`` (or ``cls``) if it is not a mapping."""
     if not isinstance(data, Mapping):
         raise ConfigError(f"{prefix or cls.__name__}: expected a table, got {type(data).__name__}")
-    return _build(cls, data, prefix + "." if prefix and not prefix.endswith(".") else prefix)
+    return data
+
+
+def _dotted(prefix: str) -> str:
+    """``prefix`` ready to have a key appended ("trial" -> "trial."; "" stays "")."""
+    return prefix + "." if prefix and not prefix.endswith(".") else prefix
 
 
 def load_toml(cls: type[T], path: str | Path, overrides: Mapping[str, Any] | None = None) -> T:
     """Read ``path`` (TOML) into ``cls``, top-level ``overrides`` replacing the file's keys.
 
-    The file and the overrides are merged before anything is built, so defaults that depend
-    on which keys are given (TrialConfig's time limit) see them together. Errors name the
-    file and the key.
+    Every value of the file is checked first (:func:`check_values`), so a wrong one is an error
+    even where an override replaces it; then the file and the overrides are merged before
+    anything is built, so defaults and rules that depend on which keys are given
+    (TrialConfig's time limit) see them together. Errors name the file and the key.
     """
     path = Path(path)
     try:
@@ -293,9 +321,10 @@ def load_toml(cls: type[T], path: str | Path, overrides: Mapping[str, Any] | Non
         raise ConfigError(f"{path}: not valid TOML: {exc}") from None
     except OSError as exc:
         raise ConfigError(f"{path}: cannot read the config file ({exc.strerror or exc})") from None
-    data.update(overrides or {})
     try:
-        return from_mapping(cls, data)
+        if overrides:  # the file must be right on its own, whatever the overrides replace
+            check_values(cls, data)
+        return from_mapping(cls, {**data, **overrides} if overrides else data)
     except ConfigError as exc:
         raise ConfigError(f"{path}: {exc}") from None
 

@@ -13,7 +13,7 @@ import typing
 import pytest
 
 import asvsim
-from asvsim.core.config import dotted_key, from_mapping, load_toml
+from asvsim.core.config import check_values, dotted_key, from_mapping, load_toml
 from asvsim.experiments.config import SweepConfig
 from asvsim.mission.config import GPConfig, TrialConfig
 
@@ -160,3 +160,38 @@ def test_the_budget_means_the_same_in_python_toml_and_the_command_line(tmp_path)
     assert resolve_config(args) == TrialConfig(samples=500)
     args = build_parser().parse_args(["trial", "--config", str(path), "--duration", "30"])
     assert resolve_config(args) == TrialConfig(samples=500, duration_s=30.0)
+
+
+@pytest.mark.parametrize("text, overrides, message", [
+    ('samples = "many"\n', {"samples": 50}, "samples: expected an integer, got 'many'"),
+    ('rho0 = "x"\n', {"rho0": 0.5}, "rho0: expected a number, got 'x'"),
+    ("world = 5\n", {"world": "lake"}, "world: expected a string, got 5"),
+    ('planner = "greedy"\n', {"planner": "random"}, "planner: 'greedy' is not one of"),
+    ("[gp]\nnoise_var = -1.0\n", {"samples": 5}, "gp.noise_var: -1.0 must be"),
+])
+def test_a_bad_value_in_the_file_is_refused_even_where_an_override_replaces_it(
+        tmp_path, text, overrides, message):
+    path = tmp_path / "t.toml"
+    path.write_text(text)
+    with pytest.raises(asvsim.ConfigError, match=f"^{path}: ") as info:
+        load_toml(TrialConfig, path, overrides)
+    assert message in str(info.value)
+
+
+def test_the_file_alone_may_rely_on_overrides_for_rules_across_keys(tmp_path):
+    # duration_s = 0 needs a sample count; the command line's --samples gives it.
+    path = tmp_path / "t.toml"
+    path.write_text("duration_s = 0.0\n")
+    assert load_toml(TrialConfig, path, {"samples": 7}) == TrialConfig(samples=7, duration_s=0.0)
+    with pytest.raises(asvsim.ConfigError, match="give a sample count"):
+        load_toml(TrialConfig, path)
+
+
+def test_check_values_checks_keys_and_values_but_not_rules_across_keys():
+    check_values(TrialConfig, {"duration_s": 0.0})  # valid once samples is given
+    with pytest.raises(asvsim.ConfigError, match="^unknown key trial.sampels "):
+        check_values(TrialConfig, {"sampels": 3}, prefix="trial")
+    with pytest.raises(asvsim.ConfigError, match=r"^trial\.gp: expected a table, got int"):
+        check_values(TrialConfig, {"gp": 3}, prefix="trial")
+    with pytest.raises(asvsim.ConfigError, match="^trial: expected a table, got list"):
+        check_values(TrialConfig, [], prefix="trial")
