@@ -14,7 +14,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from asvsim.errors import ConfigError, ExecutorError, SweepError
-from asvsim.core.config import load_toml
+from asvsim.core.config import check_values, load_toml
 from asvsim.core.interrupts import sigterm_interrupts
 from asvsim.experiments.executors import default_workers, make_executor
 from asvsim.experiments.sweep import (DEFAULT_CONFIG_CLS, DEFAULT_RUNNER, replace_axes,
@@ -100,26 +100,42 @@ def _error(command: str, exc: Exception) -> int:
     return 2
 
 
-def build_sweep(args: argparse.Namespace) -> tuple[SweepConfig, Path]:
-    """The sweep configuration and directory that the flags ask for."""
+def build_sweep(args: argparse.Namespace, config_cls: type | None = None
+                ) -> tuple[SweepConfig, Path, str | None]:
+    """The sweep configuration and directory that the flags ask for, and what to name in an
+    error of the whole sweep: the sweep file it was read from (None: none was), marked when
+    flags changed it. With ``config_cls``, the file's ``[trial]`` values are checked as its
+    fields before the flags replace any (check_values), so a wrong one names the file."""
     out = args.out
-    if args.config is not None:
-        sweep = load_toml(SweepConfig, args.config)
-    elif out is not None and (out / "sweep.toml").is_file():
-        sweep = sweep_from_dir(out)
-    else:
-        sweep = SweepConfig()
+    source = args.config
+    if source is None and out is not None and (out / "sweep.toml").is_file():
+        source = out / "sweep.toml"
+    read = load_toml(SweepConfig, source) if source is not None else SweepConfig()
+    if source is not None and config_cls is not None:
+        _named(str(source), check_values, config_cls, read.trial, "trial")
     if out is None:
         out = Path("runs") / datetime.now(timezone.utc).strftime("sweep-%Y%m%dT%H%M%SZ")
     overrides = {k: v for k, v in (("samples", args.samples), ("duration_s", args.duration),
                                    ("capacity", args.capacity)) if v is not None}
     try:
-        sweep = replace_axes(sweep, worlds=_listed(args.world), planners=_listed(args.planner),
+        sweep = replace_axes(read, worlds=_listed(args.world), planners=_listed(args.planner),
                              platforms=_listed(args.platform), rho0=_listed(args.rho0, float),
                              seeds=args.seeds, figures=args.figures, trial=overrides)
     except ConfigError as exc:
         raise ConfigError(f"flags: {exc}") from None
-    return sweep, out
+    if source is not None and sweep != read:
+        source = f"{source} (with the command-line flags)"
+    return sweep, out, None if source is None else str(source)
+
+
+def _named(source: str | None, check, *items):
+    """``check(*items)``, a ConfigError prefixed with ``source`` (the sweep file) if there is one."""
+    try:
+        return check(*items)
+    except ConfigError as exc:
+        if source is None:
+            raise
+        raise ConfigError(f"{source}: {exc}") from None
 
 
 def cmd_sweep(args: argparse.Namespace, *, runner: str = DEFAULT_RUNNER,
@@ -138,12 +154,12 @@ def cmd_sweep(args: argparse.Namespace, *, runner: str = DEFAULT_RUNNER,
 
 def _sweep(args: argparse.Namespace, runner: str, config_cls, trial_check) -> int:
     try:
-        sweep, out = build_sweep(args)
         if isinstance(config_cls, str):
             config_cls = resolve(config_cls)
-        specs = expand(sweep, config_cls)
+        sweep, out, source = build_sweep(args, config_cls)
+        specs = _named(source, expand, sweep, config_cls)
         n = len(specs)
-        for warning in (trial_check(specs) if trial_check is not None else ()) or ():
+        for warning in (_named(source, trial_check, specs) if trial_check is not None else ()) or ():
             print(f"asvsim sweep: warning: {warning}", file=sys.stderr)
         executor = make_executor(args.workers, args.scheduler, args.connect_timeout)
     except (ConfigError, ExecutorError, SweepError) as exc:

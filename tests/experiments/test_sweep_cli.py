@@ -36,9 +36,37 @@ def test_bad_sweep_config_is_an_error_naming_the_key(tmp_path, capsys, toml, key
     out = tmp_path / "out"
     assert main(["sweep", "--config", str(cfg), "--out", str(out), "--no-progress"]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("asvsim sweep: error:")
+    assert err.startswith(f"asvsim sweep: error: {cfg}: "), err  # every error names the file
     assert re.search(key, err), err
     assert _no_trials_started(out) and not (out / "results.csv").exists()
+
+
+@pytest.mark.parametrize("toml, flags, message", [
+    # The file's own value is wrong, whatever the flag puts in its place.
+    ('[trial]\nsamples = "many"\n', ["--samples", "5"], "{cfg}: trial.samples: expected an integer"),
+    # The file is right; the flag's value is not: the message says the flags took part.
+    ('[trial]\nsamples = 5\n', ["--samples", "-5"],
+     "{cfg} (with the command-line flags): trial.samples: -5 must be >= 1"),
+    ('planners = ["random"]\n', ["--world", "lake:x"],
+     "{cfg} (with the command-line flags): worlds: world 'lake:x'"),
+])
+def test_sweep_file_errors_with_flags_name_the_file_and_the_flags(tmp_path, capsys, toml, flags, message):
+    cfg = tmp_path / "sweep.toml"
+    cfg.write_text(toml)
+    out = tmp_path / "out"
+    assert main(["sweep", "--config", str(cfg), "--out", str(out), "--no-progress", *flags]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("asvsim sweep: error: " + message.format(cfg=cfg)), err
+    assert len(err.strip().splitlines()) == 1 and _no_trials_started(out)
+
+
+def test_resumed_sweep_errors_name_its_sweep_toml(tmp_path, capsys):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "sweep.toml").write_text('[trial]\nsamples = -3\n')
+    assert main(["sweep", "--out", str(out), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"asvsim sweep: error: {out / 'sweep.toml'}: trial.samples: -3 must be >= 1"), err
 
 
 def test_bad_flags_are_errors(tmp_path, capsys):
