@@ -107,10 +107,12 @@ def build_sweep(args: argparse.Namespace, config_cls: type | None = None
     flags changed it. With ``config_cls``, the file's ``[trial]`` values are checked as its
     fields before the flags replace any (check_values), so a wrong one names the file."""
     out = args.out
-    source = args.config
-    if source is None and out is not None and (out / "sweep.toml").is_file():
-        source = out / "sweep.toml"
-    read = load_toml(SweepConfig, source) if source is not None else SweepConfig()
+    if args.config is not None:
+        source, read = args.config, load_toml(SweepConfig, args.config)
+    elif out is not None and (out / "sweep.toml").is_file():
+        source, read = out / "sweep.toml", sweep_from_dir(out)
+    else:
+        source, read = None, SweepConfig()
     if source is not None and config_cls is not None:
         _named(str(source), check_values, config_cls, read.trial, "trial")
     if out is None:
