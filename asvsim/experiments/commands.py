@@ -16,7 +16,7 @@ from pathlib import Path
 from asvsim.errors import ConfigError, ExecutorError, SweepError
 from asvsim.core.config import check_values, load_toml
 from asvsim.core.interrupts import sigterm_interrupts
-from asvsim.experiments.executors import default_workers, make_executor
+from asvsim.experiments.executors import check_timeout, default_workers, make_executor
 from asvsim.experiments.sweep import (DEFAULT_CONFIG_CLS, DEFAULT_RUNNER, replace_axes,
                                       resolve, run_sweep, sweep_from_dir)
 from asvsim.experiments.config import SweepConfig, check_trials, expand
@@ -44,6 +44,14 @@ def _listed(values: list[str] | None, kind=str) -> list | None:
         return [kind(v.strip()) for value in values for v in value.split(",") if v.strip()]
     except ValueError as exc:
         raise ConfigError(f"bad flag value: {exc}") from None
+
+
+def _timeout(text: str) -> float:
+    """--connect-timeout's value [s], refused at parse time unless finite and > 0."""
+    try:
+        return check_timeout(float(text))
+    except (ValueError, ExecutorError):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number of seconds > 0") from None
 
 
 def register(subparsers) -> None:
@@ -74,7 +82,7 @@ def register(subparsers) -> None:
                    help=f"local worker processes (default {default_workers()})")
     p.add_argument("--scheduler", help="dask.distributed scheduler address (tcp://host:port); "
                                        "workers need the --out directory on a shared disk")
-    p.add_argument("--connect-timeout", type=float, default=10.0, metavar="SECONDS",
+    p.add_argument("--connect-timeout", type=_timeout, default=10.0, metavar="SECONDS",
                    help="how long to try reaching --scheduler (default 10)")
     p.add_argument("--force", action="store_true",
                    help="run other settings than the --out folder's sweep.toml (its finished "

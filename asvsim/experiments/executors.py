@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import ctypes
+import math
 import multiprocessing
 import os
 import signal
@@ -183,6 +184,8 @@ class DaskExecutor:
         except ImportError as exc:
             raise ExecutorError("--scheduler needs dask.distributed: "
                                 "pip install 'asvsim[dask]'") from exc
+        check_timeout(timeout_s)
+        _check_address(address)
         try:
             self._client = Client(address, timeout=f"{timeout_s}s", set_as_default=False)
         except (OSError, TimeoutError, ValueError) as exc:
@@ -216,6 +219,33 @@ class DaskExecutor:
 
     def close(self) -> None:
         self._client.close()
+
+
+def check_timeout(seconds: float) -> float:
+    """``seconds`` (the time to try reaching a scheduler [s]), or ExecutorError naming
+    --connect-timeout unless it is finite and > 0."""
+    if not (isinstance(seconds, (int, float)) and math.isfinite(seconds) and seconds > 0):
+        raise ExecutorError(f"--connect-timeout: {seconds!r} is not a finite number of seconds > 0")
+    return float(seconds)
+
+
+def _check_address(address: str) -> None:
+    """ExecutorError naming --scheduler (and dask's reason) if ``address`` cannot be a scheduler's.
+
+    Checked before connecting because dask's Client, given a malformed address, fails without
+    closing itself and then prints a traceback when it is collected (distributed 2026.11).
+    """
+    from distributed.comm.addressing import parse_address
+    from distributed.comm.registry import get_backend
+
+    try:
+        scheme, location = parse_address(address)
+        get_backend(scheme).get_address_host_port(location)
+    except NotImplementedError:
+        pass  # a scheme without host:port (inproc, ucx): nothing more to check here
+    except ValueError as exc:
+        raise ExecutorError(f"--scheduler: {address!r} is not a scheduler address like "
+                            f"tcp://host:port ({exc})") from None
 
 
 def make_executor(workers: int | None = None, scheduler: str | None = None,

@@ -1,7 +1,9 @@
 """`asvsim sweep` / `asvsim plot` command lines: bad input fails clearly before any trial starts."""
 
 import argparse
+import gc
 import re
+import sys
 
 import pytest
 
@@ -131,3 +133,39 @@ def test_a_sweep_with_a_trial_that_cannot_plan_is_refused_before_any_folder(tmp_
     assert re.match(r"asvsim sweep: error: trial pond-\w+__informative__kinematic__rho0\.6__seed0: "
                     r"planning\.n_waypoints = 10 exceeds the \d cells", err[0])
     assert not out.exists()
+
+
+@pytest.mark.parametrize("value", ["nan", "inf", "-1", "0", "soon"])
+def test_a_connect_timeout_that_is_not_positive_and_finite_is_refused_at_parse_time(capsys, value):
+    with pytest.raises(SystemExit) as info:
+        main(["sweep", "--scheduler", "tcp://127.0.0.1:9", "--connect-timeout", value])
+    assert info.value.code == 2
+    last = capsys.readouterr().err.strip().splitlines()[-1]
+    assert last == f"asvsim sweep: error: argument --connect-timeout: {value!r} is not a finite number of seconds > 0"
+
+
+@pytest.mark.parametrize("address, reason", [
+    ("notaurl", "missing port number"),
+    ("foo://x:1", "unknown address scheme 'foo'"),
+    ("tcp://h:abc", "invalid literal for int()"),
+])
+def test_a_malformed_scheduler_address_is_refused_and_leaves_nothing_behind(monkeypatch, address, reason):
+    pytest.importorskip("distributed")
+    from asvsim.errors import ExecutorError
+    from asvsim.experiments.executors import make_executor
+
+    unraisable = []  # a half-made dask Client prints a traceback when collected
+    monkeypatch.setattr(sys, "unraisablehook", unraisable.append)
+    with pytest.raises(ExecutorError, match=rf"^--scheduler: '{re.escape(address)}' is not a scheduler "
+                                            rf"address like tcp://host:port \(.*{re.escape(reason)}"):
+        make_executor(scheduler=address, timeout_s=2.0)
+    gc.collect()
+    assert unraisable == []
+
+
+def test_a_connect_timeout_given_in_python_is_checked_too():
+    from asvsim.errors import ExecutorError
+    from asvsim.experiments.executors import make_executor
+
+    with pytest.raises(ExecutorError, match=r"^--connect-timeout: nan is not a finite number"):
+        make_executor(scheduler="tcp://127.0.0.1:9", timeout_s=float("nan"))
