@@ -141,7 +141,8 @@ def test_a_connect_timeout_that_is_not_positive_and_finite_is_refused_at_parse_t
         main(["sweep", "--scheduler", "tcp://127.0.0.1:9", "--connect-timeout", value])
     assert info.value.code == 2
     last = capsys.readouterr().err.strip().splitlines()[-1]
-    assert last == f"asvsim sweep: error: argument --connect-timeout: {value!r} is not a finite number of seconds > 0"
+    assert last == (f"asvsim sweep: error: argument --connect-timeout: {value!r} is not a finite "
+                    "number of seconds > 0")
 
 
 @pytest.mark.parametrize("address, reason", [
