@@ -12,7 +12,7 @@ from .exact import ExactGP
 from .kernels import SquaredExponentialARD
 from .loo import DEFAULT_LOG_RANGE, fit_hyperparameters, loo_log_likelihood
 from .refit import MIN_IMPROVEMENT, PIN_TOL, Hyperparameters, RefitReport, parameter_names
-from .sogp import GAMMA_FLOOR, MAX_MEAN_VAR_RATIO, SOGPBreakdown, SparseOnlineGP
+from .sogp import GAMMA_FLOOR, MAX_MEAN_VAR_RATIO, SOGPBreakdown, SparseOnlineGP, sogp_memory_bytes
 
 limit_blas_threads()  # after the imports above, which load numpy's and scipy's BLAS
 
@@ -28,6 +28,7 @@ __all__ = [
     "SOGPBreakdown",
     "SparseOnlineGP",
     "SquaredExponentialARD",
+    "sogp_memory_bytes",
     "fit_hyperparameters",
     "loo_log_likelihood",
     "parameter_names",

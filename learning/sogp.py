@@ -80,6 +80,12 @@ GAMMA_FLOOR = 1e-7
 MAX_MEAN_VAR_RATIO = 3.0
 
 
+def sogp_memory_bytes(capacity: int) -> int:
+    """Bytes a :class:`SparseOnlineGP` of ``capacity`` holds: its two (capacity + 1)^2 float64
+    matrices C and Q; everything else it keeps is O(capacity) (an estimate, before building)."""
+    return 2 * (capacity + 1) ** 2 * 8
+
+
 def check_mean_var_ratio(kernel: SquaredExponentialARD) -> None:
     """Raise ``ValueError`` if the kernel's sb2 exceeds MAX_MEAN_VAR_RATIO x sf2."""
     if kernel.mean_var > MAX_MEAN_VAR_RATIO * kernel.signal_var:

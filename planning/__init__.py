@@ -10,7 +10,7 @@ from learning._threads import limit_blas_threads
 
 from .area import Area
 from .dp import DPCost, DPResult, dp_cost, informative_dp
-from .grid import CandidateGrid
+from .grid import CandidateGrid, grid_memory_bytes
 from .informative import InformativePlanner
 from .informative_path import InformativePathPlanner
 from .lawnmower import PRESET_SAMPLES, LawnmowerPlanner, NoSweepError
@@ -44,6 +44,7 @@ __all__ = [
     "RandomPlanner",
     "RouteResult",
     "dp_cost",
+    "grid_memory_bytes",
     "informative_dp",
     "make_planner",
     "measurement_cov",

@@ -22,6 +22,10 @@ from .area import Area, MaskLike
 LAYOUTS = ("centres", "edge")
 #: Points per side of the sub-lattice searched for a water point in an "edge" node's cell.
 EDGE_SEARCH = 9
+#: Peak bytes per lattice node of building a CandidateGrid, its mask's evaluation included:
+#: measured (tracemalloc) over the lake's geofence at 300 x 300 and 600 x 600 nodes, 122 for
+#: "centres" and 155 for "edge", rounded up. An estimate, to refuse a shape before building it.
+GRID_BYTES_PER_NODE = 160
 #: Directions in which an "edge" candidate must have ``margin`` of water around it.
 _CLEARANCE_DIRS = np.array([[np.cos(a), np.sin(a)] for a in np.arange(8) * np.pi / 4])
 
@@ -147,6 +151,12 @@ class CandidateGrid:
 
     def __repr__(self) -> str:
         return f"CandidateGrid(bounds={self.bounds}, shape={self.shape}, feasible={self.size})"
+
+
+def grid_memory_bytes(shape) -> int:
+    """Estimated peak bytes of building a CandidateGrid of ``shape`` (ny, nx), before building it."""
+    ny, nx = shape
+    return int(ny) * int(nx) * GRID_BYTES_PER_NODE
 
 
 def _step(coords: np.ndarray, side: float) -> float:

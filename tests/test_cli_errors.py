@@ -137,3 +137,19 @@ def test_a_bad_config_value_is_refused_even_where_a_flag_overrides_it(tmp_path, 
     code, err = _run(argv, capsys)
     assert code == 2 and not out.exists()
     assert _one_line(err) == f"asvsim trial: error: {config}: samples: expected an integer, got 'many'"
+
+
+@pytest.mark.parametrize("setting, argv, start", [
+    ("capacity", ["--capacity", "1000000000"], "capacity = 1000000000: the SOGP of 1000000000 basis vectors"),
+    ("grid", ["--config", "{config}"], "planning.grid_shape = [2000, 2000]: the plan's dynamic programme"),
+])
+def test_a_setting_whose_memory_cannot_fit_is_one_line_exit_2_naming_it(tmp_path, capsys, setting, argv,
+                                                                       start):
+    config = tmp_path / "g.toml"
+    config.write_text("[planning]\ngrid_shape = [2000, 2000]\n")
+    out = tmp_path / "run"
+    argv = [a.format(config=config) for a in argv]
+    code, err = _run(_trial(tmp_path, *argv, "--out", str(out)), capsys)
+    assert code == 2 and not out.exists()
+    assert _one_line(err).startswith(f"asvsim trial: error: {start}")
+    assert "GiB of memory here" in err

@@ -8,7 +8,9 @@ could only fail or hang later:
   water smaller than the boat itself;
 * the planner's settings (ConfigError, naming the dotted key): ``planning.n_waypoints`` above
   the informative planner's candidate cells on reachable water, a ``planning.grid_shape`` with
-  none, or whose dynamic programme cannot fit in this machine's memory;
+  none, or whose dynamic programme (or the grid itself) cannot fit in this machine's memory,
+  refused before the grid is built; ``capacity``, when the SOGP and the map scoring of that
+  many basis vectors cannot fit;
   ``planning.lawnmower_margin_m`` leaving no sweep line; the random planner's water a vanishing
   part of the world's box.
 
@@ -22,14 +24,17 @@ as depths in a plausible range, so a non-depth field (the ocean's grey levels) p
 from __future__ import annotations
 
 import os
+import resource
 from dataclasses import dataclass
 
 import numpy as np
-from planning import CandidateGrid, NoSweepError, dp_cost, make_planner
+from learning import sogp_memory_bytes
+from planning import CandidateGrid, NoSweepError, dp_cost, grid_memory_bytes, make_planner
 
 from asvsim.errors import ConfigError, WorldError
 from asvsim.mission.config import TrialConfig
 from asvsim.mission.loop import build_planner
+from asvsim.mission.scoring import scorer_memory_bytes
 from asvsim.world.catalogue import World
 from asvsim.world.geofence import Geofence
 
@@ -39,6 +44,10 @@ from asvsim.world.geofence import Geofence
 DP_SECONDS_PER_GAIN = 5e-7
 #: The planners that pick candidates of a grid, and the planning key naming its layout.
 GRID_PLANNERS = {"informative": "informative_layout", "informative-path": "path_layout"}
+#: A lower estimate of the share of a fine candidate grid's cells on reachable water, as a
+#: fraction of the reachable share of the world's nodes (about 1 on a fine grid): the DP's
+#: memory is estimated with it before the grid is built, and checked exactly after.
+GRID_FILL_LOWER = 0.5
 #: A plan estimated to take longer than this [s] of wall time is warned about (the default
 #: 12 x 12 grid with 10 waypoints: about 0.1 s).
 SLOW_PLAN_S = 10.0
@@ -60,15 +69,17 @@ def check_trial(cfg: TrialConfig, world: World, *, planner: bool = True,
     """Check ``cfg`` on ``world`` before anything runs (see the module docstring).
 
     ``planner`` False skips the planner's checks (a trial given its own planner);
-    ``memory_bytes``: the memory a plan may use (None: this machine's physical memory).
+    ``memory_bytes``: the memory the learner and a plan may use (None: :func:`memory_limit`).
     """
     start = world.check_start(cfg.start_xy if cfg.start_xy is not None else world.default_start)
     fence = Geofence(world.bathymetry, start)
     check_water(cfg, world, fence)
+    have = memory_limit() if memory_bytes is None else memory_bytes
+    check_learner_memory(cfg, world, have)
     warnings = [w for w in (constant_field_warning(world),) if w]
     built = None
     if planner:
-        built = checked_planner(cfg, world, fence, _physical_memory() if memory_bytes is None else memory_bytes)
+        built = checked_planner(cfg, world, fence, have)
         warnings += [w for w in (slow_plan_warning(cfg, built),) if w]
     return Checked(start, fence, built, tuple(warnings))
 
@@ -121,6 +132,8 @@ def checked_planner(cfg: TrialConfig, world: World, fence: Geofence, memory_byte
     planning = cfg.planning
     if cfg.planner == "random":
         _check_random(cfg, world, fence)
+    if cfg.planner in GRID_PLANNERS:
+        _check_grid_memory(cfg, fence, memory_bytes)  # before the grid is built
     try:
         planner = build_planner(cfg, world, fence)
     except NoSweepError:
@@ -159,23 +172,58 @@ def _grid_message(cfg: TrialConfig, world: World, fence: Geofence, exc: ValueErr
     return f"planning: {exc}"
 
 
-def _check_dp_memory(cfg: TrialConfig, cells: int, have: int | None) -> None:
-    """ConfigError if the DP's working memory exceeds ``have`` bytes (None: no limit)."""
-    need = dp_cost(cells, cfg.planning.n_waypoints).memory_bytes
+def check_learner_memory(cfg: TrialConfig, world: World, have: int | None) -> None:
+    """ConfigError naming ``capacity`` if the SOGP of ``cfg.capacity`` basis vectors and the map
+    scoring over the world's evaluation nodes need more than ``have`` bytes (None: no limit)."""
+    nodes = len(world.eval_grid.points)
+    need = sogp_memory_bytes(cfg.capacity) + scorer_memory_bytes(nodes, cfg.capacity)
+    _refuse_over(have, need, f"capacity = {cfg.capacity}: the SOGP of {cfg.capacity} basis vectors and "
+                             f"its scoring over {nodes} evaluation nodes", "lower capacity")
+
+
+def _check_grid_memory(cfg: TrialConfig, fence: Geofence, have: int | None) -> None:
+    """ConfigError naming ``planning.grid_shape`` if the informative DP over the cells the grid
+    would hold (a lower estimate: GRID_FILL_LOWER) or building the grid itself would need more
+    than ``have`` bytes (None: no limit); run before the grid is built."""
+    ny, nx = cfg.planning.grid_shape
+    if cfg.planner == "informative":
+        cells = max(1, int(GRID_FILL_LOWER * ny * nx * float(np.mean(fence.reachable))))
+        _check_dp_memory(cfg, cells, have, estimated=True)
+    _refuse_over(have, grid_memory_bytes((ny, nx)),
+                 f"planning.grid_shape = {[ny, nx]}: building the candidate grid of {ny * nx} nodes",
+                 "use a coarser planning.grid_shape")
+
+
+def _check_dp_memory(cfg: TrialConfig, cells: int, have: int | None, estimated: bool = False) -> None:
+    """ConfigError if the DP's working memory over ``cells`` cells (``estimated``: before the
+    grid is built) exceeds ``have`` bytes (None: no limit)."""
+    n = cfg.planning.n_waypoints
+    _refuse_over(have, dp_cost(cells, n).memory_bytes,
+                 f"planning.grid_shape = {list(cfg.planning.grid_shape)}: the plan's dynamic "
+                 f"programme over {'about ' if estimated else ''}{cells} cells and {n} waypoints",
+                 "use a coarser planning.grid_shape or fewer planning.n_waypoints")
+
+
+def _refuse_over(have: int | None, need: int, what: str, fix: str) -> None:
+    """ConfigError "{what} needs N GiB, more than the M GiB of memory here; {fix}" if ``need``
+    bytes exceed ``have`` (None: no limit)."""
     if have is not None and need > have:
-        raise ConfigError(f"planning.grid_shape = {list(cfg.planning.grid_shape)}: the plan's "
-                          f"dynamic programme over {cells} cells and {cfg.planning.n_waypoints} "
-                          f"waypoints needs {need / 2**30:.3g} GiB, more than the "
-                          f"{have / 2**30:.3g} GiB of memory here; use a coarser planning.grid_shape or fewer "
-                          "planning.n_waypoints")
+        raise ConfigError(f"{what} needs {need / 2**30:.3g} GiB, more than the {have / 2**30:.3g} "
+                          f"GiB of memory here; {fix}")
 
 
-def _physical_memory() -> int | None:
-    """Bytes of physical memory, or None where the OS does not say."""
+def memory_limit() -> int | None:
+    """Bytes this process may use: the physical memory, or the address-space limit (``ulimit
+    -v``) if lower; None where the OS says neither."""
+    limits = []
     try:
-        return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+        limits.append(os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
     except (AttributeError, OSError, ValueError):
-        return None
+        pass
+    soft, _ = resource.getrlimit(resource.RLIMIT_AS)
+    if soft != resource.RLIM_INFINITY:
+        limits.append(soft)
+    return min(limits) if limits else None
 
 
 def slow_plan_warning(cfg: TrialConfig, planner) -> str | None:

@@ -48,6 +48,13 @@ NLPD_VAR_FLOOR = 0.01
 Z95 = 1.959963984540054
 
 
+def scorer_memory_bytes(nodes: int, capacity: int) -> int:
+    """Bytes a :class:`MapScorer` over ``nodes`` evaluation nodes needs with up to ``capacity`` BV
+    inputs: K (nodes, capacity) and G (capacity, capacity), each twice (the old and the new
+    while the BV set grows), float64 (an estimate, before building)."""
+    return 2 * (nodes * capacity + capacity**2) * 8
+
+
 class MapScorer:
     """MSE, NMSE and mean predictive variance of a model over fixed nodes ``points`` (N, 2) [m]."""
 

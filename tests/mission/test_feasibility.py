@@ -8,7 +8,13 @@ recomputed by brute force over the grid's cell centres."""
 import json
 import logging
 import math
+import os
+import re
+import resource
+import subprocess
+import sys
 import time
+import tracemalloc
 
 import numpy as np
 import pytest
@@ -18,6 +24,9 @@ from asvsim.mission.config import PlanningConfig, TrialConfig, load_config
 from asvsim.mission.feasibility import DP_SECONDS_PER_GAIN, SLOW_PLAN_S, check_trial
 from asvsim.mission.run import run_trial
 from asvsim.world.catalogue import load_world
+from asvsim.world.geofence import Geofence
+from planning import CandidateGrid, grid_memory_bytes
+from planning.grid import GRID_BYTES_PER_NODE
 
 GiB = 2**30
 
@@ -172,3 +181,78 @@ def test_a_moved_default_start_is_logged_and_recorded_in_summary_not_config(worl
     record = _strict((tmp_path / "explicit" / "summary.json").read_text())
     assert (record["start"]["x_m"], record["start"]["y_m"]) == (2.0, 2.0)
     assert record["start_moved_from"] is None
+
+
+def _peak_bytes(fn):
+    """(fn's exception or result, the peak of numpy/Python allocations [bytes] while it ran)."""
+    tracemalloc.start()
+    try:
+        try:
+            outcome = fn()
+        except ConfigError as exc:
+            outcome = exc
+        return outcome, tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+
+
+def test_a_grid_whose_plan_cannot_fit_is_refused_before_the_grid_is_built():
+    world = load_world("lake")
+    share = float(np.mean(Geofence(world.bathymetry, world.default_start).reachable))
+    cfg = TrialConfig(platform="kinematic", samples=5, planning=PlanningConfig(grid_shape=(2000, 2000)))
+    error, peak = _peak_bytes(lambda: check_trial(cfg, world, memory_bytes=64 * GiB))
+    cells = int(0.5 * 2000 * 2000 * share)  # the lower estimate of the cells on water
+    need = 2 * 10 * cells * cells * 8  # the DP's two (n, k, k) float64 buffers
+    assert isinstance(error, ConfigError)
+    assert str(error).startswith(f"planning.grid_shape = [2000, 2000]: the plan's dynamic programme "
+                                 f"over about {cells} cells and 10 waypoints needs "
+                                 f"{need / GiB:.3g} GiB, more than the 64 GiB")
+    assert peak < 16 * 2**20  # building the grid would take 4e6 nodes x >= 100 B
+
+
+@pytest.mark.parametrize("planner, n_waypoints", [("informative", 1), ("informative-path", 10)])
+def test_a_grid_too_large_to_build_is_refused_before_it_is_built(planner, n_waypoints):
+    # One waypoint: the DP needs no buffers; the path planner has no DP: the grid itself is the limit.
+    cfg = TrialConfig(platform="kinematic", samples=5, planner=planner,
+                      planning=PlanningConfig(grid_shape=(2000, 2000), n_waypoints=n_waypoints))
+    error, peak = _peak_bytes(lambda: check_trial(cfg, load_world("lake"), memory_bytes=GiB // 2))
+    assert str(error).startswith("planning.grid_shape = [2000, 2000]: building the candidate grid of "
+                                 f"4000000 nodes needs {4e6 * GRID_BYTES_PER_NODE / GiB:.3g} GiB")
+    assert peak < 16 * 2**20
+
+
+@pytest.mark.parametrize("layout", ["centres", "edge"])
+def test_the_grid_memory_estimate_bounds_what_building_a_grid_takes(layout):
+    world = load_world("lake")
+    fence = Geofence(world.bathymetry, world.default_start)
+    grid, peak = _peak_bytes(lambda: CandidateGrid(world.bathymetry.bounds, shape=(200, 250),
+                                                   mask=fence.contains, layout=layout))
+    assert grid.size > 0
+    assert 0.5 * grid_memory_bytes((200, 250)) < peak <= grid_memory_bytes((200, 250))
+
+
+def test_a_capacity_whose_learner_cannot_fit_is_refused_naming_capacity():
+    world = load_world("lake")
+    nodes = len(world.eval_grid.points)
+    m = 10**9
+    need = 2 * (m + 1) ** 2 * 8 + 2 * (nodes * m + m * m) * 8  # SOGP's C, Q; the scorer's K, G twice
+    with pytest.raises(ConfigError, match=rf"^capacity = {m}: the SOGP of {m} basis vectors and its "
+                                          rf"scoring over {nodes} evaluation nodes needs "
+                                          + re.escape(f"{need / GiB:.3g} GiB, more than the 64 GiB")):
+        check_trial(TrialConfig(platform="kinematic", samples=5, capacity=m), world, memory_bytes=64 * GiB)
+    # The boundary: the default capacity fits in exactly what it needs, not a byte less.
+    m = 100
+    need = 2 * (m + 1) ** 2 * 8 + 2 * (nodes * m + m * m) * 8
+    cfg = TrialConfig(platform="kinematic", samples=5, planner="lawnmower-low")
+    check_trial(cfg, world, memory_bytes=need)
+    with pytest.raises(ConfigError, match="^capacity = 100: "):
+        check_trial(cfg, world, memory_bytes=need - 1)
+
+
+def test_the_memory_limit_is_the_address_space_limit_when_lower_than_the_physical_memory():
+    limit = 3 * GiB  # below any machine's physical memory the suite runs on, above a Python's needs
+    code = "from asvsim.mission.feasibility import memory_limit; print(memory_limit())"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         preexec_fn=lambda: resource.setrlimit(resource.RLIMIT_AS, (limit, limit)))
+    physical = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    assert int(out.stdout) == min(limit, physical)
