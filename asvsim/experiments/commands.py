@@ -14,9 +14,9 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from asvsim.errors import ConfigError, ExecutorError, SweepError
-from asvsim.core.config import load_toml
+from asvsim.core.config import check_values, load_toml
 from asvsim.core.interrupts import sigterm_interrupts
-from asvsim.experiments.executors import default_workers, make_executor
+from asvsim.experiments.executors import check_timeout, default_workers, make_executor
 from asvsim.experiments.sweep import (DEFAULT_CONFIG_CLS, DEFAULT_RUNNER, replace_axes,
                                       resolve, run_sweep, sweep_from_dir)
 from asvsim.experiments.config import SweepConfig, check_trials, expand
@@ -44,6 +44,14 @@ def _listed(values: list[str] | None, kind=str) -> list | None:
         return [kind(v.strip()) for value in values for v in value.split(",") if v.strip()]
     except ValueError as exc:
         raise ConfigError(f"bad flag value: {exc}") from None
+
+
+def _timeout(text: str) -> float:
+    """--connect-timeout's value [s], refused at parse time unless finite and > 0."""
+    try:
+        return check_timeout(float(text))
+    except (ValueError, ExecutorError):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number of seconds > 0") from None
 
 
 def register(subparsers) -> None:
@@ -74,7 +82,7 @@ def register(subparsers) -> None:
                    help=f"local worker processes (default {default_workers()})")
     p.add_argument("--scheduler", help="dask.distributed scheduler address (tcp://host:port); "
                                        "workers need the --out directory on a shared disk")
-    p.add_argument("--connect-timeout", type=float, default=10.0, metavar="SECONDS",
+    p.add_argument("--connect-timeout", type=_timeout, default=10.0, metavar="SECONDS",
                    help="how long to try reaching --scheduler (default 10)")
     p.add_argument("--force", action="store_true",
                    help="run other settings than the --out folder's sweep.toml (its finished "
@@ -100,26 +108,44 @@ def _error(command: str, exc: Exception) -> int:
     return 2
 
 
-def build_sweep(args: argparse.Namespace) -> tuple[SweepConfig, Path]:
-    """The sweep configuration and directory that the flags ask for."""
+def build_sweep(args: argparse.Namespace, config_cls: type | None = None
+                ) -> tuple[SweepConfig, Path, str | None]:
+    """The sweep configuration and directory that the flags ask for, and what to name in an
+    error of the whole sweep: the sweep file it was read from (None: none was), marked when
+    flags changed it. With ``config_cls``, the file's ``[trial]`` values are checked as its
+    fields before the flags replace any (check_values), so a wrong one names the file."""
     out = args.out
     if args.config is not None:
-        sweep = load_toml(SweepConfig, args.config)
+        source, read = args.config, load_toml(SweepConfig, args.config)
     elif out is not None and (out / "sweep.toml").is_file():
-        sweep = sweep_from_dir(out)
+        source, read = out / "sweep.toml", sweep_from_dir(out)
     else:
-        sweep = SweepConfig()
+        source, read = None, SweepConfig()
+    if source is not None and config_cls is not None:
+        _named(str(source), check_values, config_cls, read.trial, "trial")
     if out is None:
         out = Path("runs") / datetime.now(timezone.utc).strftime("sweep-%Y%m%dT%H%M%SZ")
     overrides = {k: v for k, v in (("samples", args.samples), ("duration_s", args.duration),
                                    ("capacity", args.capacity)) if v is not None}
     try:
-        sweep = replace_axes(sweep, worlds=_listed(args.world), planners=_listed(args.planner),
+        sweep = replace_axes(read, worlds=_listed(args.world), planners=_listed(args.planner),
                              platforms=_listed(args.platform), rho0=_listed(args.rho0, float),
                              seeds=args.seeds, figures=args.figures, trial=overrides)
     except ConfigError as exc:
         raise ConfigError(f"flags: {exc}") from None
-    return sweep, out
+    if source is not None and sweep != read:
+        source = f"{source} (with the command-line flags)"
+    return sweep, out, None if source is None else str(source)
+
+
+def _named(source: str | None, check, *items):
+    """``check(*items)``, a ConfigError prefixed with ``source`` (the sweep file) if there is one."""
+    try:
+        return check(*items)
+    except ConfigError as exc:
+        if source is None:
+            raise
+        raise ConfigError(f"{source}: {exc}") from None
 
 
 def cmd_sweep(args: argparse.Namespace, *, runner: str = DEFAULT_RUNNER,
@@ -138,12 +164,12 @@ def cmd_sweep(args: argparse.Namespace, *, runner: str = DEFAULT_RUNNER,
 
 def _sweep(args: argparse.Namespace, runner: str, config_cls, trial_check) -> int:
     try:
-        sweep, out = build_sweep(args)
         if isinstance(config_cls, str):
             config_cls = resolve(config_cls)
-        specs = expand(sweep, config_cls)
+        sweep, out, source = build_sweep(args, config_cls)
+        specs = _named(source, expand, sweep, config_cls)
         n = len(specs)
-        for warning in (trial_check(specs) if trial_check is not None else ()) or ():
+        for warning in (_named(source, trial_check, specs) if trial_check is not None else ()) or ():
             print(f"asvsim sweep: warning: {warning}", file=sys.stderr)
         executor = make_executor(args.workers, args.scheduler, args.connect_timeout)
     except (ConfigError, ExecutorError, SweepError) as exc:

@@ -1,7 +1,9 @@
 """`asvsim sweep` / `asvsim plot` command lines: bad input fails clearly before any trial starts."""
 
 import argparse
+import gc
 import re
+import sys
 
 import pytest
 
@@ -36,9 +38,37 @@ def test_bad_sweep_config_is_an_error_naming_the_key(tmp_path, capsys, toml, key
     out = tmp_path / "out"
     assert main(["sweep", "--config", str(cfg), "--out", str(out), "--no-progress"]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("asvsim sweep: error:")
+    assert err.startswith(f"asvsim sweep: error: {cfg}: "), err  # every error names the file
     assert re.search(key, err), err
     assert _no_trials_started(out) and not (out / "results.csv").exists()
+
+
+@pytest.mark.parametrize("toml, flags, message", [
+    # The file's own value is wrong, whatever the flag puts in its place.
+    ('[trial]\nsamples = "many"\n', ["--samples", "5"], "{cfg}: trial.samples: expected an integer"),
+    # The file is right; the flag's value is not: the message says the flags took part.
+    ('[trial]\nsamples = 5\n', ["--samples", "-5"],
+     "{cfg} (with the command-line flags): trial.samples: -5 must be >= 1"),
+    ('planners = ["random"]\n', ["--world", "lake:x"],
+     "{cfg} (with the command-line flags): worlds: world 'lake:x'"),
+])
+def test_sweep_file_errors_with_flags_name_the_file_and_the_flags(tmp_path, capsys, toml, flags, message):
+    cfg = tmp_path / "sweep.toml"
+    cfg.write_text(toml)
+    out = tmp_path / "out"
+    assert main(["sweep", "--config", str(cfg), "--out", str(out), "--no-progress", *flags]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("asvsim sweep: error: " + message.format(cfg=cfg)), err
+    assert len(err.strip().splitlines()) == 1 and _no_trials_started(out)
+
+
+def test_resumed_sweep_errors_name_its_sweep_toml(tmp_path, capsys):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "sweep.toml").write_text('[trial]\nsamples = -3\n')
+    assert main(["sweep", "--out", str(out), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"asvsim sweep: error: {out / 'sweep.toml'}: trial.samples: -3 must be >= 1"), err
 
 
 def test_bad_flags_are_errors(tmp_path, capsys):
@@ -103,3 +133,40 @@ def test_a_sweep_with_a_trial_that_cannot_plan_is_refused_before_any_folder(tmp_
     assert re.match(r"asvsim sweep: error: trial pond-\w+__informative__kinematic__rho0\.6__seed0: "
                     r"planning\.n_waypoints = 10 exceeds the \d cells", err[0])
     assert not out.exists()
+
+
+@pytest.mark.parametrize("value", ["nan", "inf", "-1", "0", "soon"])
+def test_a_connect_timeout_that_is_not_positive_and_finite_is_refused_at_parse_time(capsys, value):
+    with pytest.raises(SystemExit) as info:
+        main(["sweep", "--scheduler", "tcp://127.0.0.1:9", "--connect-timeout", value])
+    assert info.value.code == 2
+    last = capsys.readouterr().err.strip().splitlines()[-1]
+    assert last == (f"asvsim sweep: error: argument --connect-timeout: {value!r} is not a finite "
+                    "number of seconds > 0")
+
+
+@pytest.mark.parametrize("address, reason", [
+    ("notaurl", "missing port number"),
+    ("foo://x:1", "unknown address scheme 'foo'"),
+    ("tcp://h:abc", "invalid literal for int()"),
+])
+def test_a_malformed_scheduler_address_is_refused_and_leaves_nothing_behind(monkeypatch, address, reason):
+    pytest.importorskip("distributed")
+    from asvsim.errors import ExecutorError
+    from asvsim.experiments.executors import make_executor
+
+    unraisable = []  # a half-made dask Client prints a traceback when collected
+    monkeypatch.setattr(sys, "unraisablehook", unraisable.append)
+    with pytest.raises(ExecutorError, match=rf"^--scheduler: '{re.escape(address)}' is not a scheduler "
+                                            rf"address like tcp://host:port \(.*{re.escape(reason)}"):
+        make_executor(scheduler=address, timeout_s=2.0)
+    gc.collect()
+    assert unraisable == []
+
+
+def test_a_connect_timeout_given_in_python_is_checked_too():
+    from asvsim.errors import ExecutorError
+    from asvsim.experiments.executors import make_executor
+
+    with pytest.raises(ExecutorError, match=r"^--connect-timeout: nan is not a finite number"):
+        make_executor(scheduler="tcp://127.0.0.1:9", timeout_s=float("nan"))
