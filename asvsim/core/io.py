@@ -1,6 +1,8 @@
 """Atomic result files: write to a temporary file beside the target, then rename.
 
-An interrupted run therefore never leaves a half-written file that looks whole.
+An interrupted run therefore never leaves a half-written file that looks whole. Output paths
+are checked up front (:func:`check_out_dir`, :func:`check_out_file`), once, by every command
+that writes, so a wrong ``--out`` fails before any work with one message naming the path.
 """
 
 from __future__ import annotations
@@ -11,10 +13,13 @@ import json
 import math
 import os
 import tempfile
+import zipfile
 from pathlib import Path
 from typing import Any, Iterable, Sequence
 
 import numpy as np
+
+from asvsim.errors import OutputError
 
 # mkstemp creates files readable by the owner only; result files should get the
 # usual permissions (0666 minus the process umask), as open() would give them.
@@ -94,3 +99,59 @@ def atomic_write_png(path: str | Path, fig: Any, dpi: int, **savefig_kwargs: Any
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi, metadata={"Software": None}, **savefig_kwargs)
     return atomic_write_bytes(path, buf.getvalue())
+
+
+def _file_above(path: Path) -> Path | None:
+    """The nearest existing ancestor of ``path`` if it is not a directory (None: the ancestors
+    that exist are directories, so the missing ones can be made)."""
+    for parent in path.absolute().parents:
+        if parent.exists():
+            return None if parent.is_dir() else parent
+    return None
+
+
+def check_out_dir(path: str | Path) -> Path:
+    """``path`` as an output folder to be made: it must be absent or an empty directory, and
+    not under a file. OutputError (FileExistsError when it holds files) naming the path and what
+    is wrong, checked before any work so that nothing is written into the wrong place."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise OutputError(f"{path}: is a file, not a directory (choose another --out)")
+    if path.is_dir() and any(path.iterdir()):
+        raise FileExistsError(f"{path}: output directory exists and is not empty "
+                              "(choose another --out or remove it)")
+    above = _file_above(path)
+    if above is not None:
+        raise OutputError(f"{path}: cannot create the output directory ({above} is a file)")
+    return path
+
+
+def check_out_file(path: str | Path) -> Path:
+    """``path`` as an output file to be (over)written: not a directory, and not under a file.
+    OutputError naming the path and what is wrong."""
+    path = Path(path)
+    if path.is_dir():
+        raise OutputError(f"{path}: is a directory, not a file (choose another --out)")
+    above = _file_above(path)
+    if above is not None:
+        raise OutputError(f"{path}: cannot create the output file ({above} is a file)")
+    return path
+
+
+def read_npz(path: str | Path, names: Sequence[str], error: type[Exception]) -> dict[str, np.ndarray]:
+    """Every array of the ``.npz`` file ``path`` (no pickles); ``error`` (e.g. RunFolderError)
+    naming the file when it is missing, not an npz archive, unreadable or lacks one of ``names``."""
+    path = Path(path)
+    if not path.is_file():
+        raise error(f"{path}: not found")
+    if not zipfile.is_zipfile(path):  # np.load would call any other file "pickled data"
+        raise error(f"{path}: not a readable .npz file (not a zip archive as numpy.savez writes)")
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            arrays = {k: np.asarray(data[k]) for k in data.files}
+    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
+        raise error(f"{path}: not a readable .npz file ({exc})") from None
+    missing = [k for k in names if k not in arrays]
+    if missing:
+        raise error(f"{path}: missing array {missing[0]!r} (need {', '.join(names)}; have {', '.join(sorted(arrays))})")
+    return arrays

@@ -48,6 +48,7 @@ from asvsim.core.io import (
     atomic_write_json,
     atomic_write_npz,
     atomic_write_text,
+    check_out_dir,
 )
 from asvsim.core.lock import make_partial, remove_abandoned
 from asvsim.errors import OutputError
@@ -139,19 +140,14 @@ FIGURE_FILES = ("figures/truth.png", "figures/prediction.png", "figures/variance
 class RunFolder:
     """Context manager: ``path`` is a temporary sibling of ``out_dir``, renamed to it on success.
 
-    ``out_dir`` must not exist, or be an empty directory. The sibling's name records its owner
+    ``out_dir`` must not exist, or be an empty directory (:func:`~asvsim.core.io.check_out_dir`). The sibling's name records its owner
     (host, pid, start time: :func:`asvsim.core.lock.make_partial`), so the one a killed run
     leaves is removed by the next run into the same parent folder, and only once its owner is
     gone.
     """
 
     def __init__(self, out_dir: str | Path):
-        self.final = Path(out_dir)
-        if self.final.exists() and not self.final.is_dir():
-            raise OutputError(f"{self.final}: is a file, not a directory (choose another --out)")
-        if self.final.is_dir() and any(self.final.iterdir()):
-            raise FileExistsError(f"{self.final}: output directory exists and is not empty "
-                                  "(choose another --out or remove it)")
+        self.final = check_out_dir(out_dir)
         self.path: Path | None = None
 
     def __enter__(self) -> Self:
