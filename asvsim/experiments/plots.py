@@ -27,6 +27,7 @@ from asvsim.experiments.config import slug  # noqa: E402
 from asvsim.mission.figures import (DEPTH_CMAP, DEPTH_LABEL, SD_CMAP, SD_LABEL, draw_map,  # noqa: E402
                                     draw_overlay, sd_map)
 from asvsim.mission.figures import save as save_figure  # noqa: E402
+from asvsim.mission.trial import RunFolder  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 #: Fixed colours so a planner looks the same in every figure.
@@ -150,11 +151,13 @@ def plot_sweep(sweepdir: str | Path, out: str | Path | None = None,
                maps: list[str] = (), pool_worlds: bool = False) -> list[Path]:
     """All figures of a sweep directory; returns the PNG paths written.
 
+    ``out`` (default SWEEPDIR/figures) must be absent or an empty folder, as a trial's; it
+    appears only once every figure is drawn.
     pool_worlds: treat the sweep's worlds (e.g. seeded lake variants) as one set of
     repetitions, so each figure shows the spread over worlds and seeds together.
     """
     sweepdir = Path(sweepdir)
-    out = Path(out) if out is not None else sweepdir / "figures"
+    target = RunFolder(Path(out) if out is not None else sweepdir / "figures")  # checked before any work
     rows = load_results(sweepdir)
     if not rows:
         raise SweepError(f"{sweepdir}: no finished trials to plot")
@@ -165,6 +168,7 @@ def plot_sweep(sweepdir: str | Path, out: str | Path | None = None,
     if pool_worlds:
         label = f"{len({r['world'] for r in rows})} worlds pooled"
         rows = [dict(r, world=label) for r in rows]
-    paths = plot_curves(sweepdir, rows, out) + plot_rho0(rows, out)
-    paths += [plot_map(sweepdir / tid, out) for tid in maps]
-    return paths
+    with target:
+        paths = plot_curves(sweepdir, rows, target.path) + plot_rho0(rows, target.path)
+        paths += [plot_map(sweepdir / tid, target.path) for tid in maps]
+    return target.final_paths(paths)

@@ -195,4 +195,4 @@ def export_run(folder: str | Path, formats=tuple(FORMATS), plan: int | None = No
         for name, values in zip(MAP_FILES, (run.maps["mean"], np.sqrt(run.maps["var"])), strict=True):
             write_geotiff(target.path / name, x, y, values, run.datum)
             written.append(target.path / name)
-    return [out / p.name for p in written]
+    return target.final_paths(written)

@@ -18,6 +18,7 @@ the lake's boundary (GeoJSON or a ``.plan`` geofence) and the boat's position (l
 Written into ``out``: ``route.plan`` (home = the position, geofence = the boundary),
 ``route.geojson`` (route, waypoints, soundings, boundary), ``mean.tif``/``std.tif`` (the
 current map and its standard deviation [m], NaN outside the boundary) and ``map.png``.
+``out`` must be absent or an empty folder (checked first); it appears only once complete.
 """
 
 from __future__ import annotations
@@ -41,6 +42,7 @@ from asvsim.mission.loop import (
     planning_start,
     refit_bounds,
 )
+from asvsim.mission.trial import RunFolder
 from asvsim.world.bathymetry import Bathymetry
 from asvsim.world.boundary import Boundary, inside_rings, read_boundary
 from asvsim.world.catalogue import EvalGrid, World
@@ -131,6 +133,7 @@ def fit_model(cfg: TrialConfig, world: World, xy: np.ndarray, depth: np.ndarray)
 def plan_offline(soundings: str | Path, boundary: str | Path, position: tuple[float, float], out: str | Path,
                  cfg: TrialConfig | None = None, n_waypoints: int | None = None) -> OfflinePlan:
     """Fit, plan and write (see the module docstring). ``position``: the boat's (lat, lon) [deg]."""
+    target = RunFolder(out)  # a wrong --out fails before any work
     cfg = TrialConfig(planner="informative", samples=1) if cfg is None else cfg
     if n_waypoints is not None:
         cfg = dataclasses.replace(cfg, planning=dataclasses.replace(cfg.planning, n_waypoints=n_waypoints))
@@ -158,12 +161,12 @@ def plan_offline(soundings: str | Path, boundary: str | Path, position: tuple[fl
         route = np.vstack([start, route])
     rlat, rlon, _ = frame.to_geodetic(route[:, 0], route[:, 1], np.zeros(len(route)))
     route_ll = np.column_stack([np.atleast_1d(rlat), np.atleast_1d(rlon)])
-    out = Path(out)
     slat, slon, _ = frame.to_geodetic(data.xy[:, 0], data.xy[:, 1], np.zeros(len(data.xy)))
-    files = write_route(out, Route(route_ll, (lat, lon), fence_shape, cfg.speed_mps),
-                        ("qgc", "geojson"), np.column_stack([slat, slon, data.depth]))
-    files += _write_maps(out, world, model, data.xy, route, here)
-    return OfflinePlan(waypoints, route, route_ll, here, datum, reports, model, files)
+    with target:
+        files = write_route(target.path, Route(route_ll, (lat, lon), fence_shape, cfg.speed_mps),
+                            ("qgc", "geojson"), np.column_stack([slat, slon, data.depth]))
+        files += _write_maps(target.path, world, model, data.xy, route, here)
+    return OfflinePlan(waypoints, route, route_ll, here, datum, reports, model, target.final_paths(files))
 
 
 def _write_maps(out: Path, world: World, model, soundings_xy: np.ndarray, route: np.ndarray,

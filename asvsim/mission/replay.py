@@ -18,6 +18,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from asvsim.core.io import check_out_file
 from asvsim.errors import ConfigError, RunFolderError
 from asvsim.mission.figures import (
     BV_STYLE,
@@ -153,6 +154,7 @@ class ReplayFigure:
 def render_replay(run_folder: str | Path, out: str | Path, fps: float = 10.0, every: int = REPLAY_EVERY) -> int:
     """Write the replay of ``run_folder`` to ``out`` (.mp4 or .gif); returns the number of frames."""
     video_kind(out)  # a wrong --out fails before any work
+    check_out_file(out)
     run = Run.load(run_folder)
     if not len(run.snapshots.samples):
         raise RunFolderError(f"{run.folder}: the trial took no samples, nothing to replay")

@@ -161,6 +161,10 @@ class RunFolder:
                               f"({exc.strerror or exc})") from None
         return self
 
+    def final_paths(self, paths) -> list[Path]:
+        """Where ``paths`` (files under ``path``) are once the folder is renamed into place."""
+        return [self.final / Path(p).relative_to(self.path) for p in paths]
+
     def __exit__(self, exc_type, exc, tb) -> bool:
         if exc_type is not None:
             shutil.rmtree(self.path, ignore_errors=True)

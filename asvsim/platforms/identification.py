@@ -245,7 +245,9 @@ def to_toml(report: IdentifyReport, model: str) -> str:
 
 def run_command(model: str, out: str | None) -> str:
     """``asvsim identify``: identify, write the TOML to ``out`` atomically (when given), return it."""
-    from asvsim.core.io import atomic_write_text
+    from asvsim.core.io import atomic_write_text, check_out_file
+    if out is not None:
+        check_out_file(out)  # before the manoeuvres, which take a while
     text = to_toml(identify(model), model)
     if out is not None:
         atomic_write_text(out, text)
