@@ -140,10 +140,10 @@ FIGURE_FILES = ("figures/truth.png", "figures/prediction.png", "figures/variance
 class RunFolder:
     """Context manager: ``path`` is a temporary sibling of ``out_dir``, renamed to it on success.
 
-    ``out_dir`` must not exist, or be an empty directory (:func:`~asvsim.core.io.check_out_dir`). The sibling's name records its owner
-    (host, pid, start time: :func:`asvsim.core.lock.make_partial`), so the one a killed run
-    leaves is removed by the next run into the same parent folder, and only once its owner is
-    gone.
+    ``out_dir`` must not exist, or be an empty directory (:func:`~asvsim.core.io.check_out_dir`,
+    on construction, before any work). The sibling's name records its owner (host, pid, start
+    time: :func:`asvsim.core.lock.make_partial`), so the one a killed run leaves is removed by
+    the next run into the same parent folder, and only once its owner is gone.
     """
 
     def __init__(self, out_dir: str | Path):

@@ -29,7 +29,6 @@ from __future__ import annotations
 import csv
 import logging
 import math
-import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -38,6 +37,7 @@ from scipy.interpolate import griddata
 from scipy.spatial import QhullError, cKDTree
 
 from asvsim.core.geo import Datum, LocalFrame
+from asvsim.core.io import read_npz
 from asvsim.errors import WorldError
 from asvsim.world import lake
 from asvsim.world.bathymetry import Bathymetry
@@ -65,17 +65,7 @@ def load_npz(path: str | Path) -> tuple[Bathymetry, Datum]:
     path = Path(path)
     if not path.is_file():
         raise WorldError(f"{path}: bathymetry file not found")
-    if not zipfile.is_zipfile(path):  # np.load would call a text file "pickled data"
-        raise WorldError(f"{path}: not a readable .npz file (not a zip archive of the arrays "
-                         "depth, x, y as numpy.savez writes)")
-    try:
-        with np.load(path, allow_pickle=False) as data:
-            arrays = {k: np.asarray(data[k]) for k in data.files}
-    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
-        raise WorldError(f"{path}: not a readable .npz file ({exc})") from None
-    missing = [k for k in ("depth", "x", "y") if k not in arrays]
-    if missing:
-        raise WorldError(f"{path}: missing array {missing[0]!r} (need depth, x, y; have {sorted(arrays)})")
+    arrays = read_npz(path, ("depth", "x", "y"), WorldError)
     for key in ("depth", "x", "y"):
         if not np.issubdtype(arrays[key].dtype, np.number):
             raise WorldError(f"{path}: array {key!r} must be numeric, got dtype {arrays[key].dtype}")
