@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from tests.experiments.test_sweep_run import run_fake
 
+from asvsim.cli import main
 from asvsim.errors import SweepError
 from asvsim.experiments.analysis import (curve_stats, load_curve, load_results, mean_sd,
                                    samples_to_reach, value_at)
@@ -100,3 +101,20 @@ def test_plot_rejects_unknown_trial_and_empty_dir(fake_sweep, tmp_path):
         plot_sweep(fake_sweep, tmp_path, maps=["nope"])
     with pytest.raises(SweepError, match="no results.csv"):
         plot_sweep(tmp_path, tmp_path)
+
+
+def test_plot_refuses_a_non_empty_or_file_out_as_trial_does(fake_sweep, tmp_path, capsys):
+    """Figures of another sweep in --out are neither overwritten nor mixed with these."""
+    full = tmp_path / "figs"
+    full.mkdir()
+    (full / "rho0_lake_kinematic.png").write_bytes(b"another sweep's figure")
+    a_file = tmp_path / "afile"
+    a_file.write_text("x\n")
+    for out, message in ((full, "output directory exists and is not empty (choose another --out or remove it)"),
+                         (a_file, "is a file, not a directory (choose another --out)"),
+                         (a_file / "sub", f"cannot create the output directory ({a_file} is a file)")):
+        assert main(["plot", str(fake_sweep), "--out", str(out)]) == 2
+        assert capsys.readouterr().err.strip() == f"asvsim plot: error: {out}: {message}"
+    assert [p.name for p in full.iterdir()] == ["rho0_lake_kinematic.png"]
+    assert (full / "rho0_lake_kinematic.png").read_bytes() == b"another sweep's figure"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile", "figs"]

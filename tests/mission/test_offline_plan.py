@@ -138,3 +138,23 @@ def test_bad_inputs_fail_naming_the_problem_and_write_nothing(lake_files, tmp_pa
     assert main(["plan", "--soundings", str(soundings), "--boundary", str(bare),
                  "--position", f"{_position()[0]},{_position()[1]}", "--out", str(out)]) == 2
     assert not out.exists()
+
+
+def test_a_non_empty_or_file_out_is_refused_as_trial_refuses_it(lake_files, tmp_path, capsys):
+    """An export folder as --out: refused before any fitting, its files untouched, nothing added."""
+    _, boundary, soundings = lake_files
+    full = tmp_path / "export"
+    full.mkdir()
+    (full / "route.plan").write_text("the mission flown yesterday\n")
+    a_file = tmp_path / "afile"
+    a_file.write_text("x\n")
+    position = f"{_position()[0]},{_position()[1]}"
+    for out, message in ((full, "output directory exists and is not empty (choose another --out or remove it)"),
+                         (a_file, "is a file, not a directory (choose another --out)"),
+                         (a_file / "sub", f"cannot create the output directory ({a_file} is a file)")):
+        code = main(["plan", "--soundings", str(soundings), "--boundary", str(boundary),
+                     "--position", position, "--out", str(out)])
+        assert (code, capsys.readouterr().err.strip()) == (2, f"asvsim plan: error: {out}: {message}")
+    assert [p.name for p in full.iterdir()] == ["route.plan"]
+    assert (full / "route.plan").read_text() == "the mission flown yesterday\n" and a_file.read_text() == "x\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile", "export"]

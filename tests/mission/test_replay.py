@@ -119,3 +119,28 @@ def test_replay_errors_are_one_line_and_name_the_file(run_folder, tmp_path, caps
     with pytest.raises(RunFolderError, match="waypoints.csv: columns plan,x,y"):
         Run.load(broken)
     assert not (tmp_path / "r.gif").exists()
+
+
+def test_a_junk_replay_npz_or_a_bad_out_is_exit_2_naming_it_and_writes_nothing(run_folder, tmp_path, capsys):
+    junk = tmp_path / "junk"
+    shutil.copytree(run_folder, junk)
+    (junk / "replay.npz").write_text("junk\n")
+    junk_model = tmp_path / "junk_model"
+    shutil.copytree(run_folder, junk_model)
+    (junk_model / "model.npz").write_bytes(b"\x93NUMPY junk")
+    out = tmp_path / "r.gif"
+    as_dir = tmp_path / "k.gif"
+    as_dir.mkdir()
+    a_file = tmp_path / "afile"
+    a_file.write_text("x\n")
+    for run, target, message in (
+            (junk, out, f"{junk / 'replay.npz'}: not a readable .npz file (not a zip archive"),
+            (junk_model, out, f"{junk_model / 'model.npz'}: not a readable .npz file (not a zip archive"),
+            (run_folder, as_dir, f"{as_dir}: is a directory, not a file (choose another --out)"),
+            (run_folder, a_file / "r.gif", f"{a_file / 'r.gif'}: cannot create the output file ({a_file} is a file)")):
+        assert main(["replay", str(run), "--out", str(target)]) == 2
+        err = capsys.readouterr().err.strip()
+        assert err.startswith(f"asvsim replay: error: {message}") and len(err.splitlines()) == 1, err
+        assert ".tmp" not in err and "pickled" not in err
+    assert not out.exists() and not list(as_dir.iterdir()) and a_file.read_text() == "x\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile", "junk", "junk_model", "k.gif"]

@@ -85,6 +85,19 @@ def test_identify_command_names_a_missing_model(capsys):
     assert "nosuch.xml" in err and len(err.strip().splitlines()) == 1
 
 
+def test_identify_checks_its_out_before_the_manoeuvres(tmp_path, capsys):
+    """A directory or a path under a file as --out: exit 2 naming it, before the model is even
+    read (nosuch.xml would otherwise be the error), and nothing written."""
+    a_file = tmp_path / "afile"
+    a_file.write_text("x\n")
+    for out, message in ((tmp_path, f"{tmp_path}: is a directory, not a file (choose another --out)"),
+                         (a_file / "m.toml", f"{a_file / 'm.toml'}: cannot create the output file "
+                                             f"({a_file} is a file)")):
+        assert main(["identify", "--model", "nosuch.xml", "--out", str(out)]) == 2
+        assert capsys.readouterr().err.strip() == f"asvsim identify: error: {message}"
+    assert [p.name for p in tmp_path.iterdir()] == ["afile"] and a_file.read_text() == "x\n"
+
+
 def test_identified_model_config_needs_positive_masses():
     with pytest.raises(ConfigError, match=r"m22"):
         ModelConfig(source="identified", m11=80.0, m66=40.0)
