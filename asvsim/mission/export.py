@@ -76,9 +76,9 @@ def read_run(folder: str | Path) -> Run:
     if "datum" not in summary or "start" not in summary:
         raise WorldError(f"{summary_path}: no datum/start recorded (a run made before export existed)")
     try:
-        cfg = load_config(folder / "config.toml")
-    except (ConfigError, OSError) as exc:
-        raise WorldError(f"{folder / 'config.toml'}: {exc}") from None
+        cfg = load_config(folder / "config.toml")  # its ConfigErrors name the file already
+    except OSError as exc:
+        raise WorldError(f"{folder / 'config.toml'}: cannot read ({exc.strerror or exc})") from None
     d = summary["datum"]
     maps = read_npz(folder / "model.npz", ("x", "y", "mean", "var"), RunFolderError)
     waypoints = read_waypoints(folder)
