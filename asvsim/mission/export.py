@@ -12,7 +12,9 @@ config.toml's ``site.boundary``) and writes, into ``out`` (default RUN/export/):
 
 Before anything is written, the home and every waypoint are checked inside the geofence
 written with them and over the world's water reachable from the start (the world is loaded
-again from config.toml: the boat is sent nowhere the trial could not go). Errors (a folder that
+again from config.toml: the boat is sent nowhere the trial could not go), and a straight leg
+that would cross land is exported as the detour the mission flew around it (its vertices are
+extra waypoints, ``"detour": true`` in the GeoJSON). Errors (a folder that
 is no finished run, a malformed or non-finite row, a plan index out of range, a waypoint outside
 the fence or on land) are WorldErrors / RunFolderErrors naming the file and row, raised before
 anything is written; the output folder appears only once complete.
@@ -151,7 +153,8 @@ def check_inside(fence: Fence, frame: LocalFrame, xy: np.ndarray, names: list[st
 def route_of(run: Run, plan: int | None) -> Route:
     """The export Route of ``run``'s plan ``plan`` (None: all), its home and every waypoint
     checked inside the fence it carries and over the world's water (WorldError naming the first
-    that is not)."""
+    that is not), and every leg that would cross land replaced by the mission's detour around it
+    (the geofence's route; its vertices are waypoints with ``detour`` True in ``meta``)."""
     frame = LocalFrame(run.datum)
     rows = select_plans(run, plan)
     if len(rows) == 0:
@@ -162,11 +165,17 @@ def route_of(run: Run, plan: int | None) -> Route:
     check_inside(fence, frame, np.vstack([run.start_xy, xy]),
                  [f"{run.folder / 'summary.json'}: home (the trial's start)"]
                  + [f"{wp_file}: line {i + 2} (waypoint {i})" for i in rows])
-    lat, lon, _ = frame.to_geodetic(xy[:, 0], xy[:, 1], np.zeros(len(rows)))
+    # The boat must fly the legs the mission flew: a straight leg across land (an island, a
+    # headland) becomes the mission's own detour, its vertices exported as waypoints too.
+    points, meta = [], []
+    for i, leg in zip(rows, fence.water.route_legs(run.start_xy, xy), strict=True):
+        tag = {"plan_index": int(run.waypoints.plan_index[i]), "sample_index": int(run.waypoints.sample_index[i])}
+        points.append(leg)
+        meta += [{**tag, "detour": True}] * (len(leg) - 1) + [{**tag, "detour": False}]
+    path = np.vstack(points)
+    lat, lon, _ = frame.to_geodetic(path[:, 0], path[:, 1], np.zeros(len(path)))
     hlat, hlon, _ = frame.to_geodetic(float(run.start_xy[0]), float(run.start_xy[1]), 0.0)
-    meta = tuple({"plan_index": int(run.waypoints.plan_index[i]), "sample_index": int(run.waypoints.sample_index[i])}
-                 for i in rows)
-    return Route(np.column_stack([lat, lon]), (hlat, hlon), fence.shape, run.cfg.speed_mps, meta)
+    return Route(np.column_stack([lat, lon]), (hlat, hlon), fence.shape, run.cfg.speed_mps, tuple(meta))
 
 
 def write_route(out: Path, route: Route, formats, samples: np.ndarray | None = None) -> list[Path]:

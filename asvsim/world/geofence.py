@@ -74,17 +74,21 @@ class Geofence:
         result ends at each waypoint in turn and does not repeat ``start_xy``.
         A waypoint outside the reachable water is a ValueError.
         """
-        out: list[np.ndarray] = []
+        legs = self.route_legs(start_xy, waypoints)
+        return np.vstack(legs) if legs else np.empty((0, 2))
+
+    def route_legs(self, start_xy, waypoints) -> list[np.ndarray]:
+        """``route`` leg by leg: for each waypoint, the points (k_i, 2) [m] flown to reach it
+        from the previous one (or ``start_xy``), detour vertices first, the waypoint last."""
+        legs: list[np.ndarray] = []
         here = np.asarray(start_xy, dtype=float)
         for wp in np.asarray(waypoints, dtype=float).reshape(-1, 2):
             if not bool(self.contains(wp[0], wp[1])):
                 raise ValueError(f"waypoint {wp.tolist()} is not water reachable from the start")
-            if self.clear(here, wp):
-                out.append(wp)
-            else:
-                out.extend(self._detour(here, wp))
+            leg = [wp] if self.clear(here, wp) else self._detour(here, wp)
+            legs.append(np.array(leg, dtype=float).reshape(-1, 2))
             here = wp
-        return np.array(out, dtype=float).reshape(-1, 2)
+        return legs
 
     def _build_graph(self):
         b = self.bathymetry

@@ -169,3 +169,26 @@ def test_a_bad_out_is_refused_before_anything_is_written(run, tmp_path, capsys):
     assert [p.name for p in full.iterdir()] == ["route.plan"]
     assert (full / "route.plan").read_text() == "the mission flown yesterday\n"
     assert a_file.read_text() == "x\n" and sorted(p.name for p in tmp_path.iterdir()) == ["afile", "full"]
+
+
+def test_a_leg_across_the_island_is_exported_as_the_detour_the_mission_flies(run, tmp_path, capsys):
+    """Two waypoints either side of the island: the straight leg between them passes over its
+    centre; the exported route goes around it (every exported leg stays > 4 m from the centre,
+    the island's land reaching 6 m), visits both waypoints in order, and tags the added points."""
+    copy = _copy_with_waypoint(_copy_with_waypoint(run, tmp_path / "a", (10.0, 20.0), row=0),
+                               tmp_path / "b", (30.0, 20.0), row=1)
+    out = tmp_path / "exp"
+    assert main(["export", str(copy), "--format", "geojson", "--out", str(out)]) == 0, capsys.readouterr().err
+    features = json.loads((out / "route.geojson").read_text())["features"]
+    points = [f for f in features if f["properties"].get("kind") == "waypoint"]
+    run_ = read_run(copy)
+    lon, lat = np.array([p["geometry"]["coordinates"] for p in points]).T
+    x, y, _ = LocalFrame(run_.datum).to_enu(lat, lon, np.zeros(len(lat)))
+    path = np.vstack([run_.start_xy, np.column_stack([x, y])])
+    t = np.linspace(0.0, 1.0, 200)[:, None]
+    along = np.vstack([a + t * (b - a) for a, b in zip(path[:-1], path[1:], strict=True)])
+    assert np.min(np.hypot(along[:, 0] - ISLAND[0], along[:, 1] - ISLAND[1])) > 4.0
+    flown = [p["properties"] for p in points]
+    assert any(m["detour"] for m in flown)
+    ends = np.column_stack([x, y])[[not m["detour"] for m in flown]]
+    np.testing.assert_allclose(ends[:2], [(10.0, 20.0), (30.0, 20.0)], atol=1e-6)
