@@ -262,8 +262,16 @@ USER_ERRORS = (ConfigError, WorldError, ModelError, OutputError, RunFolderError,
                FileExistsError, FileNotFoundError)
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line (the README's promise for every failure),
+    pointing to ``--help`` instead of printing the usage block; subcommands inherit it."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="asvsim", description="Closed-loop bathymetry mapping with a simulated twin-thruster ASV.")
     parser.add_argument("--version", action="version", version=f"asvsim {__version__}")
     parser.add_argument("-v", "--verbose", action="store_true",

@@ -153,3 +153,17 @@ def test_a_setting_whose_memory_cannot_fit_is_one_line_exit_2_naming_it(tmp_path
     assert code == 2 and not out.exists()
     assert _one_line(err).startswith(f"asvsim trial: error: {start}")
     assert "GiB of memory here" in err
+
+
+@pytest.mark.parametrize("argv, named", [
+    (["trial", "--planner", "greedy"], "argument --planner: invalid choice: 'greedy'"),
+    (["trial", "--samples", "many"], "argument --samples"),
+    (["sweep", "--seeds"], "argument --seeds"),
+    (["no-such-command"], "argument COMMAND: invalid choice"),
+])
+def test_argument_errors_are_one_line_naming_the_argument(argv, named, capsys):
+    with pytest.raises(SystemExit) as exit_:
+        main(argv)
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2
+    assert len(err.strip().splitlines()) == 1 and named in err and "--help" in err, err
