@@ -200,7 +200,7 @@ def _plan(args: argparse.Namespace) -> int:
     cfg = load_toml(TrialConfig, args.config) if args.config is not None else None
     out = args.out if args.out is not None else default_out_dir(Path("runs") / "plans")
     result = plan_offline(args.soundings, args.boundary, args.position, out, cfg=cfg, n_waypoints=args.waypoints)
-    for (lat, lon), (x, y) in zip(result.route_latlon, result.route_xy):
+    for (lat, lon), (x, y) in zip(result.route_latlon, result.route_xy, strict=True):
         print(f"  {lat:.8f}, {lon:.8f}   ({x:.1f} m E, {y:.1f} m N)")
     for path in result.files:
         print(path)
