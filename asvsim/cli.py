@@ -165,6 +165,8 @@ def _export(args: argparse.Namespace) -> int:
 
     formats = ([f.strip() for value in args.format for f in value.split(",") if f.strip()]
                if args.format else list(FORMATS))
+    if not formats:
+        raise ConfigError(f"--format {args.format!r}: no format named (choose from {', '.join(FORMATS)})")
     for path in export_run(args.run, formats, plan=args.plan, out=args.out):
         print(path)
     return 0

@@ -67,8 +67,9 @@ def load_npz(path: str | Path) -> tuple[Bathymetry, Datum]:
         raise WorldError(f"{path}: bathymetry file not found")
     arrays = read_npz(path, ("depth", "x", "y"), WorldError)
     for key in ("depth", "x", "y"):
-        if not np.issubdtype(arrays[key].dtype, np.number):
-            raise WorldError(f"{path}: array {key!r} must be numeric, got dtype {arrays[key].dtype}")
+        # Real numbers only: complex is a number to numpy, but a depth of 3+1j m is not one.
+        if not (np.issubdtype(arrays[key].dtype, np.number) and np.isrealobj(arrays[key])):
+            raise WorldError(f"{path}: array {key!r} must hold real numbers, got dtype {arrays[key].dtype}")
     bathy = _bathymetry(path, arrays["x"], arrays["y"], arrays["depth"])
     present = [k for k in ("lat0", "lon0") if k in arrays]
     if len(present) == 1:
@@ -121,7 +122,8 @@ def _columns(path: Path, header: list[str], site: SiteConfig) -> tuple[tuple[str
 def _read_table(path: Path, site: SiteConfig):
     """(rows (n, 3) of the named columns with NaN for a missing depth, geodetic?, dropped count)."""
     try:
-        with path.open(newline="", encoding="utf-8") as fh:
+        # utf-8-sig: spreadsheet programs write a byte-order mark before the header.
+        with path.open(newline="", encoding="utf-8-sig") as fh:
             rows = list(csv.reader(fh))
     except (OSError, UnicodeDecodeError) as exc:
         raise WorldError(f"{path}: cannot read ({exc})") from None

@@ -192,3 +192,9 @@ def test_a_leg_across_the_island_is_exported_as_the_detour_the_mission_flies(run
     assert any(m["detour"] for m in flown)
     ends = np.column_stack([x, y])[[not m["detour"] for m in flown]]
     np.testing.assert_allclose(ends[:2], [(10.0, 20.0), (30.0, 20.0)], atol=1e-6)
+
+
+def test_an_empty_format_list_is_refused_not_a_maps_only_export(run, tmp_path, capsys):
+    out = tmp_path / "exp"
+    err = _refused(["export", str(run), "--format", "", "--out", str(out)], capsys, out)
+    assert "--format" in err and "qgc" in err

@@ -210,7 +210,8 @@ def test_malformed_npz(tmp_path, content, message):
     (dict(depth=np.ones((2, 3)), x=np.array([0.0, 2.0, 1.0]), y=np.arange(2.0)), "increasing"),
     (dict(depth=np.ones((2, 3)), x=np.arange(3.0), y=np.arange(2.0), lat0=1.0), "lat0"),
     (dict(depth=np.ones((2, 3)), x=np.arange(3.0), y=np.arange(2.0), lat0=95.0, lon0=0.0), "lat0"),
-    (dict(depth=np.array([["a", "b", "c"], ["d", "e", "f"]]), x=np.arange(3.0), y=np.arange(2.0)), "numeric"),
+    (dict(depth=np.array([["a", "b", "c"], ["d", "e", "f"]]), x=np.arange(3.0), y=np.arange(2.0)), "real numbers"),
+    (dict(depth=np.ones((2, 3)) + 1j, x=np.arange(3.0), y=np.arange(2.0)), "'depth' must hold real numbers"),
 ])
 def test_bad_npz_names_the_problem(tmp_path, arrays, message):
     p = tmp_path / "bad.npz"
@@ -262,3 +263,16 @@ def test_start_on_land_is_refused(tmp_path):
         w.check_start((500.0, 0.0))
     with pytest.raises(WorldError, match="two finite"):
         w.check_start((np.nan, 0.0))
+
+
+def test_csv_with_a_byte_order_mark_reads_as_without(tmp_path):
+    """Spreadsheet programs write a UTF-8 byte-order mark before the header; it is not part of
+    the first column's name."""
+    text = "x,y,depth\n" + "".join(f"{x},{y},{d!r}\n" for x, y, d in _plane_rows(10))
+    plain, marked = tmp_path / "plain.csv", tmp_path / "marked.csv"
+    plain.write_text(text, encoding="utf-8")
+    marked.write_text(text, encoding="utf-8-sig")
+    assert marked.read_bytes().startswith(b"\xef\xbb\xbf")
+    a, b = bio.read_soundings(plain), bio.read_soundings(marked)
+    np.testing.assert_array_equal(a.xy, b.xy)
+    np.testing.assert_array_equal(a.depth, b.depth)
