@@ -31,6 +31,7 @@ import numpy as np
 from asvsim.errors import ConfigError
 from asvsim.physics.config import CurrentConfig, WindConfig
 from asvsim.core.rng import stream
+from asvsim.core.io import read_npz
 
 
 
@@ -129,15 +130,13 @@ class _Grid:
 def _load_grid(path: str) -> _Grid:
     p = Path(path)
     key = "vessel.current.grid_file"
-    if not p.is_file():
-        raise ConfigError(f"{key}: file {p} not found")
     try:
-        with np.load(p) as z:
-            arrays = {k: np.asarray(z[k], dtype=float) for k in ("x", "y", "u", "v")}
-    except KeyError as exc:
-        raise ConfigError(f"{key}: {p} lacks array {exc}") from None
-    except (ValueError, OSError) as exc:
-        raise ConfigError(f"{key}: {p} is not a readable npz: {exc}") from None
+        arrays = read_npz(p, ("x", "y", "u", "v"), ConfigError)
+        arrays = {k: np.asarray(arrays[k], dtype=float) for k in ("x", "y", "u", "v")}
+    except ConfigError as exc:
+        raise ConfigError(f"{key}: {exc}") from None
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"{key}: {p}: x, y, u and v must be real numbers ({exc})") from None
     x, y, u, v = arrays["x"], arrays["y"], arrays["u"], arrays["v"]
     if x.ndim != 1 or y.ndim != 1 or x.size < 2 or y.size < 2:
         raise ConfigError(f"{key}: {p}: x and y must be 1-D with >= 2 values")

@@ -48,6 +48,14 @@ from asvsim.world.raster import to_depth
 log = logging.getLogger(__name__)
 
 
+def _check_file(path: Path, what: str) -> None:
+    """WorldError naming ``path`` unless it is an existing file (a folder is said to be one)."""
+    if path.is_dir():
+        raise WorldError(f"{path}: is a folder, not a {what}")
+    if not path.is_file():
+        raise WorldError(f"{path}: {what} not found")
+
+
 def _bathymetry(path: Path, x, y, depth) -> Bathymetry:
     """Build a Bathymetry, turning its ValueError into a WorldError naming the file."""
     depth = np.asarray(depth, dtype=float)
@@ -63,8 +71,7 @@ def _bathymetry(path: Path, x, y, depth) -> Bathymetry:
 def load_npz(path: str | Path) -> tuple[Bathymetry, Datum]:
     """Read a gridded bathymetry ``.npz`` (see the module docstring)."""
     path = Path(path)
-    if not path.is_file():
-        raise WorldError(f"{path}: bathymetry file not found")
+    _check_file(path, "bathymetry file")
     arrays = read_npz(path, ("depth", "x", "y"), WorldError)
     for key in ("depth", "x", "y"):
         # Real numbers only: complex is a number to numpy, but a depth of 3+1j m is not one.
@@ -161,8 +168,7 @@ def read_soundings(path: str | Path, site: SiteConfig | None = None) -> Sounding
     """
     path = Path(path)
     site = SiteConfig() if site is None else site
-    if not path.is_file():
-        raise WorldError(f"{path}: soundings file not found")
+    _check_file(path, "soundings file")
     pts, geodetic = _read_table(path, site)
     has_depth = np.isfinite(pts[:, 2])
     dropped = int((~has_depth).sum())

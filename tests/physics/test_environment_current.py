@@ -54,6 +54,15 @@ def test_grid_current_errors_name_the_file(tmp_path):
     np.savez(bad, x=np.arange(3.0), y=np.arange(2.0), u=np.zeros((3, 3)), v=np.zeros((2, 3)))
     with pytest.raises(ConfigError, match="u must have shape"):
         Current(CurrentConfig(grid_file=str(bad)))
+    lacking = tmp_path / "lacking.npz"
+    np.savez(lacking, x=np.arange(3.0), y=np.arange(2.0), v=np.zeros((2, 3)))
+    with pytest.raises(ConfigError, match=r"^vessel\.current\.grid_file: .*lacking\.npz: missing array 'u' "
+                                          r"\(need x, y, u, v; have v, x, y\)$"):
+        Current(CurrentConfig(grid_file=str(lacking)))
+    junk = tmp_path / "junk.npz"
+    junk.write_text("not an archive")
+    with pytest.raises(ConfigError, match=r"grid_file: .*junk\.npz: not a readable \.npz"):
+        Current(CurrentConfig(grid_file=str(junk)))
 
 
 def test_slow_time_variation():

@@ -276,3 +276,12 @@ def test_csv_with_a_byte_order_mark_reads_as_without(tmp_path):
     a, b = bio.read_soundings(plain), bio.read_soundings(marked)
     np.testing.assert_array_equal(a.xy, b.xy)
     np.testing.assert_array_equal(a.depth, b.depth)
+
+
+@pytest.mark.parametrize("name", ["grid.npz", "soundings.csv"])
+def test_a_folder_given_as_a_world_file_is_named_a_folder(tmp_path, name):
+    (tmp_path / name).mkdir()
+    with pytest.raises(WorldError, match=f"{name}: is a folder, not a"):
+        load_world(str(tmp_path / name))
+    with pytest.raises(WorldError, match="missing.npz: bathymetry file not found"):
+        load_world(str(tmp_path / "missing.npz"))
