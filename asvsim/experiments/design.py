@@ -143,27 +143,32 @@ def design_claim1(family: Family, planner: str = INFORMATIVE, at: int = CLAIM1_A
     whose exact-GP NMSE is <= T (both with lawnmower-high's final hyperparameters); not
     reached within the budget B: <= at / (B + 1)."""
     budget = budget_of(family)
-
-    def per_world(world: str) -> tuple[Bounded, dict]:
-        high = _only(runs_of(family, world, LAWNMOWER_HIGH))
-        mine = _only(runs_of(family, world, planner))
-        scorer = DesignScorer(_world_of(high), *final_hyperparameters(high))
-        target = scorer.score(*design_samples(mine), at)
-        xy, depth = design_samples(high)
-        reached = None
-        for n in range(step, min(budget, len(depth)) + 1, step):
-            if scorer.score(xy, depth, n, variance=False).nmse <= target.nmse:
-                reached = n
-                break
-        value = Bounded.exact(at / reached) if reached else Bounded(-math.inf, at / (budget + 1))
-        return value, {"target_nmse": target.nmse, "target_mean_var_ratio": target.mean_var_ratio,
-                       "lawnmower_high_samples": reached}
-
-    rows = {world: per_world(world) for world in family}
+    rows = {world: claim1_of(_only(runs_of(family, world, LAWNMOWER_HIGH)),
+                             _only(runs_of(family, world, planner)), budget, at, step)
+            for world in family}
     return Row(f"design_claim1_{planner}", f"claim 1 by design (exact GP, lawnmower-high's final "
                f"hyperparameters): {at} / samples lawnmower-high's design needs to reach "
                f"{planner}'s design NMSE at sample {at}", "≈ 0.59",
                {w: v for w, (v, _) in rows.items()}, {w: d for w, (_, d) in rows.items()})
+
+
+def claim1_of(high: Trial, mine: Trial, budget: int, at: int = CLAIM1_AT,
+              step: int = CLAIM1_STEP) -> tuple[Bounded, dict]:
+    """One world's claim 1 by design (see :func:`design_claim1`): ``mine``'s design NMSE at
+    sample ``at`` is the target; the figure is ``at`` / the first multiple of ``step`` samples
+    of lawnmower-high's (``high``) design at or below it, both scored with ``high``'s final
+    hyperparameters; not reached within ``budget`` samples: <= at / (budget + 1)."""
+    scorer = DesignScorer(_world_of(high), *final_hyperparameters(high))
+    target = scorer.score(*design_samples(mine), at)
+    xy, depth = design_samples(high)
+    reached = None
+    for n in range(step, min(budget, len(depth)) + 1, step):
+        if scorer.score(xy, depth, n, variance=False).nmse <= target.nmse:
+            reached = n
+            break
+    value = Bounded.exact(at / reached) if reached else Bounded(-math.inf, at / (budget + 1))
+    return value, {"target_nmse": target.nmse, "target_mean_var_ratio": target.mean_var_ratio,
+                   "lawnmower_high_samples": reached}
 
 
 def design_claim2(family: Family, planner: str = INFORMATIVE) -> Row:
