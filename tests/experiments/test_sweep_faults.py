@@ -127,8 +127,11 @@ def test_a_second_sweep_into_the_same_folder_is_refused_naming_the_first(tmp_pat
     out, log, mark = tmp_path / "sweep", tmp_path / "trials.log", _mark(tmp_path)
     first = start_sweep(_args(out, "0-1", 60_000), log, mark, run=0)
     try:
-        wait_for(lambda: _started(log, 0) >= 1, 60, "the first sweep's trials to start")
+        # Both workers busy (two long trials): until one finishes the first sweep itself adds
+        # nothing, so any change to the folder below would be the second sweep's.
+        wait_for(lambda: _started(log, 0) >= 2, 60, "the first sweep's two trials to start")
         wait_for(lambda: (out / "results.csv").exists(), 10, "the first sweep's results.csv")
+        wait_for(lambda: len(list(out.glob(".*.partial-*"))) >= 2, 10, "both trials' folders")
         before = sorted(p.name for p in out.iterdir()), (out / "results.csv").read_bytes()
         host = Owner.current().host
         assert main(_args(out, "0-1", 10)) == 2
