@@ -31,8 +31,11 @@ from typing import Any, Mapping
 from asvsim.errors import ConfigError
 from asvsim.core.config import bounds, config_class, from_mapping
 
+#: The trial key each axis of the sweep sets -> the axis's name in the sweep file.
+AXIS_KEYS = {"world": "worlds", "planner": "planners", "platform": "platforms", "rho0": "rho0",
+             "seed": "seeds"}
 #: The trial-configuration keys a sweep varies; ``[trial]`` may not set them.
-SWEPT_KEYS = ("world", "planner", "platform", "rho0", "seed")
+SWEPT_KEYS = tuple(AXIS_KEYS)
 
 
 @config_class(root=True)
@@ -145,18 +148,31 @@ def check_trials(specs: list[TrialSpec]) -> tuple[str, ...]:
     return tuple(warnings)
 
 
+def _named_by_axis(exc: ConfigError) -> ConfigError:
+    """``exc`` with a swept key ("trial.planner: ...") named as the sweep file's axis
+    ("planners: ...") that holds the bad value; any other error unchanged."""
+    text = str(exc)
+    for key, axis in AXIS_KEYS.items():
+        if text.startswith(f"trial.{key}: "):
+            return ConfigError(f"{axis}: {text[len(key) + 8:]}")
+    return exc
+
+
 def expand(sweep: SweepConfig, config_cls: type) -> list[TrialSpec]:
     """Every trial of ``sweep`` in a fixed order, each config built and validated as ``config_cls``.
 
-    Raises ConfigError (naming the key, prefixed ``trial.``) if the shared overrides or an
-    axis value are not valid for the trial configuration.
+    Raises ConfigError if the shared overrides (naming the key, prefixed ``trial.``) or an axis
+    value (naming the axis: ``planners``, ``worlds``, ...) are not valid for the trial configuration.
     """
     specs = []
     for world, planner, platform, rho0, seed in itertools.product(
             sweep.worlds, sweep.planners, sweep.platforms, sweep.rho0, sweep.seeds):
         data = dict(sweep.trial, world=world, planner=planner, platform=platform,
                     rho0=rho0, seed=seed)
-        cfg = from_mapping(config_cls, data, prefix="trial")
+        try:
+            cfg = from_mapping(config_cls, data, prefix="trial")
+        except ConfigError as exc:
+            raise _named_by_axis(exc) from None
         specs.append(TrialSpec(trial_id(world, planner, platform, rho0, seed),
                                world, planner, platform, float(rho0), int(seed), cfg))
     ids = [s.trial_id for s in specs]

@@ -35,9 +35,9 @@ from asvsim.core.io import atomic_write_png
 from asvsim.errors import WorldError
 from asvsim.mission.config import TrialConfig
 from asvsim.mission.export import write_route
+from asvsim.mission.feasibility import check_learner_memory, checked_planner, memory_limit
 from asvsim.mission.formats import Route, write_geotiff
 from asvsim.mission.loop import (
-    build_planner,
     initial_model,
     planning_start,
     refit_bounds,
@@ -153,8 +153,12 @@ def plan_offline(soundings: str | Path, boundary: str | Path, position: tuple[fl
     world = water_world(cfg, fence_shape, datum)
     fence = Geofence(world.bathymetry, here)
     start, snapped = planning_start(fence, world, here)  # a position by the shore: from the nearest water node
+    # The trial's checks, before anything large is allocated (a config may ask for any size).
+    cfg = dataclasses.replace(cfg, planner="informative")
+    limit = memory_limit()
+    check_learner_memory(cfg, world, limit)
+    planner = checked_planner(cfg, world, fence, limit)
     model, reports = fit_model(cfg, world, data.xy, data.depth)
-    planner = build_planner(dataclasses.replace(cfg, planner="informative"), world, fence)
     waypoints = np.asarray(planner.plan(model, start), dtype=float).reshape(-1, 2)
     route = fence.route(start, waypoints)
     if snapped:

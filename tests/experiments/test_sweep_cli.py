@@ -26,7 +26,7 @@ def test_parse_seeds_ranges_and_lists():
     ("seeds = []\n", "seeds: empty list"),
     ('[trial]\ncapacty = 10\n', r"unknown key trial\.capacty"),
     ('[trial]\nseed = 3\n', r"trial\.seed: set by the sweep"),
-    ('planners = ["greedy"]\n', r"trial\.planner: 'greedy'"),
+    ('planners = ["greedy"]\n', r"planners: 'greedy'"),
     ('[trial.gp]\nnoise_var = -1.0\n', r"trial\.gp\.noise_var"),
     ('worlds = ["lake", "lake:x"]\n', r"worlds: world 'lake:x': the seed after 'lake:'"),
     ('worlds = ["lak"]\n', r"worlds: unknown world 'lak'"),

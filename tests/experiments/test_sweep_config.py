@@ -52,7 +52,7 @@ def test_empty_duplicate_or_swept_axes_are_errors(kwargs, key):
 def test_unknown_or_invalid_trial_keys_fail_at_expansion_naming_the_key():
     with pytest.raises(ConfigError, match=r"trial\.capacty"):
         expand(SweepConfig(trial={"capacty": 5}), FakeTrialConfig)
-    with pytest.raises(ConfigError, match=r"trial\.planner"):
+    with pytest.raises(ConfigError, match=r"^planners: 'greedy'"):  # the sweep file's own key
         expand(SweepConfig(planners=("informative", "greedy")), FakeTrialConfig)
     with pytest.raises(ConfigError, match=r"trial\.capacity"):
         expand(SweepConfig(trial={"capacity": 0}), FakeTrialConfig)

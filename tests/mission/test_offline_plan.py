@@ -158,3 +158,23 @@ def test_a_non_empty_or_file_out_is_refused_as_trial_refuses_it(lake_files, tmp_
     assert [p.name for p in full.iterdir()] == ["route.plan"]
     assert (full / "route.plan").read_text() == "the mission flown yesterday\n" and a_file.read_text() == "x\n"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["afile", "export"]
+
+
+@pytest.mark.parametrize("change, key", [
+    ({"planning": {"grid_shape": (20000, 20000)}}, "planning.grid_shape = [20000, 20000]"),
+    ({"capacity": 1_000_000_000}, "capacity = 1000000000"),
+])
+def test_plan_checks_memory_as_a_trial_does_before_allocating(lake_files, tmp_path, change, key):
+    """A config asking for a grid or a learner larger than the machine is refused naming the key,
+    before the fit or the grid is built (the trial's feasibility checks), and nothing is written."""
+    import dataclasses
+
+    from asvsim.errors import ConfigError
+    _, boundary, soundings = lake_files
+    planning = change.pop("planning", None)
+    cfg = dataclasses.replace(CFG, **change)
+    if planning:
+        cfg = dataclasses.replace(cfg, planning=dataclasses.replace(cfg.planning, **planning))
+    with pytest.raises(ConfigError, match="^" + key.replace("[", r"\[").replace("]", r"\]") + ".*more than"):
+        plan_offline(soundings, boundary, _position(), tmp_path / "out", cfg=cfg)
+    assert not (tmp_path / "out").exists()
