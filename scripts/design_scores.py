@@ -67,23 +67,33 @@ def variant_rows(runs: Path) -> dict:
             "per_world": per_world}
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def runs_parser(doc: str) -> argparse.ArgumentParser:
+    """The options these scripts share: --runs, --family (repeatable), --out."""
+    ap = argparse.ArgumentParser(description=doc.splitlines()[0])
     ap.add_argument("--runs", type=Path, default=Path("runs/paper"), help="the comparisons' runs folder")
     ap.add_argument("--family", choices=sorted(SWEEPS), action="append",
                     help="only this family (repeatable; default both)")
+    ap.add_argument("--out", type=Path, help="also write the JSON here")
+    return ap
+
+
+def emit(report: dict, out: Path | None) -> int:
+    """Print ``report`` as JSON and, with ``out``, also write it there (atomically)."""
+    print(json.dumps(report, indent=2, default=str))
+    if out:
+        atomic_write_json(out, report)
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = runs_parser(__doc__)
     ap.add_argument("--sweep-variants", action="store_true",
                     help="also compare 20 other sweeps with lawnmower-low's on the lakes")
-    ap.add_argument("--out", type=Path, help="also write the JSON here")
     args = ap.parse_args(argv)
     report = {name: family_rows(args.runs, name) for name in (args.family or sorted(SWEEPS))}
     if args.sweep_variants:
         report["lake_sweep_variants"] = variant_rows(args.runs)
-    text = json.dumps(report, indent=2, default=str)
-    print(text)
-    if args.out:
-        atomic_write_json(args.out, report)
-    return 0
+    return emit(report, args.out)
 
 
 if __name__ == "__main__":

@@ -16,22 +16,20 @@ lawnmower-high's curve), and their medians [q25, q75] over the worlds. Lakes ~10
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import json
 import sys
 from pathlib import Path
 
-from asvsim.core.io import atomic_write_json
-from asvsim.experiments.analysis import Bounded, load_curve, spread
+from design_scores import SWEEPS, emit, runs_parser  # this folder's sibling: the shared options
+
+from asvsim.experiments.analysis import load_curve, spread
 from asvsim.experiments.compare import (CLAIM1_AT, INFORMATIVE, LAWNMOWER_HIGH, Trial, at_sample,
-                                        budget_of, first_reaching, group_family, load_trials,
+                                        budget_of, claim1_against, group_family, load_trials,
                                         runs_of)
 from asvsim.experiments.design import claim1_of
 from asvsim.mission.config import load_config
 from asvsim.mission.run import run_trial
-
-SWEEPS = {"lakes": "paper_lakes", "oceans": "paper_oceans"}
 #: A minimum BV count for re-estimation that no capacity reaches: re-estimation off.
 NEVER = 10 ** 6
 
@@ -48,15 +46,8 @@ def known_trial(informative: Trial, high: Trial, out: Path) -> Trial:
     return dataclasses.replace(informative, folder=out, rho0=1.0, curve=load_curve(out), summary=summary)
 
 
-def learner_claim1(high: Trial, mine: Trial, budget: int) -> Bounded:
-    """Claim 1 the paper's way from the two trials' own NMSE curves."""
-    target = at_sample(mine.column("sample"), mine.column("nmse"), CLAIM1_AT, str(mine.folder))
-    n = first_reaching(high.column("sample"), high.column("nmse"), target, budget)
-    return Bounded.exact(CLAIM1_AT / n) if n else Bounded(-float("inf"), CLAIM1_AT / (budget + 1))
-
-
 def family_report(runs: Path, name: str) -> dict:
-    family = group_family(t for t in load_trials(runs / SWEEPS[name])
+    family = group_family(t for t in load_trials(runs / SWEEPS[name][0])
                           if t.planner in (INFORMATIVE, LAWNMOWER_HIGH))
     budget = budget_of(family)
     per_world, design, learner = {}, [], []
@@ -65,7 +56,8 @@ def family_report(runs: Path, name: str) -> dict:
         mine = known_trial(runs_of(family, world, INFORMATIVE)[0], high,
                            runs / "known_hyperparameters" / world.replace(":", "-"))
         d, details = claim1_of(high, mine, budget)
-        s = learner_claim1(high, mine, budget)
+        target = at_sample(mine.column("sample"), mine.column("nmse"), CLAIM1_AT, str(mine.folder))
+        s, _ = claim1_against(target, [high], budget)
         design.append(d)
         learner.append(s)
         per_world[world] = {"by_design": d.text(), "with_sogp": s.text(), **details}
@@ -75,17 +67,9 @@ def family_report(runs: Path, name: str) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--runs", type=Path, default=Path("runs/paper"), help="the comparisons' runs folder")
-    ap.add_argument("--family", choices=sorted(SWEEPS), action="append",
-                    help="only this family (repeatable; default both)")
-    ap.add_argument("--out", type=Path, help="also write the JSON here")
-    args = ap.parse_args(argv)
-    report = {name: family_report(args.runs, name) for name in (args.family or sorted(SWEEPS))}
-    print(json.dumps(report, indent=2, default=str))
-    if args.out:
-        atomic_write_json(args.out, report)
-    return 0
+    args = runs_parser(__doc__).parse_args(argv)
+    return emit({name: family_report(args.runs, name) for name in (args.family or sorted(SWEEPS))},
+                args.out)
 
 
 if __name__ == "__main__":

@@ -214,6 +214,16 @@ def _nmse_at(family: Family, world: str, planner: str, n: int) -> float:
                      f"{world} / {planner}")
 
 
+def claim1_against(target: float, high: Sequence[Trial], budget: int,
+                   at: int = CLAIM1_AT) -> tuple[Bounded, dict]:
+    """One world's claim 1 the paper's way for a planner whose NMSE at sample ``at`` is
+    ``target``: ``at`` / the samples lawnmower-high's (``high``, median over seeds) curve needs
+    to first reach <= target; not reached within ``budget``: <= at / (budget + 1)."""
+    n = first_reaching(*median_curve(high, "nmse"), target, budget)
+    value = Bounded.exact(at / n) if n else Bounded(-math.inf, at / (budget + 1))
+    return value, {"target_nmse": target, "lawnmower_high_samples": n}
+
+
 def claim1_paper(family: Family, at: int = CLAIM1_AT) -> Row:
     """Claim 1 as the paper measures it: T = informative's NMSE at sample ``at``; the figure
     is ``at`` / the samples lawnmower-high needs to first reach NMSE <= T. Not reached
@@ -221,11 +231,8 @@ def claim1_paper(family: Family, at: int = CLAIM1_AT) -> Row:
     budget = budget_of(family)
 
     def per_world(world: str) -> tuple[Bounded, dict]:
-        target = _nmse_at(family, world, INFORMATIVE, at)
-        n = first_reaching(*median_curve(runs_of(family, world, LAWNMOWER_HIGH), "nmse"),
-                           target, budget)
-        value = Bounded.exact(at / n) if n else Bounded(-math.inf, at / (budget + 1))
-        return value, {"target_nmse": target, "lawnmower_high_samples": n}
+        return claim1_against(_nmse_at(family, world, INFORMATIVE, at),
+                              runs_of(family, world, LAWNMOWER_HIGH), budget, at)
 
     return _row("claim1_paper", f"claim 1, the paper's way: {at} / samples lawnmower-high needs "
                 f"to reach informative's NMSE at sample {at}", "≈ 1000 / 1700 = 0.59",

@@ -220,11 +220,11 @@ def sweep_variants(low: Trial, factors=SPACING_FACTORS, margins=MARGINS_M,
     end = sweep_end_of([low])
     if end is None:
         raise SweepError(f"{low.folder}: the sweep did not end within the budget")
-    world = _world_of(low)
+    cfg = load_config(low.folder / "config.toml")
+    world = load_trial_world(cfg)
     scorer = DesignScorer(world, *final_hyperparameters(low))
     own = scorer.score(*design_samples(low), end, variance=False).nmse
     start = np.array([low.key("start")["x_m"], low.key("start")["y_m"]])
-    cfg = load_config(low.folder / "config.toml")
     step = kinematic_step(cfg, world)
     fence = Geofence(world.bathymetry, start)
     spacing = LawnmowerPlanner.preset("low", world.bathymetry.bounds, fence.contains, speed=step,
