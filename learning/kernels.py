@@ -21,6 +21,7 @@ Hyperparameters are also exposed in log space, as the paper optimises them:
 from __future__ import annotations
 
 import numpy as np
+from scipy.linalg import blas
 from scipy.spatial.distance import cdist
 
 from . import _checks
@@ -30,7 +31,7 @@ class SquaredExponentialARD:
     """Immutable SE-ARD kernel with signal variance ``signal_var``, per-axis ``lengthscales``
     and the prior variance ``mean_var`` (>= 0) of a constant mean, added to every entry."""
 
-    __slots__ = ("_signal_var", "_lengthscales", "_inv_l", "_mean_var")
+    __slots__ = ("_signal_var", "_lengthscales", "_inv_l", "_mean_var", "_log_signal_var", "_half_inv_l2")
 
     def __init__(self, signal_var, lengthscales, mean_var=0.0):
         self._signal_var = _checks.scalar(signal_var, "signal_var", positive=True)
@@ -43,6 +44,8 @@ class SquaredExponentialARD:
         lengths.setflags(write=False)
         self._lengthscales = lengths
         self._inv_l = 1.0 / lengths
+        self._log_signal_var = float(np.log(self._signal_var))  # for ``vector``
+        self._half_inv_l2 = 0.5 * self._inv_l**2
 
     @classmethod
     def from_log_params(cls, log_params, mean_var=0.0) -> "SquaredExponentialARD":
@@ -109,20 +112,22 @@ class SquaredExponentialARD:
         return self._signal_var * np.exp(-0.5 * d2)
 
     def vector(self, X: np.ndarray, x: np.ndarray, out: np.ndarray, scratch: np.ndarray | None = None) -> np.ndarray:
-        """k(X_i, x) for checked (m, d) ``X`` and (d,) ``x``, written into ``out`` (m,).
+        """k(X_i, x) for checked (n, d) ``X`` and (d,) ``x``, written into ``out`` (n,).
 
-        The per-ping SOGP update calls this: with ``scratch``, an (m, d) array for the
-        scaled differences, it allocates nothing. Every step is one ufunc call, so its
-        cost is numpy's per-call overhead: Fortran-ordered ``X`` and ``scratch`` (as the
-        SOGP keeps them) let each call run along the m axis instead of m rows of d.
+        The per-ping SOGP update calls this with its preallocated buffers, so it
+        allocates nothing: ``X`` and the (n, d) ``scratch`` Fortran-ordered, ``out``
+        contiguous. Its cost is numpy's per-call overhead, so it is five calls: the
+        differences and their squares (formed directly, as ``matrix`` does: no
+        cancellation far from the origin), log sf2 - sum_k (x_ik - x_k)^2 / (2 l_k^2)
+        by one BLAS gemv into ``out`` filled with log sf2, and exp (plus sb2 if set).
         """
         diff = np.subtract(X, x, out=scratch)
-        np.multiply(diff, self._inv_l, out=diff)
         np.square(diff, out=diff)
-        np.add.reduce(diff, axis=1, out=out)
-        out *= -0.5
+        out.fill(self._log_signal_var)
+        exponent = blas.dgemv(-1.0, diff, self._half_inv_l2, beta=1.0, y=out, overwrite_y=1)
+        if exponent is not out:  # f2py worked on a copy (``out`` not contiguous)
+            out[:] = exponent
         np.exp(out, out=out)
-        out *= self._signal_var
         if self._mean_var:
             out += self._mean_var
         return out

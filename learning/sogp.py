@@ -13,7 +13,9 @@ If gamma >= tol * sf2 the point joins the BV set (s = [C k; 1]); otherwise its
 effect is projected onto the current set (s = C k + e). Either way
     alpha += q s,   C += r s s^T,
 and on joining Q grows by (1/gamma) [e; -1][e; -1]^T. Beyond capacity the entry with
-the lowest score |alpha_i| / Q_ii is removed with the paper's re-update.
+the lowest score |alpha_i| / Q_ii is removed with the paper's re-update; when that
+is the newcomer itself, joining then deleting it equals the projected update, which
+is what runs (the scores after the join are computed before it).
 
 One rule is ours: after a join, while some entry's residual given the others,
 1/Q_ii, is below the novelty threshold, the most redundant entry (largest Q_ii)
@@ -152,8 +154,7 @@ class SparseOnlineGP(GPPrior):
         self._Ck = np.zeros(size)
         self._e = np.zeros(size)
         self._u = np.zeros(size)
-        self._v = np.zeros(size)
-        self._w = np.zeros(size)  # a scaled vector before it is added (a * s, then +=: no temporary)
+        self._w = np.zeros(size)  # the scores after a join (``_lowest_after_join``)
         self._score = np.zeros(size)
         self._m = 0
         self._n_updates = 0
@@ -240,13 +241,8 @@ class SparseOnlineGP(GPPrior):
 
     def scores(self) -> np.ndarray:
         """Deletion scores |alpha_i| / Q_ii of the BV entries (n_bv,)."""
-        return self._scores().copy()
-
-    def _scores(self) -> np.ndarray:
-        """``scores()`` in a scratch buffer (a view, overwritten by the next call)."""
         m = self._m
-        out = np.abs(self._alpha[:m], out=self._score[:m])
-        return np.divide(out, self._Q.diagonal()[:m], out=out)
+        return np.abs(self._alpha[:m]) / self._Q.diagonal()[:m]
 
     # ---------------------------------------------------------------- updates
     def update(self, x, y) -> None:
@@ -270,13 +266,13 @@ class SparseOnlineGP(GPPrior):
 
     def _absorb(self, x: np.ndarray, y: float, ping_no: int) -> None:
         # Every step is a BLAS call or a ufunc into a preallocated buffer: at capacity 100
-        # the cost is the number of calls, not the flops. ddot and symv give the bits of
-        # numpy's dot here (both are OpenBLAS); a * s then += keeps numpy's rounding where
-        # BLAS axpy would fuse the multiply-add.
+        # the cost is the number of calls, not the flops, so each vector update is one
+        # in-place axpy.
         m = self._m
         kxx = self._kernel.prior_var
         k, Ck, e, alpha = self._k, self._Ck, self._e, self._alpha
-        self._kernel.vector(self._X[:m], x, out=k[:m], scratch=self._diff[:m])
+        # Over the whole buffer (Fortran-contiguous, so BLAS takes it as it is); past m, zeroed.
+        self._kernel.vector(self._X, x, out=k, scratch=self._diff)
         k[m:] = 0.0
         blas.dsymv(1.0, self._C, k, y=Ck, overwrite_y=1)
         blas.dsymv(1.0, self._Q, k, y=e, overwrite_y=1)
@@ -288,23 +284,31 @@ class SparseOnlineGP(GPPrior):
         # below give exactly (K' + E')^-1 for the grown K': errors stay backward
         # (a slightly perturbed kernel matrix) instead of being amplified by 1/gamma.
         gamma = kxx - blas.ddot(k, e)
-        if gamma < self._threshold:
-            s = np.add(Ck, e, out=self._u)
-            alpha += np.multiply(s, q, out=self._w)
+        joins = gamma >= self._threshold
+        victim = self._lowest_after_join(q, gamma) if joins and m == self._capacity else None
+        if victim == m:
+            # The newcomer would be deleted at once. Joining then deleting it is exactly the
+            # projected update (docs/learning.md), so that is what runs: Q is left untouched.
+            self._rejected_newcomers += 1
+            joins = False
+        if not joins:
+            s = blas.daxpy(e, Ck)  # s = C k + e, in the C k buffer
+            blas.daxpy(s, alpha, a=q)
             self._syr(self._C, r, s)
         else:
             self._X[m] = x
             self._y[m] = y
             self._ping_no[m] = ping_no
             Ck[m] = 1.0  # s = [C k; 1]
-            alpha += np.multiply(Ck, q, out=self._w)
+            blas.daxpy(Ck, alpha, a=q)
             self._syr(self._C, r, Ck)
             e[m] = -1.0
             self._syr(self._Q, 1.0 / gamma, e)
             self._q_changes += 1
             self._m = m + 1
-            if self._m > self._capacity:
-                self._delete_for_capacity()
+            if victim is not None:
+                self._replacements += 1
+                self._delete(victim)
             self._restore_conditioning()
             if self._q_changes >= self._recondition_every:
                 self._recondition()
@@ -312,14 +316,24 @@ class SparseOnlineGP(GPPrior):
             raise SOGPBreakdown(f"SOGP state is no longer finite after ping {ping_no} (noise_var "
                                 f"{self._noise_var:.3g} against prior variance {kxx:.3g})")
 
-    def _delete_for_capacity(self) -> None:
-        """Delete the lowest-score entry of an over-full set and count what it was."""
-        j = int(self._scores().argmin())
-        if j == self._m - 1:  # the newcomer sits in the last slot
-            self._rejected_newcomers += 1
-        else:
-            self._replacements += 1
-        self._delete(j)
+    def _lowest_after_join(self, q: float, gamma: float) -> int:
+        """Which entry a join at capacity would delete: argmin of the scores after it.
+
+        Computed from the state before the join (Ck = C k, e = Q k in their buffers):
+        entry i < m would have alpha_i + q (C k)_i and Q_ii + e_i^2 / gamma, the
+        newcomer (index m) alpha q and Q 1 / gamma, so score |q| gamma. Ties go to the
+        lower index, as argmin over the grown set would give them.
+        """
+        m = self._m
+        after = np.multiply(self._Ck[:m], q, out=self._w[:m])
+        after += self._alpha[:m]
+        np.abs(after, out=after)
+        q_diag = np.square(self._e[:m], out=self._score[:m])
+        q_diag *= 1.0 / gamma
+        q_diag += self._Q.diagonal()[:m]
+        after /= q_diag
+        j = int(after.argmin())
+        return m if abs(q) * gamma < after[j] else j
 
     def _restore_conditioning(self) -> None:
         """Delete the most redundant BV entries until every 1/Q_ii >= the novelty threshold.
@@ -359,11 +373,11 @@ class SparseOnlineGP(GPPrior):
         a_j, c_j, q_j = float(self._alpha[j]), float(self._C[j, j]), float(self._Q[j, j])
         Qj = self._column(self._Q, j, self._e)
         Cj = self._column(self._C, j, self._Ck)
-        self._alpha -= np.multiply(Qj, a_j / q_j, out=self._w)
+        blas.daxpy(Qj, self._alpha, a=-a_j / q_j)
         # C + c Qj Qj^T / q^2 - (Qj Cj^T + Cj Qj^T) / q  ==  C + u v^T + v u^T
         # with u = -Qj / q and v = Cj + (c / 2) u: one symmetric rank-2 update.
         u = np.multiply(Qj, -1.0 / q_j, out=self._u)
-        v = np.add(Cj, np.multiply(u, 0.5 * c_j, out=self._w), out=self._v)
+        v = blas.daxpy(u, Cj, a=0.5 * c_j)  # in the Cj buffer
         out = blas.dsyr2(1.0, u, v, a=self._C, overwrite_a=1)
         assert out is self._C, "BLAS copied the buffer: it must stay Fortran-contiguous"
         self._syr(self._Q, -1.0 / q_j, Qj)

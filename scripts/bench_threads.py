@@ -5,7 +5,10 @@ Times, in fresh child processes that import ``learning`` and ``planning`` alone 
 
 * the SOGP update at capacity on a stream where every ping joins the BV set (and so
   forces a deletion): capacity 100, SE-ARD with 3 m lengthscales over the 170 m x 165 m
-  lake, pings at uniform random places (the fraction that joined is reported);
+  lake, pings at uniform random places (the fraction that joined is reported). A joining
+  ping either replaces an older entry (join, then the deletion's re-update) or is itself
+  the lowest score and is projected instead; the medians of the two are reported apart
+  (``replaced_median_us``, ``rejected_median_us``) beside the median over all pings;
 * a 12 x 12, n = 10 informative plan (the model's covariance given, as in
   ``bench.py planning``).
 
@@ -62,14 +65,23 @@ def _sogp_updates(pings: int, seed: int) -> dict:
     y = rng.normal(10.0, 3.0, len(X))
     sogp = SparseOnlineGP(SquaredExponentialARD(np.e ** 4, (3.0, 3.0)), np.exp(-2.0), capacity=CAPACITY)
     sogp.update_batch(X[:CAPACITY], y[:CAPACITY])
-    times, joined = [], 0
+    times = {"replaced": [], "rejected": [], "other": []}
     for xi, yi in zip(X[CAPACITY:], y[CAPACITY:]):
-        before = sogp.replacements + sogp.rejected_newcomers
+        before = (sogp.replacements, sogp.rejected_newcomers)
         t0 = time.perf_counter()
         sogp.update(xi, yi)
-        times.append(time.perf_counter() - t0)
-        joined += sogp.replacements + sogp.rejected_newcomers - before
-    return {"update_median_us": 1e6 * statistics.median(times), "joined_fraction": joined / pings,
+        elapsed = time.perf_counter() - t0
+        outcome = ("replaced" if sogp.replacements > before[0]
+                   else "rejected" if sogp.rejected_newcomers > before[1] else "other")
+        times[outcome].append(elapsed)
+    every = [t for ts in times.values() for t in ts]
+    joined = len(times["replaced"]) + len(times["rejected"])
+    # The two ways a joining ping ends, apart: a replacement re-updates the whole state
+    # (join, then the deletion); a newcomer with the lowest score is the cheaper projection.
+    return {"update_median_us": 1e6 * statistics.median(every), "joined_fraction": joined / pings,
+            "replacing_fraction": len(times["replaced"]) / pings,
+            **{f"{outcome}_median_us": 1e6 * statistics.median(ts)
+               for outcome, ts in times.items() if outcome != "other" and ts},
             "n_bv": sogp.n_bv}
 
 
@@ -132,14 +144,17 @@ def run(argv: list[str]) -> dict:
     modes = ("threaded", "standalone", "pinned")
     load_before = os.getloadavg()
     rounds = [{mode: _run_child(mode, args) for mode in modes} for _ in range(args.rounds)]
+    keys = ("update_median_us", "replaced_median_us", "rejected_median_us", "plan_12x12_n10_median_ms")
     summary = {mode: {key: statistics.median(r[mode][key] for r in rounds)
-                      for key in ("update_median_us", "plan_12x12_n10_median_ms")} for mode in modes}
+                      for key in keys if all(key in r[mode] for r in rounds)} for mode in modes}
     from _bench_reference import yardsticks  # here: the children must not import asvsim
 
     reference = yardsticks()
     step_us = 1e6 * reference["timestep_s"] / reference["bare_mj_step_rtf"]["wall"]
     for figures in summary.values():
-        figures["update_in_bare_mj_steps"] = figures["update_median_us"] / step_us
+        for key in keys[:3]:
+            if key in figures:
+                figures[key.replace("_median_us", "_in_bare_mj_steps")] = figures[key] / step_us
         figures["plan_in_bare_mj_steps"] = 1e3 * figures["plan_12x12_n10_median_ms"] / step_us
     return {"summary_medians_over_rounds": summary, "reference": reference, "bare_mj_step_us": step_us,
             "rounds": rounds, "cpus": os.cpu_count(),

@@ -58,6 +58,9 @@ def test_vector_equals_matrix_column():
     buffer[:9] = X
     got = kern.vector(buffer[:9], x, into[:9], scratch=scratch[:9])
     assert got.base is into and np.array_equal(into[:9], out) and not into[9:].any()
+    # The differences are formed directly: UTM-like coordinates lose nothing.
+    far = kern.vector(X + 4.0e6, x + 4.0e6, np.empty(9))
+    np.testing.assert_allclose(far, out, rtol=1e-9)
 
 
 def test_log_params_round_trip():

@@ -115,6 +115,57 @@ def test_overflow_deletes_lowest_score_with_the_papers_re_update(seed):
                                rtol=1e-7, atol=1e-9)
 
 
+def _join_then_delete_lowest(alpha, C, Q, X, x, y):
+    """The paper's recursion written out densely: join (x, y), then delete the lowest score.
+
+    Returns the new (alpha, C, Q, X) and whether the deleted entry was the newcomer.
+    """
+    k = KERNEL(X, x[None])[:, 0]
+    v = KERNEL.prior_var + k @ C @ k
+    q, r = (y - alpha @ k) / (v + NOISE), -1.0 / (v + NOISE)
+    e = Q @ k
+    gamma = KERNEL.prior_var - k @ e
+    s = np.r_[C @ k, 1.0]
+    alpha = np.r_[alpha, 0.0] + q * s
+    C = np.pad(C, (0, 1)) + r * np.outer(s, s)
+    Q = np.pad(Q, (0, 1)) + np.outer(np.r_[e, -1.0], np.r_[e, -1.0]) / gamma
+    X = np.vstack((X, x))
+    j = int(np.argmin(np.abs(alpha) / np.diag(Q)))
+    keep = np.delete(np.arange(len(alpha)), j)
+    Qj, Cj, qj, cj = Q[keep, j], C[keep, j], Q[j, j], C[j, j]
+    alpha = alpha[keep] - alpha[j] * Qj / qj
+    C = C[np.ix_(keep, keep)] + cj * np.outer(Qj, Qj) / qj**2 - (np.outer(Qj, Cj) + np.outer(Cj, Qj)) / qj
+    Q = Q[np.ix_(keep, keep)] - np.outer(Qj, Qj) / qj
+    return alpha, C, Q, X[keep], j == len(keep)
+
+
+def test_at_capacity_every_ping_follows_the_papers_join_and_delete():
+    # A newcomer with the lowest score is not joined and deleted but projected (the same
+    # maths, docs/learning.md): over a stream with both outcomes the state must stay the
+    # dense recursion's, entry by entry.
+    rng = np.random.default_rng(11)
+    cap, n = 10, 60
+    X = _separated(rng, cap + n, 0.1)
+    y = _field(X) + rng.normal(0, 0.3, cap + n)
+    model = SparseOnlineGP(KERNEL, NOISE, capacity=cap, novelty_tol=0.0)
+    model.update_batch(X[:cap], y[:cap])
+    Ky_inv = np.linalg.inv(KERNEL(X[:cap]) + NOISE * np.eye(cap))
+    alpha, C, Q, B = Ky_inv @ y[:cap], -Ky_inv, np.linalg.inv(KERNEL(X[:cap])), X[:cap]
+    rejected = 0
+    for xi, yi in zip(X[cap:], y[cap:], strict=True):
+        model.update(xi, yi)
+        alpha, C, Q, B, newcomer = _join_then_delete_lowest(alpha, C, Q, B, xi, yi)
+        rejected += newcomer
+        order = [int(np.argmin(np.abs(B - b).sum(axis=1))) for b in model.bv_inputs]
+        np.testing.assert_array_equal(B[order], model.bv_inputs)
+        np.testing.assert_allclose(model.alpha, alpha[order], rtol=1e-7, atol=1e-9)
+        np.testing.assert_allclose(model.C, C[np.ix_(order, order)], rtol=1e-7, atol=1e-9)
+        np.testing.assert_allclose(model.Q, Q[np.ix_(order, order)], rtol=1e-7, atol=1e-7)
+    assert model.removed_redundant == 0
+    assert (model.rejected_newcomers, model.replacements) == (rejected, n - rejected)
+    assert 0 < rejected < n  # both outcomes were exercised
+
+
 def test_projected_update_is_the_bayes_update_of_the_bv_values():
     rng = np.random.default_rng(7)
     B = _separated(rng, 6, 0.35)
