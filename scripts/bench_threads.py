@@ -66,7 +66,7 @@ def _sogp_updates(pings: int, seed: int) -> dict:
     sogp = SparseOnlineGP(SquaredExponentialARD(np.e ** 4, (3.0, 3.0)), np.exp(-2.0), capacity=CAPACITY)
     sogp.update_batch(X[:CAPACITY], y[:CAPACITY])
     times = {"replaced": [], "rejected": [], "other": []}
-    for xi, yi in zip(X[CAPACITY:], y[CAPACITY:]):
+    for xi, yi in zip(X[CAPACITY:], y[CAPACITY:], strict=True):
         before = (sogp.replacements, sogp.rejected_newcomers)
         t0 = time.perf_counter()
         sogp.update(xi, yi)
