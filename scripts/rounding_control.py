@@ -1,4 +1,4 @@
-"""Each planner against itself: two sets of the comparisons' runs that differ only in rounding.
+"""Each planner against itself: two sets of the comparisons' runs that differ immaterially.
 
     python scripts/rounding_control.py --runs runs/paper --after runs/s6
 
@@ -6,8 +6,10 @@ reads the lakes' and oceans' kinematic sweeps (``scripts/paper_comparisons.py --
 them) from both folders and prints, per family and planner, how far the second set sits from
 the first under issue 13's criteria (asvsim.experiments.rounding_control): the per-world NMSE
 ratio at lawnmower-low's sweep end and the ratio of the medians over worlds after sample 200.
-Use it for two runs of the same code with other rounding (e.g. before and after a change that
-keeps the maths); it says nothing when the algorithms differ.
+Use it for two runs that differ immaterially: other rounding (before and after a change that
+keeps the maths) or the 1 mm start of experiments/control_start_lakes.toml (its sweep folder
+holds every planner; the script reads the planners both folders have). It says nothing when
+the algorithms differ.
 """
 
 from __future__ import annotations

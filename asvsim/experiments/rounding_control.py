@@ -1,10 +1,11 @@
-"""The noise floor of a comparison: one planner against itself, rerun with other rounding.
+"""The noise floor of a comparison: one planner against itself, rerun with an immaterial change.
 
 The closed loop is chaotic: a change in the last bits of the learner's arithmetic (same
-maths, another order of operations) changes which re-estimations are accepted, so the
-routes and the curves that follow. Two sweeps of the same planner on the same worlds
-that differ only so (``before`` and ``after``: e.g. the comparison runs before and after
-a change that keeps the algorithm's maths) show how far apart the issue-13 criteria put a
+maths, another order of operations), or a start moved by 1 mm, changes which
+re-estimations are accepted, so the routes and the curves that follow. Two sweeps of the
+same planner on the same worlds that differ only so (``before`` and ``after``: e.g. the
+comparison runs before and after a change that keeps the algorithm's maths, or
+experiments/control_start_lakes.toml) show how far apart the issue-13 criteria put a
 planner and itself:
 
 * at lawnmower-low's sweep end (read from ``before``): the per-world NMSE ratio
