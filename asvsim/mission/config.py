@@ -128,9 +128,16 @@ class PlanningConfig:
 
 @config_class
 class KinematicConfig:
-    """The ideal platform: one ping per ``step_m`` [m]; None = one cell of the world's grid."""
+    """The ideal platform: one ping per ``step_m`` [m]; None = one cell of the world's grid.
+
+    ``start_jitter_m`` [m]: the start moved by a seeded offset of at most this much per axis
+    (asvsim.mission.start; 0: exactly the start asked for), so that seeds give planners that
+    draw no random numbers independent realisations of the chaotic loop. At most 1 m: it is
+    meant to be immaterial to the survey.
+    """
 
     step_m: float | None = field(default=None, metadata=bounds(gt=0))
+    start_jitter_m: float = field(default=0.0, metadata=bounds(ge=0, le=1.0))
 
 
 #: Samples between two nlpd / coverage95 scorings (each O(N m^2)), unless a trial sets its own.

@@ -35,6 +35,7 @@ from asvsim.errors import ConfigError, WorldError
 from asvsim.mission.config import TrialConfig
 from asvsim.mission.loop import build_planner
 from asvsim.mission.scoring import scorer_memory_bytes
+from asvsim.mission.start import trial_start
 from asvsim.world.catalogue import World
 from asvsim.world.geofence import Geofence
 
@@ -71,7 +72,7 @@ def check_trial(cfg: TrialConfig, world: World, *, planner: bool = True,
     ``planner`` False skips the planner's checks (a trial given its own planner);
     ``memory_bytes``: the memory the learner and a plan may use (None: :func:`memory_limit`).
     """
-    start = world.check_start(cfg.start_xy if cfg.start_xy is not None else world.default_start)
+    start = trial_start(cfg, world)
     fence = Geofence(world.bathymetry, start)
     check_water(cfg, world, fence)
     have = memory_limit() if memory_bytes is None else memory_bytes

@@ -42,6 +42,7 @@ from asvsim.core import rng
 from asvsim.core.geo import Datum, LocalFrame
 from asvsim.errors import SimulationDiverged
 from asvsim.mission.config import GPConfig, TrialConfig
+from asvsim.mission.start import trial_start
 from asvsim.platforms.carriers import KinematicPlatform, MujocoPlatform
 from asvsim.sensors.sounder import Ping
 from asvsim.world.catalogue import World
@@ -230,7 +231,7 @@ def run_mission(cfg: TrialConfig, world: World, recorder, progress=None, *, plan
     from, used as given; the default, initial_model, takes the first sounding's depth as its
     prior mean).
     """
-    start = world.check_start(cfg.start_xy if cfg.start_xy is not None else world.default_start)
+    start = trial_start(cfg, world)
     fence = Geofence(world.bathymetry, start)
     if planner is None:
         planner = build_planner(cfg, world, fence)

@@ -23,6 +23,7 @@ import numpy as np
 
 from asvsim.core.gl import INSTALL_HINT, choose_gl_backend
 from asvsim.errors import ConfigError, RenderError
+from asvsim.mission.start import trial_start
 from asvsim.mission.video import VideoWriter, video_kind
 
 #: Frame size [px] (within MuJoCo's default offscreen buffer of 640 x 480; multiples of 16 for mp4).
@@ -178,7 +179,7 @@ def watched_platform(cfg, world, observer, option: str):
     from asvsim.mission.loop import make_platform
 
     check_watchable(cfg, option)
-    start = world.check_start(cfg.start_xy if cfg.start_xy is not None else world.default_start)
+    start = trial_start(cfg, world)
     platform = make_platform(cfg, world, start)
     platform.observer = observer
     try:

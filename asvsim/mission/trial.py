@@ -55,6 +55,7 @@ from asvsim.errors import OutputError
 from asvsim.mission.config import UNCERTAINTY_EVERY
 from asvsim.mission.scoring import MapScorer
 from asvsim.mission.snapshots import MapSnapshots
+from asvsim.mission.start import trial_start
 from asvsim.sensors.sounder import Ping
 from asvsim.world.catalogue import World
 
@@ -283,13 +284,14 @@ class Recorder:
         return np.atleast_1d(lat), np.atleast_1d(lon)
 
     def site(self, cfg) -> dict:
-        """summary.json's ``datum`` and ``start`` entries: where the run is on Earth, and
-        ``start_moved_from``: the grid centre [m] (x, y) when the world's default start was moved
-        off land from there to the nearest water node, else None (config.toml keeps
-        ``start_xy`` unset, so a rerun or a resumed sweep resolves the start the same way)."""
+        """summary.json's ``datum`` and ``start`` entries: where the run is on Earth (the start
+        as the trial used it, with any kinematic jitter), and ``start_moved_from``: the grid
+        centre [m] (x, y) when the world's default start was moved off land from there to the
+        nearest water node, else None (config.toml keeps ``start_xy`` unset, so a rerun or a
+        resumed sweep resolves the start the same way)."""
         d = self.world.datum
         moved = None if cfg.start_xy is not None else self.world.start_moved_from
-        start = np.asarray(cfg.start_xy if cfg.start_xy is not None else self.world.default_start, dtype=float)
+        start = trial_start(cfg, self.world)
         lat, lon = self._geodetic(start.reshape(1, 2))
         return {"datum": {"lat0": d.lat0, "lon0": d.lon0, "h0": d.h0},
                 "start": {"x_m": float(start[0]), "y_m": float(start[1]),
