@@ -174,12 +174,12 @@ def first_not_below(samples: np.ndarray, values: np.ndarray, level: float,
 
 
 def sweep_end_of(runs: Sequence[Trial]) -> int | None:
-    """The sweep end the trials of one sweeping planner on one world agree on."""
-    ends = {t.sweep_end() for t in runs}
-    if len(ends) != 1:
-        raise SweepError(f"{runs[0].world} / {runs[0].planner}: seeds disagree on "
-                         f"sweep_end_sample ({sorted(ends, key=str)})")
-    return ends.pop()
+    """The sweep end of one sweeping planner on one world: the median over its seeds (the
+    lower one of an even count; a seed whose pass did not end counts as later than any), None
+    if that seed's pass did not end. Seeds of a jittered start (``kinematic.start_jitter_m``)
+    may end their pass a ping apart; the figures read every seed's curve at this one sample."""
+    ends = sorted((t.sweep_end() for t in runs), key=lambda end: math.inf if end is None else end)
+    return ends[(len(ends) - 1) // 2]
 
 
 # --------------------------------------------------------------------------- rows

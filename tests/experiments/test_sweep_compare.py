@@ -189,6 +189,25 @@ def test_claim2_and_the_baselines_nmse_at_their_sweep_end(tmp_path):
     assert own_sweep_end_nmse(family, "lawnmower-low").values["w1"] == Bounded.exact(0.06)
 
 
+def test_the_sweep_end_of_jittered_seeds_is_their_median(tmp_path):
+    # Three seeds of a jittered start may end their pass a ping apart; a pass that did not
+    # end counts as the latest. The figures read the median-over-seeds curves there.
+    from asvsim.experiments.compare import runs_of, sweep_end_of
+
+    sweep = FakeSweep(tmp_path)
+    for seed, end in enumerate([81, 79, None]):
+        sweep.add("w1", "lawnmower-low", step_curve(B, {1: 1.0, 80: 0.06}), seed=seed,
+                  summary={"sweep_end_sample": end})
+    for seed, end in enumerate([None, 200, None]):
+        sweep.add("w2", "lawnmower-low", step_curve(B, {1: 1.0}), seed=seed, summary={"sweep_end_sample": end})
+    for seed, end in enumerate([90, 95]):
+        sweep.add("w3", "lawnmower-low", step_curve(B, {1: 1.0}), seed=seed, summary={"sweep_end_sample": end})
+    family = family_of(sweep)
+    assert sweep_end_of(runs_of(family, "w1", "lawnmower-low")) == 81
+    assert sweep_end_of(runs_of(family, "w2", "lawnmower-low")) is None  # the median seed never ended
+    assert sweep_end_of(runs_of(family, "w3", "lawnmower-low")) == 90  # the lower of an even count
+
+
 def test_versus_random_takes_the_median_over_seeds_first(tmp_path):
     sweep = FakeSweep(tmp_path)
     sweep.add("w1", "informative", np.full(B, 0.05))
