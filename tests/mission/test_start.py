@@ -44,18 +44,35 @@ def test_jitter_moves_the_kinematic_start_within_its_bound_by_the_seed():
     assert np.array_equal(trial_start(boat, world), [10.0, -5.0])
 
 
-def test_a_jittered_start_off_the_water_is_refused_like_any_start():
+def test_a_jittered_start_stays_on_the_water_and_a_start_on_land_is_refused():
     world = load_trial_world(BASE)
     xmin = world.bathymetry.bounds[0]
     edge = _with_jitter(replace(BASE, start_xy=(xmin, 0.0)), 0.5)  # on the box's west edge
-    refused = []
-    for seed in range(20):
-        try:
-            assert trial_start(replace(edge, seed=seed), world)[0] >= xmin
-        except WorldError as err:
-            assert "start_xy" in str(err) and "outside world" in str(err)
-            refused.append(seed)
-    assert 0 < len(refused) < 20  # moved west: refused; moved east: kept
+    starts = np.array([trial_start(replace(edge, seed=seed), world) for seed in range(40)])
+    # Half the square is outside: those draws are drawn again, so every start is inside,
+    # within the bound, and spread over the inside half.
+    assert np.all(starts[:, 0] >= xmin) and np.all(np.abs(starts - (xmin, 0.0)) <= 0.5)
+    assert np.all([world.bathymetry.in_water(*s) for s in starts])
+    assert 0.15 < np.median(starts[:, 0] - xmin) < 0.35
+    with pytest.raises(WorldError, match="start_xy"):  # the start asked for is checked first
+        trial_start(replace(edge, start_xy=(xmin - 1.0, 0.0)), world)
+
+
+def test_jitter_gives_up_naming_the_option_when_no_draw_lands_on_water():
+    class Shore:  # a world whose start is water but every point around it land
+        name = "pinhole"
+        default_start = np.array([1.0, 2.0])
+
+        def check_start(self, xy):
+            return np.asarray(xy, dtype=float)
+
+        class bathymetry:
+            @staticmethod
+            def in_water(x, y):
+                return False
+
+    with pytest.raises(WorldError, match=r"kinematic.start_jitter_m = 0.001: 64 draws .* 'pinhole'"):
+        trial_start(_with_jitter(BASE, 0.001), Shore())
 
 
 @pytest.mark.parametrize("value", [-0.001, 1.5, float("nan")])
