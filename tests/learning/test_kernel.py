@@ -58,6 +58,10 @@ def test_vector_equals_matrix_column():
     buffer[:9] = X
     got = kern.vector(buffer[:9], x, into[:9], scratch=scratch[:9])
     assert got.base is into and np.array_equal(into[:9], out) and not into[9:].any()
+    # A strided ``out`` (BLAS works on a copy) is still filled, and only where it points.
+    wide = np.zeros(18)
+    kern.vector(X, x, wide[::2])
+    assert np.array_equal(wide[::2], out) and not wide[1::2].any()
     # The differences are formed directly: UTM-like coordinates lose nothing.
     far = kern.vector(X + 4.0e6, x + 4.0e6, np.empty(9))
     np.testing.assert_allclose(far, out, rtol=1e-9)
