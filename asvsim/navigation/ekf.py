@@ -23,12 +23,13 @@ with the transition matrix of the batch:
 A being the Jacobian of the model at the batch's mean inputs. Over T <= 0.1 s the inputs barely
 change, so this matches per-sample propagation to second order at a tenth of the cost; the
 (A Qc + Qc A^T) T^2 / 2 and A Qc A^T T^3 / 3 terms of Q changed the Monte Carlo check of P
-(tests) by under 0.1 % and are left out. This is
-filterpy's ``ExtendedKalmanFilter.predict`` with ``predict_x`` overridden to integrate the batch
-and refresh ``F`` and ``Q``.
+(tests) by under 0.1 % and are left out. ``predict_x`` integrates the batch and refreshes ``F``
+and ``Q`` of filterpy's ``ExtendedKalmanFilter``; ``predict`` is filterpy's without its copies of
+the prior.
 
-Updates (``_InsFilter.joseph_update``: filterpy's ``update`` without its bookkeeping, the same
-operations in the same order, so the same bits; innovations wrapped for yaw):
+Updates (``_InsFilter.joseph_update``: the Joseph-form update of filterpy's ``update``, with the
+diagonal noise applied by columns, the at most 3 x 3 innovation covariance inverted in closed
+form and the gate tested before the state changes; innovations wrapped for yaw):
 - GNSS: antenna position = p + (R l_ant)_xy; R = h_acc^2 I. A fix applies to the last
   propagated state; if that is later than the fix, the prediction is back-dated by the
   difference with the velocity and yaw rate. In the loop a fix's epoch is a propagation epoch
@@ -37,7 +38,7 @@ operations in the same order, so the same bits; innovations wrapped for yaw):
 - Heading: yaw + offset, R = sigma^2.
 A heading reading and the GNSS fix of the same epoch go into one update (the fix arrives a
 latency later; the reading waits for it, or is fused alone before the state moves on), which
-halves the number of filterpy updates: ``estimate()`` may therefore not yet include the current
+halves the number of updates: ``estimate()`` may therefore not yet include the current
 epoch's heading reading. Each measurement is chi-square gated (``gate_probability``) on its own
 block of the innovation covariance. ``gate_reset_after`` consecutive
 rejected GNSS fixes mean the filter, not the receiver, is wrong (e.g. after a long outage): the
@@ -64,7 +65,6 @@ from typing import NamedTuple
 
 import numpy as np
 from filterpy.kalman import ExtendedKalmanFilter
-from scipy.linalg import inv
 from scipy.stats import chi2
 
 from asvsim.core.frames import into_axes_xy, rotate_xy, rotation_zyx, wrap_angle
@@ -173,24 +173,46 @@ class _InsFilter(ExtendedKalmanFilter):
         self._refresh_transition(total, (swx / total, swy / total, swz / total),
                                  (sfx / total, sfy / total, sfz / total))
 
-    def joseph_update(self, H: np.ndarray, R: np.ndarray, y: np.ndarray) -> None:
-        """x, P <- the Kalman update with Jacobian ``H`` (p, 13), noise covariance ``R`` (p, p)
-        and innovation ``y`` (p, 1) = z - h(x) (its angles wrapped); sets ``S`` (p, p) too.
+    def predict(self, u=()) -> None:
+        """x, F, Q <- the batch ``u`` (``predict_x``); P <- F P F^T + Q.
 
-        The operations of filterpy's ``ExtendedKalmanFilter.update`` (K = P H^T S^-1 and the
-        Joseph form P = (I - K H) P (I - K H)^T + K R K^T), in its order, so the result is
-        bit for bit filterpy's; what it skips is filterpy's bookkeeping (the deep copy of z,
-        the posterior copies, the callbacks and the argument handling), about half its cost.
-        S is not checked for finiteness: a non-finite result is the caller's to undo.
+        filterpy's ``predict`` without its copies of the prior (nothing here reads them).
+        """
+        self.predict_x(u)
+        self.P = self.F.dot(self.P).dot(self.F.T) + self.Q
+
+    def joseph_update(self, H: np.ndarray, r, y, gates=None) -> list[float] | None:
+        """The Kalman update with Jacobian ``H`` (p, 13), diagonal noise ``r`` (p variances) and
+        innovation ``y`` (p floats, z - h(x), angles wrapped), p <= 3; x, P <- the posterior.
+
+        K = P H^T S^-1 with S = H P H^T + diag(r), and the Joseph form
+        P = (I - K H) P (I - K H)^T + K diag(r) K^T, which stays symmetric positive definite
+        under rounding. S (at most 3 x 3) is inverted in closed form on floats
+        (ZeroDivisionError if it is exactly singular). ``gates``:
+        consecutive (rows, threshold) blocks of y (one or two rows each); each block's chi-square
+        y_b' S_bb^-1 y_b is computed first, and if one exceeds its threshold, or is not finite,
+        nothing is updated and the chi-squares are returned (NaN for each if S^-1 is not finite).
+        None when the update was applied.
         """
         P = self.P
-        PHT = np.dot(P, H.T)
-        S = np.dot(H, PHT) + R
-        K = PHT.dot(inv(S, check_finite=False))
-        self.x = self.x + np.dot(K, y)
-        I_KH = self._I - np.dot(K, H)
-        self.P = np.dot(I_KH, P).dot(I_KH.T) + np.dot(K, R).dot(K.T)
-        self.y, self.S = y, S
+        p = len(r)
+        PHT = P.dot(H.T)
+        S = H.dot(PHT).tolist()
+        for i in range(p):
+            S[i][i] += r[i]
+        if gates is not None:
+            chi = _block_chi_squares(S, y, gates)
+            if any(not c <= g for c, (_, g) in zip(chi, gates, strict=True)):   # NaN fails too
+                return chi
+        S_inv = _inverse(S)
+        # With P and y finite, only the inverse can make the posterior non-finite.
+        if not math.isfinite(sum(v for row in S_inv for v in row)):
+            return [math.nan] * (len(gates) if gates is not None else 1)
+        K = PHT.dot(np.array(S_inv))
+        self.x = self.x + K.dot(np.array(y).reshape(p, 1))
+        I_KH = self._I - K.dot(H)
+        self.P = I_KH.dot(P).dot(I_KH.T) + (K * r).dot(K.T)
+        return None
 
     # Entries of A that depend on the state and inputs, in the order _refresh_transition lists them.
     _ROWS = np.array([VX, VX, VX, VY, VY, VY, VX, VX, VY, VY, ROLL, ROLL, PITCH, YAW, YAW]
@@ -252,6 +274,9 @@ class NavEkf:
         self.imu_lever = _vector3("imu_lever_arm", imu_lever_arm)
         self.gnss_lever = _vector3("gnss_lever_arm", gnss_lever_arm)
         self._antenna_from_imu = self.gnss_lever - self.imu_lever
+        # the per-epoch code computes on plain floats (numpy scalars cost ~3x per operation)
+        self._imu_lever_floats = tuple(self.imu_lever.tolist())
+        self._antenna_floats = tuple(self._antenna_from_imu.tolist())
         self.kf = _InsFilter(cfg)
         self._gate2 = _chi2_gate(2, cfg.gate_probability)
         self._gate1 = _chi2_gate(1, cfg.gate_probability)
@@ -459,7 +484,7 @@ class NavEkf:
         lag = self.time - msg.time
         e, n, _ = self.frame.to_enu(msg.latitude_deg, msg.longitude_deg, msg.height_m)
         yaw_then = x[YAW] - self.kf.rate_body[2] * lag
-        lx, ly, dax, day = rotate_xy(x[ROLL], x[PITCH], yaw_then, *self._antenna_from_imu)
+        lx, ly, dax, day = rotate_xy(x[ROLL], x[PITCH], yaw_then, *self._antenna_floats)
         H = [[1.0, 0.0, -lag, 0.0, *dax] + [0.0] * 6, [0.0, 1.0, 0.0, -lag, *day] + [0.0] * 6]
         return _Part("gnss", msg.time, (float(e), float(n)), H,
                      (x[X] + lx - x[VX] * lag, x[Y] + ly - x[VY] * lag), msg.h_acc_m ** 2, self._gate2, False)
@@ -472,7 +497,7 @@ class NavEkf:
     def _fuse(self, gnss: GnssFix | None = None, heading: HeadingMeasurement | None = None) -> bool:
         """Fuse a fix and/or a heading reading of the current epoch; True if the fix was used.
 
-        Both go into one filterpy update; each is gated on its own block of the innovation
+        Both go into one update; each is gated on its own block of the innovation
         covariance, and if one fails the other is fused alone.
         """
         parts = []
@@ -553,37 +578,24 @@ class NavEkf:
         """One Kalman update (``joseph_update``) with the stacked ``parts``; None if it stands.
 
         Each part's chi-square y_i' S_ii^-1 y_i is read from the update's own innovation y and
-        covariance S (built from the prior P), so gating costs no second computation. If any
-        part exceeds its gate (or the result is not finite) the prior is restored and the
-        chi-squares are returned.
+        covariance S (built from the prior P) before anything changes, so gating costs no
+        second computation and a gated update needs no undoing. If any part exceeds its gate
+        the filter is left as it was and the chi-squares are returned; if the update would make
+        the state non-finite, it is left as it was too (logged, counted) and they are all inf.
         """
         kf = self.kf
-        x0, P0 = kf.x.copy(), kf.P.copy()
         H = np.array([row for p in parts for row in p.H])
-        R = np.diag([p.r for p in parts for _ in p.z])
-        z = np.array([v for p in parts for v in p.z]).reshape(-1, 1)
-        hx = np.array([v for p in parts for v in p.hx]).reshape(-1, 1)
-        angles = [i for i, is_angle in enumerate(a for p in parts for a in [p.angle] * len(p.z)) if is_angle]
-        kf.joseph_update(H, R, _residual(z, hx, angles))
-        y, S = kf.y[:, 0].tolist(), kf.S.tolist()
-        chi = []
-        row = 0
-        for p in parts:  # blocks of one or two rows: closed-form inverses
-            if len(p.z) == 1:
-                chi.append(y[row] ** 2 / S[row][row])
-            else:
-                a, b, d = S[row][row], S[row][row + 1], S[row + 1][row + 1]
-                y0, y1 = y[row], y[row + 1]
-                chi.append((d * y0 * y0 - 2.0 * b * y0 * y1 + a * y1 * y1) / (a * d - b * b))
-            row += len(p.z)
-        # One sum is finite iff every entry is.
-        if not math.isfinite(sum(chi) + float(kf.x.sum()) + float(kf.P.sum())):
-            kf.x, kf.P = x0, P0
-            log.error("t=%.2f: update produced a non-finite state; undone", self.time)
-            self.rejections["non-finite update"] += 1
-            return [math.inf] * len(parts)
-        if any(c > p.gate for c, p in zip(chi, parts, strict=True)):
-            kf.x, kf.P = x0, P0
+        r = [p.r for p in parts for _ in p.z]
+        y = [wrap_angle(z - hx) if p.angle else z - hx for p in parts for z, hx in zip(p.z, p.hx, strict=True)]
+        try:
+            chi = kf.joseph_update(H, r, y, [(len(p.z), p.gate) for p in parts])
+        except ZeroDivisionError:   # a singular innovation covariance: a broken P
+            chi = [math.nan]
+        if chi is not None:
+            if not math.isfinite(sum(chi)):   # one sum is finite iff every term is
+                log.error("t=%.2f: the update would make the state non-finite; not applied", self.time)
+                self.rejections["non-finite update"] += 1
+                return [math.inf] * len(parts)
             return chi
         kf.x[YAW, 0] = wrap_angle(float(kf.x[YAW, 0]))
         return None
@@ -608,20 +620,18 @@ class NavEkf:
         kf = self.kf
         x = kf.x[:, 0].tolist()
         roll, pitch, yaw = x[ROLL], x[PITCH], x[YAW]
-        l0, l1, l2 = self.imu_lever
+        l0, l1, l2 = self._imu_lever_floats
         wx, wy, wz = kf.rate_body
         # Origin = IMU point - R l; its velocity = v_imu - R (w x l) (rigid body, w in body axes).
         ox, oy, dox, doy = rotate_xy(roll, pitch, yaw, -l0, -l1, -l2)
         cx, cy_, _, _ = rotate_xy(roll, pitch, yaw, wy * l2 - wz * l1, wz * l0 - wx * l2, wx * l1 - wy * l0)
         vx, vy = x[VX] - cx, x[VY] - cy_
-        J = np.zeros((2, N_STATES))
-        J[0, X] = J[1, Y] = 1.0
-        J[0, ROLL:YAW + 1] = dox
-        J[1, ROLL:YAW + 1] = doy
+        # d(origin)/d(the states up to yaw); the later ones (biases, offset) do not move it
+        J = np.array([[1.0, 0.0, 0.0, 0.0, *dox], [0.0, 1.0, 0.0, 0.0, *doy]])
         position = np.array([x[X] + ox, x[Y] + oy])
         velocity = np.array([vx, vy])
         nu = np.array([*into_axes_xy(yaw, vx, vy), wz])
-        cov = J @ kf.P @ J.T
+        cov = J.dot(kf.P[:YAW + 1, :YAW + 1]).dot(J.T)
         for arr in (position, velocity, nu, cov):
             arr.setflags(write=False)
         return NavEstimate(self.time, position, yaw, velocity, nu, cov, float(kf.P[YAW, YAW]), roll, pitch)
@@ -643,12 +653,38 @@ class _Part(NamedTuple):
 _HEADING_ROW = ([1.0 if i in (YAW, HOFF) else 0.0 for i in range(N_STATES)],)
 
 
-def _residual(a: np.ndarray, b: np.ndarray, angle_rows: list[int]) -> np.ndarray:
-    """Measurement residual a - b with the rows holding angles wrapped to (-pi, pi]."""
-    y = a - b
-    for i in angle_rows:
-        y[i, 0] = wrap_angle(float(y[i, 0]))
-    return y
+def _inverse(S: list) -> list:
+    """The inverse of a 1 x 1, 2 x 2 or 3 x 3 matrix given as rows of floats: the adjugate over
+    the determinant (ZeroDivisionError for an exactly singular one)."""
+    if len(S) == 1:
+        return [[1.0 / S[0][0]]]
+    if len(S) == 2:
+        (a, b), (c, d) = S
+        det = a * d - b * c
+        return [[d / det, -b / det], [-c / det, a / det]]
+    (a, b, c), (d, e, f), (g, h, i) = S
+    A, B, C = e * i - f * h, f * g - d * i, d * h - e * g
+    det = a * A + b * B + c * C
+    return [[A / det, (c * h - b * i) / det, (b * f - c * e) / det],
+            [B / det, (a * i - c * g) / det, (c * d - a * f) / det],
+            [C / det, (b * g - a * h) / det, (a * e - b * d) / det]]
+
+
+def _block_chi_squares(S: list, y: list, blocks) -> list[float]:
+    """y_b' S_bb^-1 y_b for consecutive diagonal blocks of one or two rows ((rows, gate), ...);
+    ZeroDivisionError for an exactly singular block."""
+    chi, row = [], 0
+    for rows, _ in blocks:
+        if rows == 1:
+            chi.append(y[row] ** 2 / S[row][row])
+        elif rows == 2:
+            a, b, d = S[row][row], S[row][row + 1], S[row + 1][row + 1]
+            y0, y1 = y[row], y[row + 1]
+            chi.append((d * y0 * y0 - 2.0 * b * y0 * y1 + a * y1 * y1) / (a * d - b * b))
+        else:
+            raise ValueError(f"measurement blocks have one or two rows, not {rows}")
+        row += rows
+    return chi
 
 
 def _vector3(name: str, value) -> np.ndarray:

@@ -126,20 +126,56 @@ def test_joseph_update_equals_filterpys_update(rows):
         P = A @ A.T * 10.0 ** rng.uniform(-4, 1) + 1e-6 * np.eye(N_STATES)
         x = rng.normal(size=(N_STATES, 1))
         H = rng.normal(size=(rows, N_STATES)) * (rng.random((rows, N_STATES)) < 0.5)
-        R = np.diag(10.0 ** rng.uniform(-4, 0, rows))
+        r = 10.0 ** rng.uniform(-4, 0, rows)
         z, hx = rng.normal(size=(rows, 1)), rng.normal(size=(rows, 1))
         reference = ExtendedKalmanFilter(dim_x=N_STATES, dim_z=rows)
         reference.x, reference.P = x.copy(), P.copy()
-        reference.update(z, HJacobian=lambda _x, H=H: H, Hx=lambda _x, hx=hx: hx, R=R)
+        reference.update(z, HJacobian=lambda _x, H=H: H, Hx=lambda _x, hx=hx: hx, R=np.diag(r))
         ours = _InsFilter(EkfConfig())
         ours.x, ours.P = x.copy(), P.copy()
-        ours.joseph_update(H, R, z - hx)
+        assert ours.joseph_update(H, r.tolist(), (z - hx)[:, 0].tolist()) is None
         scale = np.abs(reference.P).max()
-        # filterpy's operations in filterpy's order: the same doubles, not merely close ones.
-        for name in ("x", "P", "S", "y"):
-            assert np.array_equal(getattr(ours, name), getattr(reference, name)), name
+        # The same equations in another order (closed-form inverse, diagonal noise by columns):
+        # equal to rounding.
+        assert np.allclose(ours.x, reference.x, rtol=1e-9, atol=1e-9 * np.abs(reference.x).max())
+        assert np.allclose(ours.P, reference.P, rtol=1e-9, atol=1e-9 * scale)
         # The update lowers the covariance: P_prior - P_post is positive semi-definite.
         assert np.linalg.eigvalsh(P - ours.P).min() > -1e-9 * scale
+
+
+def test_a_gated_update_changes_nothing_and_returns_each_blocks_chi_square():
+    """Blocks of 2 and 1 rows: the chi-squares are y_b' S_bb^-1 y_b of the prior's S, and a
+    block above its gate leaves x and P as they were (the same arrays)."""
+    rng = np.random.default_rng(7)
+    A = rng.normal(size=(N_STATES, N_STATES))
+    P = A @ A.T + np.eye(N_STATES)
+    H = rng.normal(size=(3, N_STATES))
+    r = [0.3, 0.2, 0.1]
+    y = [1.5, -0.7, 2.0]
+    S = H @ P @ H.T + np.diag(r)
+    expected = [np.array(y[:2]) @ np.linalg.solve(S[:2, :2], y[:2]), y[2] ** 2 / S[2, 2]]
+    kf = _InsFilter(EkfConfig())
+    kf.x, kf.P = rng.normal(size=(N_STATES, 1)), P
+    x_before, P_before = kf.x, kf.P
+    chi = kf.joseph_update(H, r, y, [(2, math.inf), (1, 0.5 * expected[1])])
+    assert np.allclose(chi, expected, rtol=1e-12)
+    assert kf.x is x_before and kf.P is P_before
+    # Both under their gates: the update applies.
+    assert kf.joseph_update(H, r, y, [(2, 2 * expected[0]), (1, 2 * expected[1])]) is None
+    assert kf.P is not P_before
+
+
+@pytest.mark.parametrize("n", [1, 2, 3])
+def test_closed_form_inverse_equals_linalg(n):
+    from asvsim.navigation.ekf import _inverse
+
+    rng = np.random.default_rng(n)
+    for _ in range(50):
+        A = rng.normal(size=(n, n)) * 10.0 ** rng.uniform(-3, 3)
+        inv = np.array(_inverse(A.tolist()))
+        assert np.allclose(inv @ A, np.eye(n), atol=1e-9 * np.linalg.cond(A))
+    with pytest.raises(ZeroDivisionError):
+        _inverse([[1.0, 2.0], [2.0, 4.0]])
 
 
 def test_predicted_covariance_matches_monte_carlo_of_the_imu_errors():
@@ -228,6 +264,38 @@ def test_gate_lockout_recovers_from_a_persistent_jump():
     assert rig.ekf.accepted["gnss_reset"] >= 1
     late = t > 36.0
     assert np.all(np.abs(err[late, 0] - 1.0) < 0.1)
+
+
+@pytest.mark.parametrize("broken", ["nan_in_position_variance", "singular_heading_innovation"])
+def test_an_update_that_would_make_the_state_non_finite_is_not_applied(broken, caplog):
+    """A NaN in P's position block, or a heading innovation covariance of exactly zero: the
+    update is refused, logged and counted, and x and P stay the arrays they were."""
+    rig = Rig(seed=6)
+    rig.run_to(3.0)
+    ekf = rig.ekf
+    ekf._flush()
+    P = ekf.kf.P.copy()
+    if broken == "nan_in_position_variance":
+        P[0, 0] = math.nan
+        add, item = ekf.add_gnss, rig.gnss.measure(ekf.imu_time, rig.antenna(figure_eight(ekf.imu_time)))
+    else:
+        # S = P_yy + 2 P_yo + P_oo + sigma^2 = 0 exactly for the reading's yaw + offset
+        sigma = 2.0 ** -7
+        P[YAW, :] = P[:, YAW] = P[HOFF, :] = P[:, HOFF] = 0.0
+        P[YAW, YAW], P[HOFF, HOFF] = 0.25, -(0.25 + sigma ** 2)
+        t = ekf.imu_time + 0.01
+        ekf.add_imu(rig.imu.sample(t, figure_eight(t)["omega"], figure_eight(t)["force"]))
+        ekf._flush()
+        add, item = ekf.add_heading, HeadingMeasurement(t, 0.0, sigma)
+    ekf.kf.P = P
+    x_before = ekf.kf.x
+    with caplog.at_level("ERROR", logger="asvsim.navigation.ekf"):
+        add(item)
+        if broken == "singular_heading_innovation":   # the reading waits for its epoch's fix
+            ekf._fuse(heading=ekf._pending_heading)
+    assert ekf.rejections["non-finite update"] == 1
+    assert ekf.kf.x is x_before and ekf.kf.P is P
+    assert any("non-finite" in r.getMessage() for r in caplog.records)
 
 
 def test_wrong_datum_nan_and_disordered_inputs_are_rejected_and_logged(caplog):
