@@ -63,8 +63,10 @@ def _timed_run(scenario: NavScenario, seed: int) -> dict:
     hold = round(1.0 / (loop.cfg.control_rate_hz * sim.dt))
     n_steps = round(scenario.duration_s / sim.dt)
     t0, c0 = clock(), cpu()
-    for k in range(n_steps):
-        sim.step(*commands[k // hold])
+    # one call per held command, as the loop runs its physics from event to event (and as
+    # _bench_reference.physics_alone does): the same steps as one step() call each
+    for start in range(0, n_steps, hold):
+        sim.advance(*commands[start // hold], min(hold, n_steps - start) * sim.dt)
     physics_wall, physics_cpu = clock() - t0, cpu() - c0
     assert np.allclose(sim.state.position, loop.truth.position), "replay must retrace the loop's boat"
     d = scenario.duration_s

@@ -243,6 +243,29 @@ class VesselSim:
             raise ValueError(f"duration {duration!r} s is not a whole number of timesteps ({self.dt} s)")
         self._run(n, cl, cr)
 
+    def advance_sampling_imu(self, n_steps: int, left: float, right: float, imu_at: range,
+                             out: list) -> None:
+        """``n_steps`` physics steps with constant commands in [-1, 1], appending to ``out`` the
+        IMU truth (:meth:`imu_truth_floats`, the same floats) of the state reached after j steps
+        for each j in ``imu_at`` (1 <= j < n_steps, increasing).
+
+        The multi-rate loop runs the steps between two of its events in one call this way
+        instead of one :meth:`step` and one :meth:`imu_truth_floats` call each (about a third
+        of a step's cost). ``out`` is the caller's, so the readings taken before a
+        SimulationDiverged stay in it.
+        """
+        cl, cr = _check_command("left", left), _check_command("right", right)
+        if not (isinstance(n_steps, int) and n_steps >= 0):
+            raise ValueError(f"n_steps must be a whole number >= 0, got {n_steps!r}")
+        if len(imu_at) and not (imu_at.step > 0 and imu_at[0] >= 1 and imu_at[-1] < n_steps):
+            raise ValueError(f"imu_at must be increasing steps in [1, {n_steps}), got {imu_at!r}")
+        self._run(n_steps, cl, cr, iter(imu_at), out)
+
+    @property
+    def step_count(self) -> int:
+        """Physics steps taken since the start."""
+        return self._steps
+
     @property
     def state(self) -> VesselState:
         """Frozen snapshot of the true state now."""
@@ -297,29 +320,13 @@ class VesselSim:
     def imu_truth_floats(self) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
         """:meth:`imu_truth` as two tuples of plain floats: no array is made on the IMU path.
 
-        The angular velocity is the current one. The specific force a - g uses the
-        acceleration of the last step, (v_now - v_before) / dt, which for the
-        semi-implicit Euler integrator is exactly the acceleration MuJoCo applied
-        over that step. At rest it reads (0, 0, +9.81). This runs at the IMU rate,
-        every physics step. A site rotated from the body axes goes through numpy's
-        product, as it always did (its rounding kept).
+        The angular velocity is the current one; the specific force a - g uses the
+        acceleration of the last step (``_imu_truth``). At rest it reads (0, 0, +9.81).
         """
-        (rx, ry, rz), imu_rot = self._site_cache["imu"]
-        (r11, r12, r13), (r21, r22, r23), (r31, r32, r33) = quat_rotation_rows(*self.data.qpos[3:7].tolist())
-        vx, vy, vz, p, q, r = vel = self.data.qvel.tolist()
+        rows = quat_rotation_rows(*self.data.qpos[3:7].tolist())
+        vel = self.data.qvel.tolist()
         prev = vel if self._steps == 0 else self._prev
-        inv = 1.0 / self.cfg.timestep
-        ax, ay, az = (vx - prev[0]) * inv, (vy - prev[1]) * inv, (vz - prev[2]) * inv + GRAVITY
-        dp, dq, dr = (p - prev[3]) * inv, (q - prev[4]) * inv, (r - prev[5]) * inv
-        # omega x r and omega x (omega x r) at the site
-        cx, cy, cz = q * rz - r * ry, r * rx - p * rz, p * ry - q * rx
-        fx = r11 * ax + r21 * ay + r31 * az + (dq * rz - dr * ry) + (q * cz - r * cy)
-        fy = r12 * ax + r22 * ay + r32 * az + (dr * rx - dp * rz) + (r * cx - p * cz)
-        fz = r13 * ax + r23 * ay + r33 * az + (dp * ry - dq * rx) + (p * cy - q * cx)
-        if imu_rot is not None:
-            return (tuple((imu_rot.T @ np.array((p, q, r))).tolist()),
-                    tuple((imu_rot.T @ np.array((fx, fy, fz))).tolist()))
-        return (p, q, r), (fx, fy, fz)
+        return _imu_truth(rows, vel, prev, 1.0 / self.cfg.timestep, self._site_cache["imu"])
 
     def wind_velocity_world(self) -> np.ndarray:
         """Wind velocity (2,) [m/s] ENU at the boat now (as used by the physics)."""
@@ -345,7 +352,9 @@ class VesselSim:
             self._env[2], self._env[3] = self._current.velocity(float(q[0]), float(q[1]), t)
 
     # -- the physics step ----------------------------------------------------
-    def _run(self, n_steps: int, cl: float, cr: float) -> None:
+    def _run(self, n_steps: int, cl: float, cr: float, imu_at=None, imu_out=None) -> None:
+        """``n_steps`` steps at commands (cl, cr); the IMU truth after j steps, for each j of the
+        increasing iterator ``imu_at``, is appended to ``imu_out``."""
         c = self._constants  # read into locals once per call: the loop below runs on plain floats
         dt, inv_dt, lag = c.dt, c.inv_dt, c.thruster_lag
         d1, d2, d3 = c.d_u, c.d_v, c.d_w
@@ -374,7 +383,9 @@ class VesselSim:
         first = step == 0
         env_period = self._env_period
         env_due = (-step) % env_period          # steps until the next environment update
-        for _ in range(n_steps):
+        imu_site = self._site_cache["imu"]
+        imu_next = -1 if imu_at is None else next(imu_at, -1)   # this call's step of the next reading
+        for j in range(n_steps):
             if env_due == 0:
                 self._update_env(step, every)
                 env_due = env_period
@@ -404,6 +415,11 @@ class VesselSim:
             ur = u - (r11 * cx + r21 * cy)
             vr = v - (r12 * cx + r22 * cy)
             wr = w - (r13 * cx + r23 * cy)
+            if j == imu_next:
+                vel = (vx, vy, vz, p, q, r)
+                imu_out.append(_imu_truth(((r11, r12, r13), (r21, r22, r23), (r31, r32, r33)), vel,
+                                          vel if first else (pvx, pvy, pvz, pp, pq, pr), inv_dt, imu_site))
+                imu_next = next(imu_at, -1)
             # filtered relative acceleration for the residual added mass, from the
             # last step's velocity change (exactly MuJoCo's Euler acceleration)
             if not first:
@@ -468,6 +484,32 @@ class VesselSim:
         flags = [f"bad {name} at index {info[i]} ({counts[i]} times)"
                  for i, name in _BAD_STATE_NAMES.items() if counts[i]]
         return "; MuJoCo flagged " + ", ".join(flags) if flags else ""
+
+
+def _imu_truth(rows: tuple, vel, prev, inv_dt: float, site: tuple):
+    """(angular velocity, specific force) at the IMU site, site axes, as tuples of floats.
+
+    rows: R_world_from_body by rows; vel, prev: qvel now and one step before (world linear
+    [m/s], body angular [rad/s]); inv_dt: 1 / timestep [1/s]; site: (body position (3,) [m],
+    rotation from the body axes or None). The specific force is a - g with a the last
+    step's acceleration (v_now - v_before) / dt, which for the semi-implicit Euler integrator
+    is exactly the acceleration MuJoCo applied, plus the site's rotational terms
+    dw x r + w x (w x r). A rotated site goes through numpy's product (its rounding kept).
+    """
+    (rx, ry, rz), imu_rot = site
+    (r11, r12, r13), (r21, r22, r23), (r31, r32, r33) = rows
+    vx, vy, vz, p, q, r = vel
+    ax, ay, az = (vx - prev[0]) * inv_dt, (vy - prev[1]) * inv_dt, (vz - prev[2]) * inv_dt + GRAVITY
+    dp, dq, dr = (p - prev[3]) * inv_dt, (q - prev[4]) * inv_dt, (r - prev[5]) * inv_dt
+    # omega x r and omega x (omega x r) at the site
+    cx, cy, cz = q * rz - r * ry, r * rx - p * rz, p * ry - q * rx
+    fx = r11 * ax + r21 * ay + r31 * az + (dq * rz - dr * ry) + (q * cz - r * cy)
+    fy = r12 * ax + r22 * ay + r32 * az + (dr * rx - dp * rz) + (r * cx - p * cz)
+    fz = r13 * ax + r23 * ay + r33 * az + (dp * ry - dq * rx) + (p * cy - q * cx)
+    if imu_rot is not None:
+        return (tuple((imu_rot.T @ np.array((p, q, r))).tolist()),
+                tuple((imu_rot.T @ np.array((fx, fy, fz))).tolist()))
+    return (p, q, r), (fx, fy, fz)
 
 
 def _fold_added_mass(model: mujoco.MjModel, hull: HullData) -> tuple[np.ndarray, float]:

@@ -154,11 +154,11 @@ class PhysicalLoop:
         if not callable(getattr(controller, "command", None)):
             raise TypeError(f"controller must have a command(estimate, t) method, got {controller!r}")
         sim = self.sim
-        # The 100 Hz path is inlined with local names; everything slower happens in _events.
-        step, imu_truth, sample, add_imu = sim.step, sim.imu_truth_floats, self.imu.sample, self.ekf.add_imu
+        imu_truth, sample, add_imu = sim.imu_truth_floats, self.imu.sample, self.ekf.add_imu
         dt, imu_every = sim.dt, self._every["imu"]
         k = self._k
         end = k + round(duration_s / dt)
+        readings: list = []
         while k < end:
             t = k * dt
             if k == self._next_imu:
@@ -167,9 +167,21 @@ class PhysicalLoop:
                 add_imu(sample(t, omega, force))
             if k >= self._next_event:
                 self._events(k, t, controller)
-            step(*self.command)
-            k += 1
-            self._k = k
+            # Nothing but IMU samples falls due before the next event: the physics runs to it in
+            # one call, reading the IMU truth on the way, and the samples follow in their order.
+            n = max(1, min(end, self._next_event) - k)
+            first = self._next_imu - k
+            steps0 = sim.step_count
+            try:
+                sim.advance_sampling_imu(n, *self.command, range(first, n, imu_every), readings)
+            finally:
+                for i, (omega, force) in enumerate(readings):
+                    add_imu(sample((k + first + i * imu_every) * dt, omega, force))
+                if readings:
+                    self._next_imu = k + first + len(readings) * imu_every
+                readings.clear()
+                k += sim.step_count - steps0
+                self._k = k
 
     def _events(self, k: int, t: float, controller: Controller) -> None:
         """Heading, GNSS (sampling and delivery), sounder and controller due at step k (time t)."""

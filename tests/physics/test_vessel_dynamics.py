@@ -192,18 +192,23 @@ def test_manoeuvre_converges_from_the_largest_timestep(model):
     assert abs(coarse.rpy[2] - fine.rpy[2]) < 0.03
 
 
-def test_a_rotated_imu_site_reads_the_body_readings_in_its_own_axes(tmp_path):
-    """The IMU mounted turned 90 deg about z (site quat) on the same boat: through the same motion its
-    angular velocity and specific force are the aligned IMU's body readings expressed in the site's
-    axes, R_site^T x (the rotated branch of imu_truth_floats)."""
+def _turned_imu_model(tmp_path) -> str:
+    """The default boat with its IMU site turned 90 deg about z."""
     from importlib import resources
     source = (resources.files("asvsim.models") / "asv.xml").read_text()
     aligned_site = '<site name="imu" pos="0 0 0.15" size="0.02"/>'
     assert source.count(aligned_site) == 1
     c = math.cos(math.pi / 4.0)
     rotated = tmp_path / "asv_imu_turned.xml"
-    rotated.write_text(source.replace(aligned_site, f'<site name="imu" pos="0 0 0.15" size="0.02" quat="{c} 0 0 {c}"/>'))
-    sims = [VesselSim(VesselConfig()), VesselSim(VesselConfig(model=str(rotated)))]
+    rotated.write_text(source.replace(aligned_site, aligned_site.replace("/>", f' quat="{c} 0 0 {c}"/>')))
+    return str(rotated)
+
+
+def test_a_rotated_imu_site_reads_the_body_readings_in_its_own_axes(tmp_path):
+    """The IMU mounted turned 90 deg about z (site quat) on the same boat: through the same motion its
+    angular velocity and specific force are the aligned IMU's body readings expressed in the site's
+    axes, R_site^T x (the rotated branch of imu_truth_floats)."""
+    sims = [VesselSim(VesselConfig()), VesselSim(VesselConfig(model=_turned_imu_model(tmp_path)))]
     for sim in sims:
         sim.advance(1.0, 0.3, 20.0)              # a steady turn: yaw rate and centripetal force
         sim.step(0.9, 0.5)                       # and an unsteady step
@@ -215,3 +220,39 @@ def test_a_rotated_imu_site_reads_the_body_readings_in_its_own_axes(tmp_path):
     assert np.allclose(w1, R_site.T @ w0, rtol=0, atol=1e-12)
     assert np.allclose(f1, R_site.T @ f0, rtol=0, atol=1e-9)
     assert abs(w0[2]) > 0.05 and abs(f0[1]) > 0.05      # the readings being rotated are not ~0
+
+
+@pytest.mark.parametrize("site", ["aligned", "turned"])
+def test_advance_sampling_imu_equals_a_step_and_an_imu_reading_at_a_time(site, tmp_path):
+    """The loop's batched call against step() and imu_truth_floats() one at a time, in gusty
+    wind from rest (the first step included): the same readings and the same state, bit for bit."""
+    model = "asv" if site == "aligned" else _turned_imu_model(tmp_path)
+    cfg = VesselConfig(model=model, wind=WindConfig(mean_speed=6.0, toward_deg=40.0, gust_std=1.5))
+    batched, single = VesselSim(cfg, seed=2), VesselSim(cfg, seed=2)
+    got, expected = [], []
+    for n, imu_at, command in ((37, range(2, 37, 3), (0.9, 0.3)), (1, range(0), (0.2, -0.4)),
+                               (25, range(1, 25), (-0.5, 0.7))):
+        batched.advance_sampling_imu(n, *command, imu_at, got)
+        for j in range(1, n + 1):
+            single.step(*command)
+            if j in imu_at:
+                expected.append(single.imu_truth_floats())
+    assert got == expected and len(got) == 12 + 24
+    assert np.array_equal(batched.data.qpos, single.data.qpos)
+    assert np.array_equal(batched.data.qvel, single.data.qvel)
+    assert batched.step_count == single.step_count == 63
+    assert batched.imu_truth_floats() == single.imu_truth_floats()
+
+
+def test_advance_sampling_imu_refuses_bad_arguments():
+    sim = VesselSim(VesselConfig())
+    out = []
+    for args, match in (((5, 1.5, 0.0, range(0), out), "thruster command left"),
+                        ((5, 0.0, math.nan, range(0), out), "thruster command right"),
+                        ((-1, 0.0, 0.0, range(0), out), "n_steps"),
+                        ((2.5, 0.0, 0.0, range(0), out), "n_steps"),
+                        ((5, 0.0, 0.0, range(0, 5), out), "imu_at"),
+                        ((5, 0.0, 0.0, range(1, 6), out), "imu_at")):
+        with pytest.raises(ValueError, match=match):
+            sim.advance_sampling_imu(*args)
+    assert sim.step_count == 0 and out == []

@@ -129,6 +129,29 @@ def test_same_seed_same_run_other_seed_other_noise():
     assert not np.array_equal(a, c)
 
 
+@pytest.mark.parametrize("imu_hz", [100.0, 50.0])
+def test_a_long_run_equals_one_step_at_a_time(imu_hz):
+    """run_for over 12 s (the physics runs from event to event, the IMU read on the way) against
+    1200 calls of one step each (every step its own IMU reading): the same estimates, truth and
+    pings, bit for bit; with the IMU at every step and at every other one."""
+    cfg = PhysicalLoopConfig(sensors=dataclasses.replace(SensorsConfig(), imu=ImuConfig(rate_hz=imu_hz)))
+
+    def run(chunks, seconds):
+        loop = PhysicalLoop(cfg, seed=3, bathymetry=lake())
+        controller = Constant(0.7, 0.4)
+        for _ in range(chunks):
+            loop.run_for(seconds, controller)
+        est, truth = loop.estimate, loop.truth
+        return (np.r_[est.position, est.yaw, est.velocity_world, est.position_cov.ravel(), truth.position,
+                      truth.quat_wxyz], loop.pop_pings(), [(t, e.position.tolist()) for t, e in controller.calls],
+                loop.ekf.accepted, loop.time)
+
+    batched, single = run(1, 12.0), run(1200, 0.01)
+    assert np.array_equal(batched[0], single[0])
+    assert batched[1:] == single[1:]
+    assert len(batched[1]) == 12 and batched[3]["gnss"] > 100
+
+
 def test_bad_arguments_are_refused_clearly():
     loop = PhysicalLoop(PhysicalLoopConfig(), seed=0)
     with pytest.raises(ValueError, match="duration_s"):
