@@ -12,6 +12,10 @@ Order within a step at time t (the true state at t):
 3. if the controller is due, it gets the EKF's estimate at t and its commands are held until its
    next call;
 4. the physics advances one step.
+Between two steps at which something other than the IMU is due, the physics runs in one call
+(``VesselSim.advance_sampling_imu``) that reads the IMU truth of each state it passes, and those
+samples go to the EKF after it, in order: the same floats as the order above, step by step
+(tested), since nothing reads the EKF in between.
 The EKF starts at t = 0 from the first sample of each sensor (``NavEkf.initialize``).
 
 Depth pings (:class:`asvsim.sensors.sounder.Ping`, carrying the EKF's transducer position) collect

@@ -112,8 +112,8 @@ class GnssReceiver:
                 return start + duration
         return None
 
-    def _advance_state(self, t: float, draws: np.ndarray) -> FixType:
-        """Update the fix state for epoch ``t`` from this epoch's uniform draws (8,)."""
+    def _advance_state(self, t: float, draws: list[float]) -> FixType:
+        """Update the fix state for epoch ``t`` from this epoch's eight uniform draws."""
         cfg = self.cfg
         scheduled_end = self._scheduled_outage_end(t)
         if scheduled_end is not None:
@@ -138,7 +138,7 @@ class GnssReceiver:
             return FixType.FLOAT
         return FixType.FIXED
 
-    def _glitch(self, t: float, draws: np.ndarray) -> tuple[float, float]:
+    def _glitch(self, t: float, draws: list[float]) -> tuple[float, float]:
         for i, (tg, east, north) in enumerate(self._glitches):
             if abs(t - tg) <= 0.5 * self.period:
                 del self._glitches[i]
@@ -152,8 +152,8 @@ class GnssReceiver:
     def measure(self, t: float, antenna_position_world) -> GnssFix:
         """Message for epoch ``t`` [s] of the true antenna position (3,) ENU [m]."""
         t = float(t)
-        draws = self._rng.random(8)
-        errors = self._errors.next()
+        draws = self._rng.random(8).tolist()      # plain floats: numpy scalars are dearer to compare
+        errors = self._errors.next_list()
         self.fix = fix = self._advance_state(t, draws)
         glitch_e, glitch_n = self._glitch(t, draws)
         receive = t + self.cfg.latency_s
