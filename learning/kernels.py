@@ -98,8 +98,9 @@ class SquaredExponentialARD:
     def matrix(self, X1: np.ndarray, X2: np.ndarray) -> np.ndarray:
         """K(X1, X2) for already-checked float arrays (the models' inner loop).
 
-        cdist forms the differences directly, so points far from the origin
-        (e.g. UTM metres) lose no precision to cancellation.
+        The differences are formed directly (by cdist, or axis by axis for one or two
+        columns), so points far from the origin (e.g. UTM metres) lose no precision to
+        cancellation.
         """
         K = self._se_matrix(X1, X2)
         if self._mean_var:  # skipped at 0, so the paper's kernel is computed as it always was
@@ -108,7 +109,11 @@ class SquaredExponentialARD:
 
     def _se_matrix(self, X1: np.ndarray, X2: np.ndarray) -> np.ndarray:
         """The SE part sf2 exp(-0.5 d^2) of K(X1, X2)."""
-        d2 = cdist(X1 * self._inv_l, X2 * self._inv_l, "sqeuclidean")
+        A, B = X1 * self._inv_l, X2 * self._inv_l
+        # cdist costs ~30 ns a row of X1 whatever X2 holds: for one or two columns (a map
+        # scorer's changed BV inputs over ~10^4 nodes) the same sums in the same order, by axis,
+        # are ~9x cheaper and the same doubles (tested)
+        d2 = _squared_distances(A, B) if B.shape[0] <= 2 else cdist(A, B, "sqeuclidean")
         return self._signal_var * np.exp(-0.5 * d2)
 
     def vector(self, X: np.ndarray, x: np.ndarray, out: np.ndarray, scratch: np.ndarray | None = None) -> np.ndarray:
@@ -158,3 +163,13 @@ class SquaredExponentialARD:
     def __repr__(self) -> str:
         return (f"SquaredExponentialARD(signal_var={self._signal_var!r}, "
                 f"lengthscales={self._lengthscales.tolist()!r}, mean_var={self._mean_var!r})")
+
+
+def _squared_distances(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """(n, m) sum_k (A_ik - B_jk)^2, summed over k in order, as cdist's "sqeuclidean" does."""
+    d = np.subtract.outer(A[:, 0], B[:, 0])
+    out = np.multiply(d, d, out=d)
+    for k in range(1, A.shape[1]):
+        d = np.subtract.outer(A[:, k], B[:, k])
+        out += np.multiply(d, d, out=d)
+    return out

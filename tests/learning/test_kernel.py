@@ -47,6 +47,23 @@ def test_far_from_origin_loses_no_precision():
     np.testing.assert_allclose(kern(X + 4.0e6), kern(X), rtol=1e-9)
 
 
+@pytest.mark.parametrize("dim", [1, 2, 3])
+def test_matrix_with_one_or_two_columns_is_cdists_matrix_bit_for_bit(dim):
+    """The axis-by-axis path for one or two columns (and none) gives the doubles of the cdist
+    path it replaces, near and far from the origin; three columns take cdist itself."""
+    from scipy.spatial.distance import cdist
+
+    rng = np.random.default_rng(dim)
+    k = SquaredExponentialARD(3.7, rng.uniform(0.5, 40.0, dim), mean_var=0.9)
+    inv_l = 1.0 / np.asarray(k.lengthscales)
+    for offset in (0.0, 4e6):
+        X1 = offset + rng.uniform(-200.0, 200.0, (5000, dim))
+        for m in (0, 1, 2, 3):
+            X2 = offset + rng.uniform(-200.0, 200.0, (m, dim))
+            expected = 3.7 * np.exp(-0.5 * cdist(X1 * inv_l, X2 * inv_l, "sqeuclidean")) + 0.9
+            assert np.array_equal(k.matrix(X1, X2), expected), (offset, m)
+
+
 def test_vector_equals_matrix_column():
     rng = np.random.default_rng(3)
     X, x = rng.uniform(0, 10, (9, 3)), rng.uniform(0, 10, 3)
