@@ -31,8 +31,10 @@ from asvsim.mission.run import run_trial
 #: part -> the (file tail, function) entry points whose cumulative time it sums.
 PARTS = {
     "physics_mj_step": [("~", "<built-in method mujoco._functions.mj_step>")],
-    "physics_loads": [("physics/vessel.py", "step")],                 # minus mj_step
-    "imu_truth": [("physics/vessel.py", "imu_truth")],
+    # _run: the step loop of step() and of the loop's advance_sampling_imu, less mj_step and
+    # the IMU truth it reads on the way
+    "physics_loads": [("physics/vessel.py", "_run")],
+    "imu_truth": [("physics/vessel.py", "_imu_truth")],               # wherever it is called from
     "imu_noise": [("sensors/imu.py", "sample")],
     "heading_sensor": [("sensors/imu.py", "measure")],
     "gnss_receiver": [("sensors/gnss.py", "measure")],
@@ -54,7 +56,7 @@ PARTS = {
 }
 #: part -> parts nested inside it, whose time is taken out of it.
 NESTED = {
-    "physics_loads": ["physics_mj_step"],
+    "physics_loads": ["physics_mj_step", "imu_truth"],
     "sounder": ["ekf_estimate", "antenna_pose"],
     "ekf_imu_buffering": ["ekf_predict"], "ekf_gnss_update": ["ekf_predict"],
     "ekf_heading_update": ["ekf_predict"], "ekf_estimate": ["ekf_predict"],
