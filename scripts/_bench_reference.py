@@ -45,6 +45,18 @@ def physics_alone(cfg: VesselConfig, steps: int = STEPS) -> dict:
     return _rates(steps * sim.dt, time.perf_counter() - wall0, time.process_time() - cpu0)
 
 
+def replay_physics(cfg: VesselConfig, seed: int, commands: list, hold: int, n_steps: int):
+    """(wall s, CPU s, the boat) of physics alone replaying a loop's held ``commands`` (one per
+    ``hold`` steps) for ``n_steps`` steps on a fresh ``VesselSim``: one ``advance`` per held
+    command, as the loop runs its physics from event to event (the same steps as one
+    ``step()`` each, without their per-call set-up)."""
+    sim = VesselSim(cfg, seed=seed)
+    wall0, cpu0 = time.perf_counter(), time.process_time()
+    for start in range(0, n_steps, hold):
+        sim.advance(*commands[start // hold], min(hold, n_steps - start) * sim.dt)
+    return time.perf_counter() - wall0, time.process_time() - cpu0, sim
+
+
 def yardsticks(cfg: VesselConfig | None = None, steps: int = STEPS) -> dict:
     """The bare ``mj_step`` and physics-alone factors of the boat of ``cfg``, and the load average.
 

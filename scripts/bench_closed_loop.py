@@ -5,9 +5,10 @@ Measures, in one run on one core:
 - the real-time factor of the physical loop (physics, sensors, EKF, controller at 10 Hz)
   flying a long lawnmower under 0.3 m/s current and 5 m/s gusty wind for ``--duration``
   simulated seconds, beside the physics-only factor of the same run (its recorded commands
-  replayed through a fresh ``VesselSim``, which must retrace the loop's boat); wall clock
-  and CPU time, which differ on a shared machine; both also over the bare ``mj_step`` factor of
-  the same boat measured in the same run (``_bench_reference``), beside the load average;
+  replayed through a fresh ``VesselSim``, one ``advance`` per held command, which must retrace
+  the loop's boat); wall clock and CPU time, which differ on a shared machine; both also over
+  the bare ``mj_step`` factor of the same boat measured in the same run (``_bench_reference``),
+  beside the load average;
 - the cost of one ``WaypointController.command()`` for pursuit and LOS, replayed on the
   estimates recorded during that run;
 - the NMPC's solve times at 10 Hz (median, 99th percentile, max; wall clock and CPU time,
@@ -33,12 +34,11 @@ import os
 import time
 
 import numpy as np
-from _bench_reference import bare_mj_step, over
+from _bench_reference import bare_mj_step, over, replay_physics
 
 from asvsim.control.config import ControllerConfig, ModelConfig
 from asvsim.control.waypoint import WaypointController
 from asvsim.core.config import load_toml
-from asvsim.physics.vessel import VesselSim
 from asvsim.platforms.control_eval import (
     CommandRecorder,
     fly,
@@ -68,12 +68,10 @@ def _loop_rtf(duration: float, make_loop) -> tuple[dict, list, object]:
     loop.run_for(duration, Recording())
     loop_wall, loop_cpu = time.perf_counter() - started, time.process_time() - started_cpu
 
-    sim = VesselSim(loop.cfg.vessel, seed=SCENARIO.seed)
-    hold = round(1.0 / (loop.cfg.control_rate_hz * sim.dt))
-    started, started_cpu = time.perf_counter(), time.process_time()
-    for k in range(round(duration / sim.dt)):
-        sim.step(*commands[k // hold])
-    physics_wall, physics_cpu = time.perf_counter() - started, time.process_time() - started_cpu
+    dt = loop.sim.dt
+    hold = round(1.0 / (loop.cfg.control_rate_hz * dt))
+    n_steps = round(duration / dt)
+    physics_wall, physics_cpu, sim = replay_physics(loop.cfg.vessel, SCENARIO.seed, commands, hold, n_steps)
     assert np.allclose(sim.state.position, loop.truth.position), "replay must retrace the loop's boat"
     loop_rtf = {"wall": duration / loop_wall, "cpu": duration / loop_cpu}
     physics_rtf = {"wall": duration / physics_wall, "cpu": duration / physics_cpu}

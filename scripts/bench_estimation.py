@@ -26,9 +26,8 @@ import os
 import time
 
 import numpy as np
-from _bench_reference import bare_mj_step, over
+from _bench_reference import bare_mj_step, over, replay_physics
 
-from asvsim.physics.vessel import VesselSim
 from asvsim.platforms.nav_scenario import (
     NavScenario,
     navigation_figures,
@@ -59,15 +58,10 @@ def _timed_run(scenario: NavScenario, seed: int) -> dict:
 
     loop, _, _ = run_navigation(scenario, seed=seed, record=False, prepare=prepare)
     wall, busy = clock() - spent["start"], cpu() - spent["start_cpu"]
-    sim = VesselSim(scenario.loop_config().vessel, seed=seed)
-    hold = round(1.0 / (loop.cfg.control_rate_hz * sim.dt))
-    n_steps = round(scenario.duration_s / sim.dt)
-    t0, c0 = clock(), cpu()
-    # one call per held command, as the loop runs its physics from event to event (and as
-    # _bench_reference.physics_alone does): the same steps as one step() call each
-    for start in range(0, n_steps, hold):
-        sim.advance(*commands[start // hold], min(hold, n_steps - start) * sim.dt)
-    physics_wall, physics_cpu = clock() - t0, cpu() - c0
+    dt = loop.sim.dt
+    hold = round(1.0 / (loop.cfg.control_rate_hz * dt))
+    n_steps = round(scenario.duration_s / dt)
+    physics_wall, physics_cpu, sim = replay_physics(scenario.loop_config().vessel, seed, commands, hold, n_steps)
     assert np.allclose(sim.state.position, loop.truth.position), "replay must retrace the loop's boat"
     d = scenario.duration_s
     rtf = {"closed_loop": {"wall": d / wall, "cpu": d / busy},
