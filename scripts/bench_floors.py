@@ -102,7 +102,8 @@ def _loop_per_step(duration_s: float) -> dict:
     conversions = (time.process_time() - c0) / n
     return {"loop_us_per_step": 1e6 * whole / steps, "imu_path_us_per_step": 1e6 * (with_imu - physics) / timed,
             "gnss_conversions_us_per_step": 1e6 * conversions * loop.cfg.sensors.gnss.rate_hz * sim.dt,
-            "mechanisation_us_per_sample": _mechanisation_us(loop)}
+            # one IMU sample per 1 / rate_hz: the strapdown integration charged per physics step
+            "mechanisation_us_per_step": _mechanisation_us(loop) * loop.cfg.sensors.imu.rate_hz * sim.dt}
 
 
 def _mechanisation_us(loop: PhysicalLoop) -> float:
@@ -122,8 +123,9 @@ def _mechanisation_us(loop: PhysicalLoop) -> float:
     return 1e6 * (cost[20] - cost[10]) / 10
 
 
-def _replay_cost(summary: dict, samples_csv: Path) -> dict:
-    """The kinematic trial's replayed pings and the CPU cost of one replayed ping [us]."""
+def _replay_cost(summary: dict, samples_csv: Path) -> tuple[dict, SparseOnlineGP]:
+    """The kinematic trial's replayed pings and the CPU cost of one replayed ping [us], and the
+    model rebuilt from the trial's samples at its final hyperparameters."""
     with samples_csv.open() as f:
         rows = [(float(r["x_est"]), float(r["y_est"]), float(r["depth_measured"])) for r in csv.DictReader(f)]
     h = summary["hyperparameters"]
@@ -135,8 +137,14 @@ def _replay_cost(summary: dict, samples_csv: Path) -> dict:
     c0 = time.process_time()
     model.with_hyperparameters(kernel, h["noise_var"])
     per_ping = (time.process_time() - c0) / replayed_here
-    # One sample's exact score on the default trial's evaluation grid (the BV set unchanged: the
-    # mat-vec alone, the least a sample costs; memory-bound BLAS, not Python).
+    return {"replayed_pings": sum(r["n_replayed"] for r in summary["refits"]),
+            "accepted_refits": sum(1 for r in summary["refits"] if r["accepted"]),
+            "replay_us_per_ping": 1e6 * per_ping, "replay_timed_pings": replayed_here}, model
+
+
+def _score_cost(model) -> dict:
+    """One sample's exact score of ``model`` on the default trial's evaluation grid [us] (the BV
+    set unchanged: the mat-vec alone, the least a sample costs; memory-bound BLAS, not Python)."""
     world = load_trial_world(TrialConfig())
     scorer = MapScorer(world.eval_grid.points)
     scorer.set_truth(world.eval_grid.values(world.truth(0)))
@@ -144,10 +152,7 @@ def _replay_cost(summary: dict, samples_csv: Path) -> dict:
     c0 = time.process_time()
     for _ in range(50):
         scorer.score(model)
-    return {"replayed_pings": sum(r["n_replayed"] for r in summary["refits"]),
-            "accepted_refits": sum(1 for r in summary["refits"] if r["accepted"]),
-            "replay_us_per_ping": 1e6 * per_ping, "replay_timed_pings": replayed_here,
-            "score_us_per_sample": 1e6 * (time.process_time() - c0) / 50, "eval_nodes": len(world.eval_grid.points)}
+    return {"score_us_per_sample": 1e6 * (time.process_time() - c0) / 50, "eval_nodes": len(world.eval_grid.points)}
 
 
 def run(argv: list[str]) -> dict:
@@ -160,11 +165,11 @@ def run(argv: list[str]) -> dict:
     physics_us = 1e4 / ref["physics_alone_rtf"]["cpu"]         # one physics-alone step [us] here
     scale = DEV_BARE_STEP_US / bare_us                         # development machine / here
     loop = _loop_per_step(args.duration)
-    loop_imu_per_step = TrialConfig().mujoco.loop.sensors.imu.rate_hz * TrialConfig().mujoco.loop.vessel.timestep
     with tempfile.TemporaryDirectory(prefix="bench-floors-") as tmp:
         cfg = TrialConfig(platform="kinematic", samples=args.samples, duration_s=0.0, seed=0)
         summary = run_trial(cfg, Path(tmp) / "kinematic", progress=False, figures=False)
-        replay = _replay_cost(summary, Path(tmp) / "kinematic" / "samples.csv")
+        replay, model = _replay_cost(summary, Path(tmp) / "kinematic" / "samples.csv")
+        replay.update(_score_cost(model))
         boat = run_trial(TrialConfig(), Path(tmp) / "mujoco", progress=False, figures=False)
     boat_steps = boat["sim_time_s"] / TrialConfig().mujoco.loop.vessel.timestep
     boat_replayed = sum(r["n_replayed"] for r in boat["refits"])
@@ -183,7 +188,7 @@ def run(argv: list[str]) -> dict:
               "gnss_conversions_now": loop["gnss_conversions_us_per_step"],
               # a sample a second (the 1 Hz sounder): one step in 100 scores one
               "scoring_now": replay["score_us_per_sample"] * 1e-2,
-              "mechanisation_now": loop["mechanisation_us_per_sample"] * loop_imu_per_step,
+              "mechanisation_now": loop["mechanisation_us_per_step"],
               # the default MuJoCo trial's re-estimations, its pings replayed at the measured cost
               "trial_replays_now": boat_replayed * replay["replay_us_per_ping"] / boat_steps}
     kinematic_budget_s = cfg.samples / GOALS["kinematic_rtf"] / scale   # sim s = samples at the 1 Hz sounder
